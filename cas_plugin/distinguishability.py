@@ -1,0 +1,439 @@
+"""Distinguishability of two contact models (paper Definition 3, eq. 10).
+
+Direction (i) ``a_to_b``: given the parameters ``p`` of A, is there ``q`` of B
+with the same Taylor coefficients?  Direction (ii) ``b_to_a`` swaps the roles.
+Each direction is decided at two strengths:
+
+* *generic*: ``p`` is a random rational point on ``H_a`` and ``s0`` a random
+  point of A's contact manifold (Walter's "for almost any p");
+* *uniform*: ``p`` stays symbolic, constrained only by ``H_a`` (the paper's
+  "valid for all choices of parameters"), ``s0`` random.
+
+The order is raised from 0 and coefficient equations are added in graded order
+until the system becomes contradictory (1 in the ideal); the shortest
+contradictory prefix gives ``nu`` and a smallest contradictory subset is the
+certificate.  When the coefficients close without contradiction a witness
+``q = phi(p)`` is searched and proved identically.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+from fractions import Fraction
+from itertools import combinations, permutations
+from typing import Mapping, Sequence
+
+import flint
+import sympy
+
+from .bounds import distinguishability_bounds
+from .errors import ModelError
+from .ideal import Ideal
+from .model import ContactModel
+from .polys import Ring, evaluate, value_at
+from .results import (DirectionResult, DirectionVerdict, Distinguishability,
+                      DistinguishabilityResult)
+from .sampling import SAMPLE_SET_SIZE, Sampler
+from .taylor import TaylorSeries, coefficient_rows, model_ring, sensor_variables
+from .witness import find_signed_maps, prove_map
+
+__all__ = ["distinguishability", "parse_given"]
+
+DEFAULT_MAX_ORDER = 10
+EXHAUSTIVE_LIMIT = 3000
+
+
+def parse_given(text: str | None, model_a: ContactModel, model_b: ContactModel) -> dict[str, str]:
+    """Parse ``"p3=q3,p4=q4"`` into ``{"p3": "q3", ...}`` (A's parameter = B's parameter).
+
+    >>> from cas_plugin.model import model_from_mapping
+    >>> a = model_from_mapping({"name": "a", "sensors": ["x"], "parameters": ["p"], "equations": ["p*x"]})
+    >>> b = model_from_mapping({"name": "b", "sensors": ["x"], "parameters": ["q"], "equations": ["q*x"]})
+    >>> parse_given("p=q", a, b)
+    {'p': 'q'}
+    """
+    out: dict[str, str] = {}
+    if not text:
+        return out
+    items = text.items() if isinstance(text, Mapping) else (
+        part.split("=", 1) if "=" in part else (part, None) for part in text.split(","))
+    for left, right in items:
+        left = (left or "").strip()
+        right = (right or "").strip() if right is not None else None
+        if right is None or not left or not right:
+            raise ModelError("a given condition must read A_PARAM=B_PARAM", field="--given",
+                             value=text, hint="e.g. --given \"p3=q3,p4=q4\"")
+        if left not in model_a.parameters:
+            raise ModelError(f"{left!r} is not a parameter of {model_a.name}", field="--given",
+                             value=text, hint=f"parameters of A: {', '.join(model_a.parameters)}")
+        if right not in model_b.parameters:
+            raise ModelError(f"{right!r} is not a parameter of {model_b.name}", field="--given",
+                             value=text, hint=f"parameters of B: {', '.join(model_b.parameters)}")
+        out[left] = right
+    return out
+
+
+class _Side:
+    """One model in the pair's common sensor ring, with its own renamed parameters."""
+
+    def __init__(self, model: ContactModel, tag: str, sensors, angles, clash: set):
+        self.model = model
+        self.tag = tag  # "a" or "b"
+        rename = {p: (f"{p}__{tag}" if p in clash else p) for p in model.parameters}
+        self.rename = rename
+        self.back = {v: k for k, v in rename.items()}
+        self.ring, _ = model_ring(model, rename, sensors, angles)
+        subs = {sympy.Symbol(p): sympy.Symbol(r) for p, r in rename.items() if p != r}
+        conv = lambda e, f: self.ring.from_sympy(e.xreplace(subs) if subs else e,
+                                                 path=model.path, field=f)
+        self.equations = [conv(e, f"equations[{i}]") for i, e in enumerate(model.equations)]
+        self.constraints = [conv(h, f"constraints[{i}]") for i, h in enumerate(model.constraints)]
+        self.series = TaylorSeries(self.ring, self.equations, sensors, angles)
+        self.params = [rename[p] for p in model.parameters]
+
+
+def _common_sensors(a: ContactModel, b: ContactModel):
+    for s in set(a.sensors) & set(b.sensors):
+        if (s in a.angles) != (s in b.angles):
+            raise ModelError(f"sensor {s!r} is an angle in one model and a position in the other",
+                             path=b.path, field="angles", value=s,
+                             hint="both models must give each sensor the same role")
+    sensors = list(a.sensors) + [s for s in b.sensors if s not in a.sensors]
+    angles = [s for s in sensors if s in a.angles or s in b.angles]
+    return sensors, angles
+
+
+@dataclass
+class _Pair:
+    a: _Side
+    b: _Side
+    sensors: list
+    angles: list
+    given: dict  # ring names: a-name -> b-name
+    assignments: list
+
+
+def _prepare(model_a, model_b, given):
+    sensors, angles = _common_sensors(model_a, model_b)
+    clash = set(model_a.parameters) & set(model_b.parameters)
+    a = _Side(model_a, "a", sensors, angles, clash)
+    b = _Side(model_b, "b", sensors, angles, clash)
+    given_ring = {a.rename[k]: b.rename[v] for k, v in given.items()}
+    na, nb = len(model_a.equations), len(model_b.equations)
+    n = max(na, nb)
+    # equations of a multiple contact are unordered: compare under every matching
+    if n <= 3 and na == nb:
+        assignments = [list(p) for p in permutations(range(n))]
+    else:
+        assignments = [list(range(n))]
+    return _Pair(a, b, sensors, angles, given_ring, assignments)
+
+
+def distinguishability(model_a: ContactModel, model_b: ContactModel, *,
+                       max_order: int = DEFAULT_MAX_ORDER, given=None, seed: int = 0,
+                       backend: str = "flint", second_point: bool = True
+                       ) -> DistinguishabilityResult:
+    """Decide whether two models are distinguishable (Definition 3), both directions.
+
+    Parameters
+    ----------
+    model_a, model_b : ContactModel
+    max_order : int
+        Highest Taylor order tried (the paper gives up at 10).
+    given : str or mapping, optional
+        Known equal parameters, ``"p3=q3,p4=q4"`` (eq. 28).
+    seed : int
+    backend : {"flint", "sympy", "singular"}
+
+    Examples
+    --------
+    >>> from cas_plugin.model import model_from_mapping
+    >>> a = model_from_mapping({"name": "a", "sensors": ["x"], "parameters": ["p"],
+    ...                         "equations": ["x - p"]})
+    >>> b = model_from_mapping({"name": "b", "sensors": ["x"], "parameters": ["q"],
+    ...                         "equations": ["x**2 - q"]})
+    >>> distinguishability(a, b).verdict.value
+    'distinguishable'
+    """
+    start = time.perf_counter()
+    given_names = parse_given(given, model_a, model_b) if not isinstance(given, dict) else dict(given)
+    if isinstance(given, dict):
+        parse_given(given, model_a, model_b)
+    pair = _prepare(model_a, model_b, given_names)
+    directions = {}
+    notes = []
+    for name, src, dst in (("a_to_b", pair.a, pair.b), ("b_to_a", pair.b, pair.a)):
+        generic = _direction(pair, src, dst, name, "generic", max_order, seed, backend)
+        if generic.verdict is DirectionVerdict.WITNESS:
+            # the witness is proved identically in p, so it holds at the uniform strength too
+            uniform = dataclasses.replace(generic, strength="uniform", notes=list(generic.notes))
+        else:
+            uniform = _direction(pair, src, dst, name, "uniform", max_order, seed, backend)
+            if uniform.verdict is DirectionVerdict.CONSISTENT:
+                uniform.notes[:] = ["no contradiction holds for every p: exceptional parameter "
+                                    "values admit a fit (the generic strength decides)"]
+        directions[name] = {"generic": generic, "uniform": uniform}
+    verdict = _overall(directions, "generic")
+    uniform = _overall(directions, "uniform")
+    second = {}
+    if second_point:
+        other = {name: _direction(pair, src, dst, name, "generic", max_order, seed + 1, backend,
+                                  light=True)
+                 for name, src, dst in (("a_to_b", pair.a, pair.b), ("b_to_a", pair.b, pair.a))}
+        agrees = all(other[d].verdict == directions[d]["generic"].verdict for d in other)
+        second = {"seed": seed + 1, "agrees": agrees,
+                  "directions": {d: other[d].verdict.value for d in other}}
+        if not agrees:
+            notes.append("DISAGREEMENT between the two random points: "
+                         + ", ".join(f"{d}: {directions[d]['generic'].verdict.value} vs "
+                                     f"{other[d].verdict.value}" for d in other))
+    for d in directions.values():
+        for r in d.values():
+            notes += [f"{r.direction}/{r.strength}: {n}" for n in r.notes]
+    gen_nus = [d["generic"].nu for d in directions.values() if d["generic"].nu is not None]
+    uni_nus = [d["uniform"].nu for d in directions.values() if d["uniform"].nu is not None]
+    cert_sizes = [len(r.certificate) for d in directions.values() for r in d.values()
+                  if r.verdict is DirectionVerdict.CONTRADICTION]
+    order = max(d["generic"].order for d in directions.values())
+    witness = next((d[s].witness for d in directions.values() for s in ("generic", "uniform")
+                    if d[s].verdict is DirectionVerdict.WITNESS), None)
+    beta = len(model_b.constraints)
+    k_star = order if verdict is Distinguishability.DISTINGUISHABLE else None
+    nu = max(uni_nus) if uni_nus and uniform is Distinguishability.DISTINGUISHABLE else None
+    bounds = distinguishability_bounds(beta, len(pair.sensors), k_star, nu)
+    bounds["nu_generic"] = max(gen_nus) if gen_nus else None
+    degree = max([sum(m) for e in pair.a.equations + pair.b.equations for m in e.monoms()] + [1])
+    probability = (
+        f"Generic strength: random points (seed {seed}, confirmed at seed {seed + 1}) with "
+        f"coordinates from about {SAMPLE_SET_SIZE} rationals; a contradiction found at a random p "
+        "holds for p off a proper algebraic subset of degree D with probability at least "
+        f"1 - D/{SAMPLE_SET_SIZE} (Schwartz-Zippel; model degree {degree}). Uniform strength keeps "
+        "p symbolic: its contradictions hold for every p on H, at the random s0.")
+    return DistinguishabilityResult(
+        model_a=model_a.name, model_b=model_b.name, verdict=verdict, uniform_verdict=uniform,
+        directions=directions, order=order, nu=nu,
+        nu_generic=max(gen_nus) if gen_nus and verdict is Distinguishability.DISTINGUISHABLE else None,
+        nu_certificate=max(cert_sizes) if cert_sizes else None,
+        certificate={d: {s: r.certificate for s, r in v.items()} for d, v in directions.items()},
+        witness=witness, given=given_names, equations=_equation_records(pair),
+        bounds=bounds, mode="generic+uniform", seed=seed, backend=backend,
+        probability=probability, second_point=second, notes=notes,
+        seconds=round(time.perf_counter() - start, 4))
+
+
+def _overall(directions, strength) -> Distinguishability:
+    res = [d[strength].verdict for d in directions.values()]
+    if all(v is DirectionVerdict.CONTRADICTION for v in res):
+        return Distinguishability.DISTINGUISHABLE
+    if any(v is DirectionVerdict.WITNESS for v in res):
+        return Distinguishability.INDISTINGUISHABLE
+    return Distinguishability.INCONCLUSIVE
+
+
+def _label(row, neq_a, neq_b, assignment, src_tag):
+    ia = f"{row.index}" + (f".{row.equation + 1}" if neq_a > 1 else "")
+    jb = f"{row.index}" + (f".{assignment[row.equation] + 1}" if neq_b > 1 else "")
+    return f"a{ia}=b{jb}"
+
+
+def _equation_records(pair: _Pair) -> list[dict]:
+    rows, _, _ = coefficient_rows([pair.a.series, pair.b.series], 2, pair.assignments[0])
+    out = []
+    na, nb = len(pair.a.equations), len(pair.b.equations)
+    for row in rows:
+        out.append({"label": _label(row, na, nb, pair.assignments[0], "a"), "order": row.order,
+                    "derivative": row.derivative,
+                    "a": str(pair.a.ring.to_sympy(row.polys[0])),
+                    "b": str(pair.b.ring.to_sympy(row.polys[1]))})
+    return out
+
+
+def _direction(pair: _Pair, src: _Side, dst: _Side, name: str, strength: str, max_order: int,
+               seed: int, backend: str, light: bool = False) -> DirectionResult:
+    """Run one direction under every equation assignment; contradiction needs all of them."""
+    results = [_direction_assignment(pair, src, dst, name, strength, max_order, seed, backend,
+                                     assignment, light)
+               for assignment in pair.assignments]
+    failing = [r for r in results if r.verdict is not DirectionVerdict.CONTRADICTION]
+    if failing:
+        best = next((r for r in failing if r.verdict is DirectionVerdict.WITNESS), failing[0])
+        return best
+    worst = max(results, key=lambda r: (r.nu or 0, len(r.certificate)))
+    if len(results) > 1:
+        worst.notes.append(f"all {len(results)} matchings of the equations are contradictory; "
+                           "the one needing most equations is shown")
+    return worst
+
+
+def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backend, assignment,
+                          light):
+    # rows pair the source's equation e with the destination's equation assignment[e]
+    if src is pair.a:
+        series, assign = [pair.a.series, pair.b.series], assignment
+    else:
+        inverse = [0] * len(assignment)
+        for i, j in enumerate(assignment):
+            inverse[j] = i
+        series, assign = [pair.b.series, pair.a.series], inverse
+    rows, closure, reached = coefficient_rows(series, max_order, assign)
+    na, nb = len(pair.a.equations), len(pair.b.equations)
+    a_first = src is pair.a
+
+    def label(row):
+        if a_first:
+            return _label(row, na, nb, assign, "a")
+        # keep A on the left of every label whatever the direction
+        ia = f"{row.index}" + (f".{assign[row.equation] + 1}" if na > 1 else "")
+        jb = f"{row.index}" + (f".{row.equation + 1}" if nb > 1 else "")
+        return f"a{ia}=b{jb}"
+
+    sampler = Sampler(seed)
+    src_point = sampler.parameters(src.ring, src.constraints, src.params)
+    s0, on_manifold = sampler.sensor_point(src.ring, src.equations, pair.sensors, pair.angles,
+                                           src_point)
+    s0 = {k: v for k, v in s0.items() if k not in src_point}
+    notes = []
+    if strength == "generic":
+        unknown = Ring(dst.params)
+        src_vals = {**src_point, **s0}
+        lift_src = lambda poly: unknown.constant(value_at(poly, src.ring, src_vals))
+        if not on_manifold:
+            notes.append("s0 is not on the source's contact manifold (no rational solution)")
+    else:
+        unknown = Ring(src.params + dst.params)
+        s0 = {k: v for k, v in s0.items()}
+        lift_src = lambda poly: evaluate(poly, src.ring, s0, unknown)
+    eqs, labels = [], []
+    for row in rows:
+        poly = evaluate(row.polys[1], dst.ring, s0, unknown) - lift_src(row.polys[0])
+        if poly.is_zero():
+            continue
+        eqs.append(poly)
+        labels.append(label(row))
+    base, base_labels = [], []
+    for j, h in enumerate(dst.constraints):
+        base.append(evaluate(h, dst.ring, {}, unknown))
+        base_labels.append(f"H_{dst.tag}{j + 1}")
+    if strength == "uniform":
+        for j, h in enumerate(src.constraints):
+            base.append(evaluate(h, src.ring, {}, unknown))
+            base_labels.append(f"H_{src.tag}{j + 1}")
+    for a_name, b_name in pair.given.items():
+        s_name, d_name = (a_name, b_name) if a_first else (b_name, a_name)
+        rhs = unknown.gen(s_name) if strength == "uniform" else unknown.constant(src_point[s_name])
+        base.append(unknown.gen(d_name) - rhs)
+        base_labels.append(f"given {pair.a.back[a_name]}={pair.b.back[b_name]}")
+    beta = len(dst.constraints)
+    full = Ideal(unknown, base + eqs, backend)
+    if full.is_unit:
+        n = _shortest_contradiction(unknown, base, eqs, backend)
+        order = rows[_row_index(rows, eqs, n)].order if n else 0
+        nu = n + beta
+        prefix = labels[:n] + base_labels
+        if light:
+            return DirectionResult(name, strength, DirectionVerdict.CONTRADICTION, order, nu,
+                                   prefix, [], False, None, False, assignment, notes)
+        cert, minimum = _smallest_contradiction(unknown, base + eqs[:n], base_labels + labels[:n],
+                                                backend)
+        return DirectionResult(name, strength, DirectionVerdict.CONTRADICTION, order, nu, prefix,
+                               cert, minimum, None, False, assignment, notes)
+    order = rows[-1].order if rows else 0
+    if closure is None:
+        notes.append(f"no contradiction up to order {reached} and the coefficients did not close")
+        return DirectionResult(name, strength, DirectionVerdict.OPEN, reached, None,
+                               labels + base_labels, [], False, None, False, assignment, notes)
+    if light:
+        return DirectionResult(name, strength, DirectionVerdict.CONSISTENT, closure, None, [],
+                               [], False, None, False, assignment, notes)
+    witness, proved, why = _witness(pair, src, dst, full if strength == "generic" else None,
+                                    src_point, assignment, a_first, backend, seed)
+    if witness and proved:
+        return DirectionResult(name, strength, DirectionVerdict.WITNESS, closure, None,
+                               labels + base_labels, [], False, witness, True, assignment, notes)
+    notes.append("solutions exist with all coefficients (closure at order "
+                 f"{closure}) but no witness map was proved" + (f": {why}" if why else ""))
+    return DirectionResult(name, strength, DirectionVerdict.CONSISTENT, closure, None,
+                           labels + base_labels, [], False, witness, False, assignment, notes)
+
+
+def _row_index(rows, eqs, n):
+    # rows whose equation vanished were skipped; map prefix length back to the row list
+    return min(n, len(rows)) - 1
+
+
+def _shortest_contradiction(ring, base, eqs, backend) -> int:
+    lo, hi = 0, len(eqs)
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if Ideal(ring, base + eqs[:mid], backend).is_unit:
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo
+
+
+def _smallest_contradiction(ring, polys, labels, backend) -> tuple[list[str], bool]:
+    tried = 0
+    keep = list(range(len(polys)))
+    for i in reversed(range(len(polys))):
+        trial = [k for k in keep if k != i]
+        if Ideal(ring, [polys[k] for k in trial], backend).is_unit:
+            keep = trial
+    for size in range(1, len(keep)):
+        for combo in combinations(range(len(polys)), size):
+            tried += 1
+            if tried > EXHAUSTIVE_LIMIT:
+                return [labels[k] for k in keep], False
+            if Ideal(ring, [polys[k] for k in combo], backend).is_unit:
+                return [labels[k] for k in combo], True
+    return [labels[k] for k in keep], True
+
+
+def _witness(pair, src, dst, generic_ideal, src_point, assignment, a_first, backend, seed):
+    """Search ``dst params = +-src params`` consistent at a generic point, then prove it."""
+    if generic_ideal is None:
+        return None, False, "witnesses are searched at the generic strength"
+    src_vals = {p: src_point[p] for p in src.params}
+    preferred = {}
+    for i, d in enumerate(dst.params):
+        # pair parameters by their numeric suffix (q3 <-> p3) before trying the others
+        suffix = "".join(ch for ch in dst.back[d] if ch.isdigit())
+        match = next((s for s in src.params if "".join(ch for ch in src.back[s] if ch.isdigit())
+                      == suffix), None)
+        if match:
+            preferred[d] = match
+    maps = find_signed_maps(generic_ideal, dst.params, src_vals, preferred, limit=4)
+    if not maps:
+        return None, False, "no map of the form q = +-p, 0, +-1 fits"
+    # map the source's equations onto the destination's matching equations
+    src_eqs = list(src.equations)
+    if a_first:
+        dst_eqs = [dst.equations[assignment[e]] if assignment[e] < len(dst.equations)
+                   else dst.ring.zero() for e in range(len(src_eqs))]
+    else:
+        inv = {j: i for i, j in enumerate(assignment)}
+        dst_eqs = [dst.equations[inv[e]] if e in inv and inv[e] < len(dst.equations)
+                   else dst.ring.zero() for e in range(len(src_eqs))]
+    last = ""
+    for mapping in maps:
+        given_ok = all((mapping.get(b) == a) if a_first else (mapping.get(a) == b)
+                       for a, b in pair.given.items())
+        if not given_ok:
+            last = "map violates a given condition"
+            continue
+        proved, reasons = prove_map(src.ring, src_eqs, src.constraints, dst.ring, dst_eqs,
+                                    dst.constraints, mapping, backend)
+        if proved:
+            pretty = {dst.back[k]: _rename_expr(v, src.back) for k, v in mapping.items()}
+            return pretty, True, ""
+        last = "; ".join(reasons)
+    pretty = {dst.back[k]: _rename_expr(v, src.back) for k, v in maps[0].items()}
+    return pretty, False, last
+
+
+def _rename_expr(text: str, back: Mapping[str, str]) -> str:
+    sign = "-" if text.startswith("-") else ""
+    name = text.lstrip("-")
+    return sign + back.get(name, name)

@@ -1,0 +1,217 @@
+"""Whitelisted parsing of expression strings into SymPy expressions.
+
+Model files are user input, so their expressions are never given to ``eval``,
+``sympify`` or ``parse_expr``.  Python's :mod:`ast` parses the text and only a
+small set of node types is accepted: numbers, declared symbols, ``+ - * / **``
+with non-negative integer exponents, ``sin``/``cos`` of declared angles,
+``sqrt`` and parentheses.  The tree is then built into SymPy objects directly.
+"""
+
+from __future__ import annotations
+
+import ast
+from fractions import Fraction
+from typing import Mapping
+
+import sympy
+
+from .errors import ExpressionError
+
+__all__ = ["parse_expression"]
+
+MAX_LENGTH = 20_000
+MAX_EXPONENT = 64
+MAX_DEPTH = 200
+_FUNCTIONS = ("sin", "cos", "sqrt")
+_ALLOWED = (
+    "numbers, declared symbols, + - * / ** (non-negative integer exponents), "
+    "sin(angle), cos(angle), sqrt(number), parentheses"
+)
+
+
+def parse_expression(
+    text,
+    symbols: Mapping[str, sympy.Symbol],
+    angles=(),
+    definitions: Mapping[str, sympy.Expr] | None = None,
+    *,
+    path=None,
+    field=None,
+) -> sympy.Expr:
+    """Parse ``text`` into a SymPy expression using a whitelist grammar.
+
+    Parameters
+    ----------
+    text : str
+        The expression, in Python syntax.
+    symbols : mapping of str to sympy.Symbol
+        Declared names (parameters and sensors).
+    angles : iterable of str
+        The names allowed inside ``sin``/``cos``.
+    definitions : mapping of str to sympy.Expr, optional
+        Named sub-expressions that may be used like symbols.
+    path, field : optional
+        Where the text came from, for error messages.
+
+    Returns
+    -------
+    sympy.Expr
+
+    Raises
+    ------
+    ExpressionError
+        If the text uses anything outside the whitelist.
+
+    Examples
+    --------
+    >>> import sympy
+    >>> p, t = sympy.symbols("p theta")
+    >>> parse_expression("p*cos(theta) + 1/2", {"p": p, "theta": t}, ["theta"])
+    p*cos(theta) + 1/2
+    """
+    where = {"path": path, "field": field}
+    if isinstance(text, bool) or not isinstance(text, (str, int, float)):
+        raise ExpressionError(
+            "an expression must be a string or a number", value=text,
+            hint=f"allowed: {_ALLOWED}", **where)
+    text = str(text)
+    if not text.strip():
+        raise ExpressionError("empty expression", value=text,
+                              hint="write an expression such as 'p1*x - p2'", **where)
+    if len(text) > MAX_LENGTH:
+        raise ExpressionError(f"expression longer than {MAX_LENGTH} characters",
+                              value=text[:60] + "...", **where)
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+    except SyntaxError as exc:
+        raise ExpressionError(f"syntax error at column {exc.offset}", value=text,
+                              hint=f"allowed: {_ALLOWED}", **where) from None
+    builder = _Builder(text, dict(symbols), frozenset(angles), dict(definitions or {}), where)
+    return builder.build(tree.body, 0)
+
+
+class _Builder:
+    def __init__(self, text, symbols, angles, definitions, where):
+        self.text = text
+        self.symbols = symbols
+        self.angles = angles
+        self.definitions = definitions
+        self.where = where
+
+    def fail(self, message, node=None, hint=f"allowed: {_ALLOWED}"):
+        fragment = self.text
+        if node is not None:
+            fragment = ast.get_source_segment(self.text.strip(), node) or self.text
+        raise ExpressionError(message, value=fragment, hint=hint, **self.where)
+
+    def build(self, node, depth):
+        if depth > MAX_DEPTH:
+            self.fail(f"expression nested deeper than {MAX_DEPTH} levels", node)
+        method = getattr(self, "visit_" + type(node).__name__, None)
+        if method is None:
+            self.fail(f"{type(node).__name__} is not allowed in an expression", node)
+        return method(node, depth + 1)
+
+    def visit_Constant(self, node, depth):
+        value = node.value
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(f"constant of type {type(value).__name__} is not allowed", node)
+        if isinstance(value, float):
+            # exact decimal value of the literal as written, never the binary float
+            literal = ast.get_source_segment(self.text.strip(), node) or repr(value)
+            frac = Fraction(literal)
+            return sympy.Rational(frac.numerator, frac.denominator)
+        return sympy.Integer(value)
+
+    def visit_Name(self, node, depth):
+        name = node.id
+        if name in self.definitions:
+            return self.definitions[name]
+        if name in self.symbols:
+            return self.symbols[name]
+        if name in _FUNCTIONS:
+            self.fail(f"function {name} used without an argument", node)
+        declared = ", ".join(sorted(self.symbols)) or "none"
+        self.fail(f"unknown symbol {name!r}", node,
+                  hint=f"declare it under 'parameters' or 'sensors' (declared: {declared})")
+
+    def visit_UnaryOp(self, node, depth):
+        operand = self.build(node.operand, depth)
+        if isinstance(node.op, ast.USub):
+            return -operand
+        if isinstance(node.op, ast.UAdd):
+            return operand
+        self.fail(f"operator {type(node.op).__name__} is not allowed", node)
+
+    def visit_BinOp(self, node, depth):
+        op = node.op
+        if isinstance(op, ast.Pow):
+            return self._power(node, depth)
+        left = self.build(node.left, depth)
+        right = self.build(node.right, depth)
+        if isinstance(op, ast.Add):
+            return left + right
+        if isinstance(op, ast.Sub):
+            return left - right
+        if isinstance(op, ast.Mult):
+            return left * right
+        if isinstance(op, ast.Div):
+            if not right.is_number:
+                self.fail("division by a non-constant expression makes the model non-polynomial",
+                          node, hint="multiply the equation through by the denominator")
+            if right == 0:
+                self.fail("division by zero", node)
+            return left / right
+        self.fail(f"operator {type(op).__name__} is not allowed", node)
+
+    def _power(self, node, depth):
+        exponent = node.right
+        if isinstance(exponent, ast.UnaryOp) and isinstance(exponent.op, ast.USub):
+            self.fail("negative exponents make the model non-polynomial", node,
+                      hint="use a non-negative integer exponent")
+        if not isinstance(exponent, ast.Constant) or isinstance(exponent.value, bool):
+            self.fail("the exponent must be an integer literal", node,
+                      hint="use a non-negative integer exponent such as x**2")
+        if isinstance(exponent.value, float):
+            self.fail("float exponents are not allowed", node,
+                      hint="use a non-negative integer exponent such as x**2")
+        if not isinstance(exponent.value, int) or exponent.value < 0:
+            self.fail("the exponent must be a non-negative integer", node)
+        if exponent.value > MAX_EXPONENT:
+            self.fail(f"exponent larger than {MAX_EXPONENT}", node)
+        return self.build(node.left, depth) ** exponent.value
+
+    def visit_Call(self, node, depth):
+        func = node.func
+        if not isinstance(func, ast.Name) or func.id not in _FUNCTIONS:
+            name = func.id if isinstance(func, ast.Name) else ast.get_source_segment(
+                self.text.strip(), func)
+            self.fail(f"function {name!s} is not allowed", node,
+                      hint="the only functions are sin(angle), cos(angle) and sqrt(number)")
+        if node.keywords or len(node.args) != 1:
+            self.fail(f"{func.id}() takes exactly one positional argument", node)
+        (arg,) = node.args
+        if func.id == "sqrt":
+            return self._sqrt(node, arg, depth)
+        if not isinstance(arg, ast.Name) or arg.id not in self.angles:
+            shown = ast.get_source_segment(self.text.strip(), arg)
+            angles = ", ".join(sorted(self.angles)) or "none"
+            self.fail(f"{func.id}() of {shown!s}, which is not a declared angle", node,
+                      hint=f"{func.id}() takes a sensor listed under 'angles' (declared angles: {angles})")
+        angle = self.symbols[arg.id]
+        return sympy.sin(angle) if func.id == "sin" else sympy.cos(angle)
+
+    def _sqrt(self, node, arg, depth):
+        value = self.build(arg, depth)
+        if not value.is_Rational:
+            self.fail("sqrt() takes a number", node,
+                      hint="write sqrt of a rational constant; for a square root of an "
+                           "expression add a parameter r with the constraint r**2 - (...)")
+        if value < 0:
+            self.fail("sqrt() of a negative number", node)
+        root = sympy.sqrt(value)
+        if not root.is_Rational:
+            self.fail("sqrt() of a number that is not a rational square", node,
+                      hint="the engine computes over the rationals; declare a parameter r "
+                           "with the constraint r**2 - value and list it under 'known'")
+        return root

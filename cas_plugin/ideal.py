@@ -1,0 +1,254 @@
+"""Properties of polynomial ideals read from a degrevlex Gröbner basis.
+
+Dimension and maximal independent sets come from the leading monomials; for a
+zero-dimensional ideal the quotient ring is finite-dimensional and the number
+of distinct complex solutions is the number of distinct eigenvalues of the
+multiplication matrix of a random (separating) linear form, whose real
+eigenvalues count the real solutions (Stickelberger).
+"""
+
+from __future__ import annotations
+
+import random
+from functools import cached_property
+from itertools import combinations
+from typing import Sequence
+
+import flint
+
+from .backends import Backend, get_backend
+from .polys import Ring
+
+__all__ = ["Ideal", "count_real_roots"]
+
+
+class Ideal:
+    """An ideal of a :class:`Ring` given by generators, with its Gröbner basis.
+
+    Examples
+    --------
+    >>> from cas_plugin.polys import Ring
+    >>> R = Ring(["x", "y"])
+    >>> x, y = R.gen("x"), R.gen("y")
+    >>> I = Ideal(R, [x**2 - 1, y - x])
+    >>> I.dimension, I.count_solutions(), I.count_real_solutions()
+    (0, 2, 2)
+    """
+
+    def __init__(self, ring: Ring, generators: Sequence, backend: Backend | str = "flint"):
+        self.ring = ring
+        self.generators = [g for g in generators if not g.is_zero()]
+        self.backend = get_backend(backend)
+
+    @cached_property
+    def basis(self) -> list:
+        return self.backend.groebner(self.generators, self.ring)
+
+    @property
+    def is_unit(self) -> bool:
+        """True when 1 is in the ideal (the system has no complex solution)."""
+        b = self.basis
+        return len(b) == 1 and b[0].is_constant()
+
+    @cached_property
+    def leading_monomials(self) -> list[tuple]:
+        return [g.monoms()[0] for g in self.basis]
+
+    @cached_property
+    def independent_set(self) -> tuple[int, ...]:
+        """A maximal-size set of variable indices free of leading monomials (Krull dimension).
+
+        Among the largest sets, the one of lexicographically latest variables is chosen.
+        """
+        if self.is_unit:
+            return ()
+        n = self.ring.nvars
+        supports = [frozenset(i for i, e in enumerate(m) if e) for m in self.leading_monomials]
+        best: tuple[int, ...] = ()
+        order = list(reversed(range(n)))
+
+        def ok(s):
+            return not any(sup <= s for sup in supports)
+
+        def extend(chosen, start):
+            nonlocal best
+            if len(chosen) > len(best):
+                best = tuple(sorted(chosen))
+            if len(chosen) + (len(order) - start) <= len(best):
+                return
+            for k in range(start, len(order)):
+                cand = chosen | {order[k]}
+                if ok(cand):
+                    extend(cand, k + 1)
+
+        extend(frozenset(), 0)
+        return best
+
+    @property
+    def dimension(self) -> int:
+        """Krull dimension; -1 for the unit ideal."""
+        return -1 if self.is_unit else len(self.independent_set)
+
+    @cached_property
+    def standard_monomials(self) -> list[tuple]:
+        """Monomials not divisible by a leading monomial (zero-dimensional ideals only)."""
+        if self.dimension != 0:
+            raise ValueError("standard monomials are finite only for zero-dimensional ideals")
+        lms = self.leading_monomials
+        n = self.ring.nvars
+        out, frontier, seen = [], [(0,) * n], {(0,) * n}
+        while frontier:
+            m = frontier.pop()
+            if any(all(a >= b for a, b in zip(m, lm)) for lm in lms):
+                continue
+            out.append(m)
+            for i in range(n):
+                nxt = m[:i] + (m[i] + 1,) + m[i + 1:]
+                if nxt not in seen:
+                    seen.add(nxt)
+                    frontier.append(nxt)
+        out.sort()
+        return out
+
+    def normal_form(self, poly):
+        """The exact remainder of ``poly`` modulo the Gröbner basis."""
+        basis = self.basis
+        lms = self.leading_monomials
+        ctx = self.ring.ctx
+        rem = {}
+        f = poly
+        while not f.is_zero():
+            monom = f.monoms()[0]
+            coeff = f.leading_coefficient()
+            for g, lm in zip(basis, lms):
+                if all(a >= b for a, b in zip(monom, lm)):
+                    shift = tuple(a - b for a, b in zip(monom, lm))
+                    f = f - ctx.term(coeff=coeff, exp_vec=shift) * g
+                    break
+            else:
+                rem[monom] = coeff
+                f = f - ctx.term(coeff=coeff, exp_vec=monom)
+        return ctx.from_dict(rem)
+
+    def contains(self, poly) -> bool:
+        """Ideal membership."""
+        return self.normal_form(poly).is_zero()
+
+    def multiplication_matrix(self, poly) -> flint.fmpq_mat:
+        """Matrix of multiplication by ``poly`` on the quotient basis (columns = images)."""
+        basis = self.standard_monomials
+        pos = {m: i for i, m in enumerate(basis)}
+        d = len(basis)
+        entries = [[flint.fmpq(0)] * d for _ in range(d)]
+        ctx = self.ring.ctx
+        for j, m in enumerate(basis):
+            img = self.normal_form(poly * ctx.term(coeff=flint.fmpq(1), exp_vec=m))
+            for monom, coeff in img.terms():
+                entries[pos[monom]][j] = coeff
+        return flint.fmpq_mat(d, d, [e for row in entries for e in row])
+
+    def value_polynomial(self, poly) -> flint.fmpq_poly:
+        """Squarefree polynomial whose roots are the values of ``poly`` on the solutions."""
+        if self.dimension != 0:
+            raise ValueError("values are finite only for zero-dimensional ideals")
+        charpoly = self.multiplication_matrix(poly).charpoly()
+        return _squarefree(charpoly)
+
+    def count_values(self, poly) -> tuple[int, int]:
+        """(distinct complex values, distinct real values) of ``poly`` on the solutions."""
+        sq = self.value_polynomial(poly)
+        return sq.degree(), count_real_roots(sq)
+
+    def _separating_form(self, rng: random.Random):
+        ctx = self.ring.ctx
+        form = self.ring.zero()
+        for name in self.ring.names:
+            form = form + flint.fmpq(rng.randint(1, 10**6)) * self.ring.gen(name)
+        return form
+
+    def count_solutions(self, seed: int = 0) -> int:
+        """Number of distinct complex solutions (zero-dimensional ideals)."""
+        return self._counts(seed)[0]
+
+    def count_real_solutions(self, seed: int = 0) -> int:
+        """Number of distinct real solutions (zero-dimensional ideals)."""
+        return self._counts(seed)[1]
+
+    def _counts(self, seed):
+        key = ("_counts", seed)
+        cache = self.__dict__.setdefault("_count_cache", {})
+        if key not in cache:
+            rng = random.Random(seed)
+            # a random form separates the points with high probability; take the best of two
+            best = max(self.count_values(self._separating_form(rng)) for _ in range(2))
+            cache[key] = best
+        return cache[key]
+
+    @property
+    def multiplicity(self) -> int:
+        """Dimension of the quotient ring (solutions counted with multiplicity)."""
+        return len(self.standard_monomials)
+
+    def with_generators(self, extra: Sequence) -> "Ideal":
+        return Ideal(self.ring, list(self.basis) + list(extra), self.backend)
+
+
+def _squarefree(p: flint.fmpq_poly) -> flint.fmpq_poly:
+    g = p.gcd(p.derivative())
+    if g.degree() > 0:
+        q, r = divmod(p, g)
+        return q
+    return p
+
+
+def count_real_roots(p: flint.fmpq_poly) -> int:
+    """Number of distinct real roots of a rational polynomial (Sturm's theorem).
+
+    >>> count_real_roots(flint.fmpq_poly([-2, 0, 1]))
+    2
+    """
+    p = _squarefree(p)
+    if p.degree() <= 0:
+        return 0
+    seq = [p, p.derivative()]
+    while seq[-1].degree() > 0:
+        r = -(seq[-2] % seq[-1])
+        if r.is_zero():
+            break
+        seq.append(r)
+
+    def changes(signs):
+        signs = [s for s in signs if s != 0]
+        return sum(1 for a, b in zip(signs, signs[1:]) if a != b)
+
+    def sign(c):
+        return (c > 0) - (c < 0)
+
+    at_pos = [sign(q.leading_coefficient()) for q in seq]
+    at_neg = [sign(q.leading_coefficient()) * (-1) ** q.degree() for q in seq]
+    return changes(at_neg) - changes(at_pos)
+
+
+def radical_contains(ideal: Ideal, poly) -> bool:
+    """Whether ``poly`` vanishes on every complex solution of ``ideal`` (Rabinowitsch trick)."""
+    from .polys import embed
+
+    ring = ideal.ring
+    t = "_rabinowitsch"
+    big = Ring(ring.names + (t,))
+    gens = [embed(g, ring, big) for g in ideal.basis]
+    gens.append(big.one() - big.gen(t) * embed(poly, ring, big))
+    return Ideal(big, gens, ideal.backend).is_unit
+
+
+def same_variety(sub: Ideal, full: Ideal, seed: int = 0) -> bool:
+    """For ``sub`` contained in ``full``: whether both have the same complex solution set."""
+    if sub.is_unit or full.is_unit:
+        return sub.is_unit == full.is_unit
+    if sub.dimension != full.dimension:
+        return False
+    if sub.dimension == 0:
+        return sub.count_solutions(seed) == full.count_solutions(seed)
+    if all(sub.contains(g) for g in full.basis):
+        return True
+    return all(radical_contains(sub, g) for g in full.basis)

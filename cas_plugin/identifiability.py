@@ -1,0 +1,329 @@
+"""Identifiability of a contact model (paper Definition 4, eq. 11).
+
+At a random rational point ``p_hat`` on the constraint set and a random sensor
+point ``s0`` on its contact manifold, the coefficient equations
+``a_i(p, s0) = a_i(p_hat, s0)`` plus ``H(p) = 0`` are solved for ``p`` through a
+Gröbner basis: dimension > 0 -> unidentifiable, one solution -> globally,
+finitely many -> locally identifiable.  The computation is repeated at a
+second independent point and any disagreement is reported.
+"""
+
+from __future__ import annotations
+
+import time
+from fractions import Fraction
+from itertools import combinations
+from typing import Sequence
+
+import flint
+
+from .bounds import identifiability_bounds
+from .errors import ComputationError
+from .ideal import Ideal, radical_contains, same_variety
+from .model import ContactModel
+from .polys import Ring, evaluate, value_at
+from .results import Identifiability, IdentifiabilityResult
+from .sampling import SAMPLE_SET_SIZE, Sampler
+from .taylor import TaylorSeries, coefficient_rows, model_ring
+from .witness import find_signed_maps, prove_map
+
+__all__ = ["identifiability", "row_label"]
+
+DEFAULT_MAX_ORDER = 10
+EXHAUSTIVE_LIMIT = 600  # subsets tried when searching a minimum certificate
+
+
+def row_label(row, letter="a", n_equations=1) -> str:
+    """Label of a coefficient row in the paper's style: ``a5`` (``a5.2`` for equation 2)."""
+    return f"{letter}{row.index}" + (f".{row.equation + 1}" if n_equations > 1 else "")
+
+
+class _Prepared:
+    """Model converted to polynomials, with its Taylor rows (shared by both sample points)."""
+
+    def __init__(self, model: ContactModel, max_order: int):
+        self.model = model
+        self.ring, _ = model_ring(model)
+        R = self.ring
+        self.equations = [R.from_sympy(e, path=model.path, field=f"equations[{i}]")
+                          for i, e in enumerate(model.equations)]
+        self.constraints = [R.from_sympy(h, path=model.path, field=f"constraints[{i}]")
+                            for i, h in enumerate(model.constraints)]
+        self.quantities = [(q, [R.from_sympy(c) for c in comps]) for q, comps in model.quantities]
+        self.series = TaylorSeries(R, self.equations, model.sensors, model.angles)
+        self.rows, self.closure, self.reached = coefficient_rows([self.series], max_order)
+        self.unknown_ring = Ring(model.unknowns)
+        neq = len(model.equations)
+        self.labels = [row_label(r, "a", neq) for r in self.rows]
+
+
+def identifiability(model: ContactModel, *, order: int | None = None, seed: int = 0,
+                    backend: str = "flint", second_point: bool = True) -> IdentifiabilityResult:
+    """Decide the identifiability of ``model`` at generic points (Definition 4).
+
+    Parameters
+    ----------
+    model : ContactModel
+    order : int, optional
+        Highest Taylor order used (default: until the coefficients close, at most 10).
+    seed : int
+        Seed of the random point; the second point uses ``seed + 1``.
+    backend : {"flint", "sympy", "singular"}
+    second_point : bool
+        Repeat at an independent point and report disagreement.
+
+    Examples
+    --------
+    >>> from cas_plugin.model import model_from_mapping
+    >>> m = model_from_mapping({"name": "sq", "sensors": ["x"], "parameters": ["a"],
+    ...                         "equations": ["a**2*x - 1"]})
+    >>> r = identifiability(m)
+    >>> r.verdict.value, r.solutions, r.real_solutions
+    ('locally_identifiable', 2, 2)
+    """
+    start = time.perf_counter()
+    prep = _Prepared(model, DEFAULT_MAX_ORDER if order is None else order)
+    main = _analyse_at_point(prep, seed, backend)
+    notes = list(main["notes"])
+    second = {}
+    if second_point:
+        other = _analyse_at_point(prep, seed + 1, backend, light=True)
+        agrees = (other["verdict"] == main["verdict"] and other["solutions"] == main["solutions"]
+                  and other["dimension"] == main["dimension"])
+        second = {"seed": seed + 1, "verdict": other["verdict"].value,
+                  "solutions": other["solutions"], "dimension": other["dimension"],
+                  "agrees": agrees}
+        if not agrees:
+            notes.append(f"DISAGREEMENT: the point of seed {seed + 1} gives "
+                         f"{other['verdict'].value} (solutions {other['solutions']}, dimension "
+                         f"{other['dimension']}); one of the points is degenerate")
+    n_unknown = len(model.unknowns)
+    beta = len(model.constraints)
+    bounds = identifiability_bounds(n_unknown, beta, len(model.sensors), len(model.angles),
+                                    _nu_star_max(prep) + beta, main["nu"])
+    bounds["nu_certificate"] = len(main["certificate"])
+    if prep.closure is None:
+        notes.append(f"coefficients did not close by order {prep.reached}: higher orders "
+                     "might still add equations")
+    degree = max([sum(m) for e in prep.equations for m in e.monoms()] + [1])
+    probability = (
+        f"Two independent random points (seeds {seed}, {seed + 1}); each coordinate is drawn "
+        f"from about {SAMPLE_SET_SIZE} rationals (circle coordinates through t -> ((1-t^2)/(1+t^2), "
+        "2t/(1+t^2))). A wrong verdict needs the point to lie on a proper algebraic subset where "
+        "the solution count drops; by Schwartz-Zippel, if that subset has degree D the chance is "
+        f"at most D/{SAMPLE_SET_SIZE} per point (model degree {degree}).")
+    return IdentifiabilityResult(
+        model=model.name, verdict=main["verdict"], solutions=main["solutions"],
+        real_solutions=main["real_solutions"], dimension=main["dimension"],
+        parameters=main["parameters"], parameter_values=main["parameter_values"],
+        quantities=main["quantities"], free_parameters=main["free_parameters"],
+        family=main["family"], symmetries=main["symmetries"], order=main["order"],
+        closure_order=prep.closure, nu=main["nu"], nu_prefix=main["prefix"],
+        certificate=main["certificate"], nu_certificate=len(main["certificate"]),
+        certificate_minimum=main["certificate_minimum"], equations=_equation_records(prep),
+        bounds=bounds, mode="generic", seed=seed, backend=backend, point=main["point"],
+        probability=probability, second_point=second, notes=notes,
+        multiplicity=main["multiplicity"], seconds=round(time.perf_counter() - start, 4))
+
+
+def _nu_star_max(prep: _Prepared) -> int:
+    """Non-zero coefficients distinct up to sign, up to the paper's k_max (eq. 33)."""
+    kmax = 2 * len(prep.model.angles)
+    return sum(1 for r in prep.rows if r.order <= max(kmax, 0))
+
+
+def _equation_records(prep: _Prepared) -> list[dict]:
+    out = []
+    for label, row in zip(prep.labels, prep.rows):
+        out.append({"label": label, "order": row.order, "derivative": row.derivative,
+                    "equation": row.equation, "expression": str(prep.ring.to_sympy(row.polys[0]))})
+    for j, h in enumerate(prep.constraints):
+        out.append({"label": f"H{j + 1}", "order": None, "derivative": "H",
+                    "equation": None, "expression": str(prep.ring.to_sympy(h))})
+    return out
+
+
+def _fmt(v) -> str:
+    f = Fraction(int(v.p), int(v.q)) if isinstance(v, flint.fmpq) else Fraction(v)
+    return str(f)
+
+
+def _analyse_at_point(prep: _Prepared, seed: int, backend: str, light: bool = False) -> dict:
+    model, R, U = prep.model, prep.ring, prep.unknown_ring
+    sampler = Sampler(seed)
+    p_hat = sampler.parameters(R, prep.constraints, model.parameters)
+    s0, on_manifold = sampler.sensor_point(R, prep.equations, model.sensors, model.angles, p_hat)
+    known = {k: p_hat[k] for k in model.known}
+    at_s0 = {**s0}
+    for p in model.unknowns:
+        at_s0.pop(p, None)
+    at_s0.update(known)
+    full_point = {**s0, **p_hat}
+    eqs, labels = [], []
+    for label, row in zip(prep.labels, prep.rows):
+        poly = evaluate(row.polys[0], R, at_s0, U) - U.constant(value_at(row.polys[0], R, full_point))
+        if not poly.is_zero():
+            eqs.append(poly)
+            labels.append(label)
+    hs = [evaluate(h, R, known, U) for h in prep.constraints]
+    h_labels = [f"H{j + 1}" for j in range(len(hs))]
+    full = Ideal(U, eqs + hs, backend)
+    if full.is_unit:
+        raise ComputationError("the identifiability system has no solution although p = p_hat "
+                               "solves it: inconsistent model conversion", backend=backend)
+    dim = full.dimension
+    notes = []
+    if not on_manifold:
+        notes.append("s0 could not be placed on the contact manifold rationally; the "
+                     "coefficients were compared at an arbitrary generic s0")
+    solutions = real = mult = None
+    if dim == 0:
+        solutions = full.count_solutions(seed)
+        real = full.count_real_solutions(seed)
+        mult = full.multiplicity
+        verdict = Identifiability.GLOBALLY if solutions == 1 else Identifiability.LOCALLY
+    else:
+        verdict = Identifiability.UNIDENTIFIABLE
+    result = {"verdict": verdict, "solutions": solutions, "real_solutions": real,
+              "dimension": dim, "notes": notes, "multiplicity": mult}
+    if light:
+        return result
+    # nu: shortest graded prefix (with all constraints) that already has the final solution set
+    n_prefix = _shortest_prefix(U, eqs, hs, full, backend, seed)
+    prefix = labels[:n_prefix] + h_labels
+    order_needed = max([r.order for lab, r in zip(prep.labels, prep.rows)
+                        if lab in set(labels[:n_prefix])] + [0])
+    # Krull: fewer than n - dim equations cannot cut out a set of dimension dim
+    cert, minimum = _minimal_subset(U, eqs[:n_prefix] + hs, labels[:n_prefix] + h_labels,
+                                    lambda J: same_variety(J, full, seed), backend,
+                                    min_size=max(1, U.nvars - dim))
+    params, values = _parameter_verdicts(full, U, model.unknowns, p_hat, seed)
+    quantities = _quantity_verdicts(full, R, U, prep.quantities, p_hat, known, seed)
+    free = [U.names[i] for i in full.independent_set] if dim > 0 else []
+    family = _family(full, U, free) if dim > 0 else []
+    symmetries = []
+    if dim == 0 and solutions and solutions > 1:
+        symmetries = _symmetries(prep, full, p_hat)
+    nu = sum(1 for lab in prefix if not lab.startswith("H")) + len(hs)
+    result.update({
+        "nu": nu, "prefix": prefix, "certificate": cert, "certificate_minimum": minimum,
+        "order": order_needed, "parameters": params, "parameter_values": values,
+        "quantities": quantities, "free_parameters": free, "family": family,
+        "symmetries": symmetries,
+        "point": {"p_hat": {k: _fmt(v) for k, v in p_hat.items()},
+                  "s0": {k: _fmt(v) for k, v in s0.items() if k not in p_hat},
+                  "on_manifold": on_manifold},
+    })
+    return result
+
+
+def _shortest_prefix(U, eqs, hs, full, backend, seed) -> int:
+    lo, hi = 0, len(eqs)
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if same_variety(Ideal(U, eqs[:mid] + hs, backend), full, seed):
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo
+
+
+def _minimal_subset(ring, polys, labels, good, backend, min_size=1) -> tuple[list[str], bool]:
+    """A smallest subset with property ``good`` (exhaustive when small), else an irredundant one."""
+    keep = list(range(len(polys)))
+    for i in reversed(range(len(polys))):
+        trial = [k for k in keep if k != i]
+        if good(Ideal(ring, [polys[k] for k in trial], backend)):
+            keep = trial
+    greedy = keep
+    tried = 0
+    for size in range(min_size, len(greedy)):
+        for combo in combinations(range(len(polys)), size):
+            tried += 1
+            if tried > EXHAUSTIVE_LIMIT:
+                return [labels[k] for k in greedy], False
+            if good(Ideal(ring, [polys[k] for k in combo], backend)):
+                return [labels[k] for k in combo], True
+    return [labels[k] for k in greedy], True
+
+
+def _parameter_verdicts(full: Ideal, U: Ring, unknowns, p_hat, seed):
+    verdicts, values = {}, {}
+    for name in unknowns:
+        verdict, count = _value_verdict(full, U, U.gen(name), U.constant(p_hat[name]), seed)
+        verdicts[name], values[name] = verdict, count
+    return verdicts, values
+
+
+def _value_verdict(full: Ideal, U: Ring, poly, true_value, seed):
+    """Verdict for the values a polynomial function takes on the solution set."""
+    if full.dimension == 0:
+        count, _real = full.count_values(poly)
+        return (Identifiability.GLOBALLY if count == 1 else Identifiability.LOCALLY), count
+    if radical_contains(full, poly - true_value):
+        return Identifiability.GLOBALLY, 1
+    # finitely many values iff a random value is (generically) not taken
+    r = Sampler(seed + 7919).rational()
+    if Ideal(U, list(full.basis) + [poly - U.constant(r)], full.backend).is_unit:
+        return Identifiability.LOCALLY, None
+    return Identifiability.UNIDENTIFIABLE, None
+
+
+def _quantity_verdicts(full, R, U, quantities, p_hat, known, seed):
+    out = {}
+    sampler = Sampler(seed + 104729)
+    for name, comps in quantities:
+        polys = [evaluate(c, R, known, U) for c in comps]
+        truths = [value_at(c, R, p_hat) for c in comps]
+        form = U.zero()
+        true_form = flint.fmpq(0)
+        for poly, t in zip(polys, truths):
+            w = sampler.rational()
+            form = form + poly * flint.fmpq(w.numerator, w.denominator)
+            true_form += t * flint.fmpq(w.numerator, w.denominator)
+        verdict, count = _value_verdict(full, U, form, U.constant(true_form), seed)
+        if full.dimension != 0 and verdict is Identifiability.GLOBALLY:
+            # a random combination could be constant by accident: check each component
+            if not all(radical_contains(full, p - U.constant(t)) for p, t in zip(polys, truths)):
+                verdict, count = Identifiability.LOCALLY, None
+        out[name] = {"verdict": verdict.value, "values": count,
+                     "components": [str(c) for c in comps]}
+    return out
+
+
+def _family(full: Ideal, U: Ring, free: Sequence[str]) -> list[str]:
+    """The solution set as a lex Gröbner basis with the free parameters smallest."""
+    order = [n for n in U.names if n not in free] + list(free)
+    lex = flint.fmpz_mpoly_ctx.get(tuple(order), "lex")
+    from .polys import to_fmpz_primitive
+
+    gens = []
+    for g in full.basis:
+        z = to_fmpz_primitive(g, U)
+        terms = {}
+        for monom, coeff in z.to_dict().items():
+            terms[tuple(monom[U.index[n]] for n in order)] = coeff
+        gens.append(lex.from_dict(terms))
+    try:
+        basis = flint.fmpz_mpoly_vec(gens, lex).buchberger_naive().autoreduction()
+    except Exception:  # pragma: no cover - flint raises only on resource exhaustion
+        return [str(U.to_sympy(g)) + " = 0" for g in full.basis]
+    return sorted((str(g) + " = 0" for g in basis), key=lambda s: (len(s), s))
+
+
+def _symmetries(prep: _Prepared, full: Ideal, p_hat) -> list[dict]:
+    model = prep.model
+    U = prep.unknown_ring
+    values = {p: p_hat[p] for p in model.unknowns}
+    maps = find_signed_maps(full, list(model.unknowns), values,
+                            preferred={p: p for p in model.unknowns}, limit=16)
+    out = []
+    R = prep.ring
+    for mapping in maps:
+        if all(mapping[p] == p for p in model.unknowns):
+            continue
+        proved, reasons = prove_map(R, prep.equations, prep.constraints, R, prep.equations,
+                                    prep.constraints, mapping)
+        changed = {k: v for k, v in mapping.items() if v != k}
+        out.append({"map": changed, "proved": proved, "reasons": reasons})
+    return out

@@ -1,0 +1,325 @@
+"""Contact models ``F(p, s) = 0, H(p) = 0`` and their YAML files."""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import sympy
+import yaml
+
+from .errors import ModelError
+from .expressions import parse_expression
+
+__all__ = ["ContactModel", "load_model", "model_from_mapping", "dump_model"]
+
+_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+_MODEL_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")
+_RESERVED = {"sin", "cos", "sqrt", "pi", "E", "I", "oo", "S", "N", "O", "Q"}
+_REQUIRED = ("name", "sensors", "parameters", "equations")
+_OPTIONAL = ("title", "angles", "constraints", "quantities", "known", "definitions", "source",
+             "description")
+
+
+@dataclass(frozen=True)
+class ContactModel:
+    """A contact-state model: sensor equations ``F(p, s) = 0`` and constraints ``H(p) = 0``.
+
+    Parameters
+    ----------
+    name : str
+        Identifier (file stem style, e.g. ``paper-A``).
+    sensors : tuple of str
+        Ordered sensor variables; the order fixes the Taylor coefficient order.
+    angles : tuple of str
+        Sensors that enter only through ``sin``/``cos``.
+    parameters : tuple of str
+        Unknown constant parameters ``p``.
+    equations : tuple of sympy.Expr
+        ``F(p, s)``; several equations form a multiple contact.
+    constraints : tuple of sympy.Expr
+        ``H(p)``.
+    quantities : tuple of (str, tuple of sympy.Expr)
+        Physical quantities whose identifiability is reported.
+    known : tuple of str
+        Parameters whose values the estimator knows (eq. 28 of the paper).
+
+    Examples
+    --------
+    >>> m = model_from_mapping({"name": "line", "sensors": ["x"], "parameters": ["a"],
+    ...                         "equations": ["a*x - 1"]})
+    >>> m.parameters, m.equations
+    (('a',), (a*x - 1,))
+    """
+
+    name: str
+    sensors: tuple[str, ...]
+    parameters: tuple[str, ...]
+    equations: tuple[sympy.Expr, ...]
+    angles: tuple[str, ...] = ()
+    constraints: tuple[sympy.Expr, ...] = ()
+    quantities: tuple[tuple[str, tuple[sympy.Expr, ...]], ...] = ()
+    known: tuple[str, ...] = ()
+    title: str = ""
+    source: str = ""
+    description: str = ""
+    path: str | None = field(default=None, compare=False)
+
+    @property
+    def unknowns(self) -> tuple[str, ...]:
+        """Parameters that are actually unknown (declared minus known)."""
+        return tuple(p for p in self.parameters if p not in self.known)
+
+    @property
+    def positions(self) -> tuple[str, ...]:
+        """Sensors that are not angles."""
+        return tuple(s for s in self.sensors if s not in self.angles)
+
+    def symbol(self, name: str) -> sympy.Symbol:
+        """The SymPy symbol used for a parameter or sensor name."""
+        return sympy.Symbol(name)
+
+    def quantity(self, name: str) -> tuple[sympy.Expr, ...]:
+        """The components of a declared quantity."""
+        return dict(self.quantities)[name]
+
+    def with_known(self, known: Sequence[str]) -> "ContactModel":
+        """A copy in which ``known`` parameters are declared known."""
+        unknown = [k for k in known if k not in self.parameters]
+        if unknown:
+            raise ModelError("cannot declare an undeclared parameter known", path=self.path,
+                             field="known", value=unknown[0],
+                             hint=f"parameters: {', '.join(self.parameters)}")
+        merged = tuple(p for p in self.parameters if p in set(self.known) | set(known))
+        return _replace(self, known=merged, name=self.name + "+known-" + "-".join(known))
+
+    def to_mapping(self) -> dict:
+        """A plain mapping in the model-file schema (expressions as strings)."""
+        data = {"name": self.name}
+        if self.title:
+            data["title"] = self.title
+        if self.description:
+            data["description"] = self.description
+        data["sensors"] = list(self.sensors)
+        data["angles"] = list(self.angles)
+        data["parameters"] = list(self.parameters)
+        data["equations"] = [_to_text(e) for e in self.equations]
+        data["constraints"] = [_to_text(e) for e in self.constraints]
+        if self.quantities:
+            data["quantities"] = {q: [_to_text(c) for c in comps] for q, comps in self.quantities}
+        if self.known:
+            data["known"] = list(self.known)
+        if self.source:
+            data["source"] = self.source
+        return data
+
+    def canonical_text(self) -> str:
+        """A canonical, process-independent text of the model's mathematics.
+
+        Expanded equations and constraints (SymPy ``srepr`` of the expanded form),
+        sensor roles, unknown parameters and quantities; names and titles are
+        excluded so renaming a file does not change it.
+        """
+        lines = ["sensors=" + ",".join(self.sensors), "angles=" + ",".join(self.angles),
+                 "parameters=" + ",".join(self.parameters), "known=" + ",".join(self.known)]
+        lines += ["F=" + sympy.srepr(sympy.expand(e)) for e in self.equations]
+        lines += ["H=" + sympy.srepr(sympy.expand(e)) for e in self.constraints]
+        lines += ["Q:" + q + "=" + ";".join(sympy.srepr(sympy.expand(c)) for c in comps)
+                  for q, comps in self.quantities]
+        return "\n".join(lines)
+
+
+def _replace(model, **changes):
+    from dataclasses import replace
+    return replace(model, **changes)
+
+
+def _to_text(expr) -> str:
+    return str(expr)
+
+
+def _fail(msg, path, field_, value=None, hint=""):
+    raise ModelError(msg, path=path, field=field_, value=value, hint=hint)
+
+
+def _name_list(data, key, path, *, required):
+    if key not in data or data[key] is None:
+        if required:
+            _fail("missing required field", path, key,
+                  hint=f"a model file needs the fields {', '.join(_REQUIRED)}")
+        return ()
+    value = data[key]
+    if not isinstance(value, list):
+        _fail("must be a list of names", path, key, value, hint="e.g. [x, y, theta]")
+    seen = set()
+    for i, name in enumerate(value):
+        if not isinstance(name, str) or not _NAME.match(name):
+            _fail("not a valid name", path, f"{key}[{i}]", name,
+                  hint="names start with a letter and contain letters, digits and _")
+        if name in _RESERVED:
+            _fail("reserved name", path, f"{key}[{i}]", name,
+                  hint=f"do not use {', '.join(sorted(_RESERVED))} as names")
+        if name in seen:
+            _fail("duplicate name", path, f"{key}[{i}]", name, hint="each name appears once")
+        seen.add(name)
+    return tuple(value)
+
+
+def _expr_list(data, key, path, symbols, angles, definitions, *, required):
+    value = data.get(key)
+    if value is None:
+        if required:
+            _fail("missing required field", path, key, hint="list at least one equation")
+        return ()
+    if not isinstance(value, list):
+        _fail("must be a list of expressions", path, key, value)
+    if required and not value:
+        _fail("empty list", path, key, hint="a contact model needs at least one equation F(p, s)")
+    exprs = []
+    for i, text in enumerate(value):
+        expr = parse_expression(text, symbols, angles, definitions, path=path, field=f"{key}[{i}]")
+        if sympy.expand(expr) == 0:
+            _fail("expression is identically zero", path, f"{key}[{i}]", text,
+                  hint="remove it or fix the expression")
+        exprs.append(expr)
+    return tuple(exprs)
+
+
+def model_from_mapping(data, path=None) -> ContactModel:
+    """Validate a mapping in the model-file schema and build a :class:`ContactModel`.
+
+    Raises
+    ------
+    ModelError
+        Naming the file, the field, the value and what is allowed.
+
+    Examples
+    --------
+    >>> m = model_from_mapping({"name": "v", "sensors": ["theta", "x"], "angles": ["theta"],
+    ...     "parameters": ["p1", "p2"], "equations": ["p1*cos(theta) + x - p2"]})
+    >>> m.angles
+    ('theta',)
+    """
+    path = None if path is None else str(path)
+    if not isinstance(data, dict):
+        _fail("a model file must be a mapping", path, None, type(data).__name__,
+              hint=f"top-level keys: {', '.join(_REQUIRED + _OPTIONAL)}")
+    unknown_keys = sorted(set(data) - set(_REQUIRED) - set(_OPTIONAL))
+    if unknown_keys:
+        _fail("unknown field", path, unknown_keys[0], hint=f"allowed fields: "
+              f"{', '.join(_REQUIRED + _OPTIONAL)}")
+    for key in _REQUIRED:
+        if key not in data:
+            _fail("missing required field", path, key,
+                  hint=f"a model file needs the fields {', '.join(_REQUIRED)}")
+    name = data["name"]
+    if not isinstance(name, str) or not _MODEL_NAME.match(name):
+        _fail("not a valid model name", path, "name", name,
+              hint="letters, digits, '.', '-' and '_', starting with a letter or digit")
+    sensors = _name_list(data, "sensors", path, required=True)
+    if not sensors:
+        _fail("empty list", path, "sensors", hint="a contact model needs at least one sensor")
+    angles = _name_list(data, "angles", path, required=False)
+    for i, a in enumerate(angles):
+        if a not in sensors:
+            _fail("angle is not a sensor", path, f"angles[{i}]", a,
+                  hint=f"angles must be listed under sensors ({', '.join(sensors)})")
+    parameters = _name_list(data, "parameters", path, required=True)
+    clash = sorted(set(parameters) & set(sensors))
+    if clash:
+        _fail("name declared both as parameter and sensor", path, "parameters", clash[0])
+    symbols = {n: sympy.Symbol(n) for n in sensors + parameters}
+    definitions = _definitions(data, path, symbols, angles)
+    equations = _expr_list(data, "equations", path, symbols, angles, definitions, required=True)
+    psymbols = {n: symbols[n] for n in parameters}
+    constraints = _expr_list(data, "constraints", path, psymbols, (),
+                             {k: v for k, v in definitions.items()
+                              if v.free_symbols <= set(psymbols.values())}, required=False)
+    quantities = _quantities(data, path, psymbols, definitions)
+    known = _name_list(data, "known", path, required=False)
+    for i, k in enumerate(known):
+        if k not in parameters:
+            _fail("known parameter is not declared", path, f"known[{i}]", k,
+                  hint=f"parameters: {', '.join(parameters)}")
+    used = set().union(*(e.free_symbols for e in equations))
+    for i, eq in enumerate(equations):
+        if not any(symbols[s] in eq.free_symbols for s in sensors):
+            _fail("equation does not involve any sensor", path, f"equations[{i}]", str(eq),
+                  hint="sensor-free relations belong under 'constraints'")
+    unused = [p for p in parameters if symbols[p] not in used and not any(
+        symbols[p] in c.free_symbols for c in constraints)]
+    if unused:
+        _fail("parameter appears in no equation or constraint", path, "parameters", unused[0],
+              hint="remove it from the parameter list")
+    for key in ("title", "source", "description"):
+        if key in data and not isinstance(data[key], str):
+            _fail("must be a string", path, key, data[key])
+    return ContactModel(name=name, sensors=sensors, angles=angles, parameters=parameters,
+                        equations=equations, constraints=constraints, quantities=quantities,
+                        known=known, title=data.get("title", ""), source=data.get("source", ""),
+                        description=data.get("description", ""), path=path)
+
+
+def _definitions(data, path, symbols, angles):
+    raw = data.get("definitions") or {}
+    if not isinstance(raw, dict):
+        _fail("must be a mapping of name to expression", path, "definitions", raw)
+    out = {}
+    for key, text in raw.items():
+        if not isinstance(key, str) or not _NAME.match(key) or key in symbols or key in _RESERVED:
+            _fail("not a valid new name", path, "definitions", key,
+                  hint="definition names must differ from sensors and parameters")
+        out[key] = parse_expression(text, symbols, angles, out, path=path,
+                                    field=f"definitions.{key}")
+    return out
+
+
+def _quantities(data, path, psymbols, definitions):
+    raw = data.get("quantities") or {}
+    if not isinstance(raw, dict):
+        _fail("must be a mapping of name to a list of expressions", path, "quantities", raw)
+    out = []
+    for key, comps in raw.items():
+        if not isinstance(key, str) or not _NAME.match(key):
+            _fail("not a valid quantity name", path, "quantities", key)
+        if isinstance(comps, (str, int, float)):
+            comps = [comps]
+        if not isinstance(comps, list) or not comps:
+            _fail("must be a non-empty list of expressions", path, f"quantities.{key}", comps)
+        defs = {k: v for k, v in definitions.items() if v.free_symbols <= set(psymbols.values())}
+        parsed = tuple(parse_expression(c, psymbols, (), defs, path=path,
+                                        field=f"quantities.{key}[{i}]")
+                       for i, c in enumerate(comps))
+        out.append((key, parsed))
+    return tuple(out)
+
+
+def load_model(path) -> ContactModel:
+    """Load and validate a model file (YAML).
+
+    Examples
+    --------
+    >>> from importlib.resources import files
+    >>> m = load_model(files("cas_plugin").parent / "library" / "paper" / "A.yaml")  # doctest: +SKIP
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ModelError(f"cannot read model file: {exc.strerror}", path=path) from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise ModelError(f"invalid YAML{where}", path=path,
+                         hint="check indentation and quoting") from None
+    return model_from_mapping(data, path=os.fspath(path))
+
+
+def dump_model(model: ContactModel) -> str:
+    """The model as YAML text in the model-file schema (deterministic)."""
+    return yaml.safe_dump(model.to_mapping(), sort_keys=False, allow_unicode=True, width=100)

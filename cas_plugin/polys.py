@@ -1,0 +1,254 @@
+"""Canonical polynomial representation: python-flint ``fmpq_mpoly`` over named variables.
+
+Sin and cos of an angle ``t`` become the variables ``c_t`` and ``s_t`` with the
+relation ``c_t**2 + s_t**2 = 1``; polynomials are kept reduced modulo these
+relations (no power of ``c_t`` above one), which makes equality of reduced
+polynomials equality of trigonometric functions.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from typing import Iterable, Mapping, Sequence
+
+import flint
+import sympy
+
+from .errors import ModelError
+
+__all__ = [
+    "Ring",
+    "cos_name",
+    "embed",
+    "evaluate",
+    "sin_name",
+    "sign_normalized",
+    "to_fmpz_primitive",
+]
+
+
+def cos_name(angle: str) -> str:
+    return f"c_{angle}"
+
+
+def sin_name(angle: str) -> str:
+    return f"s_{angle}"
+
+
+class Ring:
+    """A polynomial ring ``Q[vars]`` in degrevlex order, with trig pairs.
+
+    Parameters
+    ----------
+    names : sequence of str
+        Variable names, in order (the first is the largest).
+    trig_pairs : sequence of (str, str)
+        ``(cos_var, sin_var)`` pairs that satisfy ``c**2 + s**2 = 1``.
+    """
+
+    def __init__(self, names: Sequence[str], trig_pairs: Sequence[tuple[str, str]] = ()):
+        self.names = tuple(names)
+        if len(set(self.names)) != len(self.names):
+            raise ValueError(f"duplicate variable names in {self.names}")
+        self.index = {n: i for i, n in enumerate(self.names)}
+        self.ctx = flint.fmpq_mpoly_ctx.get(self.names or ("_unused",), "degrevlex")
+        self.zctx = flint.fmpz_mpoly_ctx.get(self.names or ("_unused",), "degrevlex")
+        self.trig = tuple((self.index[c], self.index[s]) for c, s in trig_pairs)
+        self.gens = dict(zip(self.names, self.ctx.gens()))
+
+    def __repr__(self):
+        return f"Ring({', '.join(self.names)})"
+
+    @property
+    def nvars(self) -> int:
+        return len(self.names)
+
+    def zero(self):
+        return self.ctx.from_dict({})
+
+    def one(self):
+        return self.ctx.from_dict({(0,) * len(self.names): 1})
+
+    def constant(self, value):
+        return self.ctx.from_dict({(0,) * len(self.names): flint.fmpq(*_as_pair(value))})
+
+    def gen(self, name: str):
+        return self.gens[name]
+
+    def from_terms(self, terms: Mapping[tuple, object]):
+        return self.ctx.from_dict({k: flint.fmpq(*_as_pair(v)) for k, v in terms.items() if v})
+
+    def from_sympy(self, expr, *, path=None, field=None):
+        """Convert a SymPy expression with sin/cos of angles into the ring (reduced)."""
+        replaced = _replace_trig(sympy.expand(expr), self)
+        gens = [sympy.Symbol(n) for n in self.names]
+        free = replaced.free_symbols - set(gens)
+        if free:
+            raise ModelError("expression uses symbols outside the ring", path=path, field=field,
+                             value=str(expr), hint=f"unexpected: {sorted(map(str, free))}")
+        if not gens:
+            return self.constant(Fraction(str(sympy.nsimplify(replaced))))
+        poly = sympy.Poly(replaced, *gens, domain="QQ")
+        terms = {m: Fraction(int(c.p), int(c.q)) for m, c in poly.terms()}
+        return self.reduce_trig(self.from_terms(terms))
+
+    def to_sympy(self, poly):
+        """The polynomial as a SymPy expression in the ring's variable names."""
+        gens = [sympy.Symbol(n) for n in self.names]
+        total = sympy.Integer(0)
+        for monom, coeff in poly.terms():
+            term = sympy.Rational(int(coeff.p), int(coeff.q))
+            for g, e in zip(gens, monom):
+                if e:
+                    term *= g ** e
+            total += term
+        return total
+
+    def reduce_trig(self, poly):
+        """Rewrite ``c**2`` as ``1 - s**2`` for every trig pair until no power of ``c`` exceeds 1."""
+        if not self.trig or poly.is_zero():
+            return poly
+        if all(m[c] <= 1 for m in poly.monoms() for c, _ in self.trig):
+            return poly
+        terms: dict[tuple, flint.fmpq] = {}
+        stack = list(poly.terms())
+        while stack:
+            monom, coeff = stack.pop()
+            for c, s in self.trig:
+                if monom[c] >= 2:
+                    base = list(monom)
+                    base[c] -= 2
+                    stack.append((tuple(base), coeff))
+                    base[s] += 2
+                    stack.append((tuple(base), -coeff))
+                    break
+            else:
+                terms[monom] = terms.get(monom, 0) + coeff
+        return self.ctx.from_dict({k: v for k, v in terms.items() if v != 0})
+
+    def derivation(self, poly, var: str, angle: bool):
+        """d/d(var) of ``poly``; for an angle ``t``: ``c_t * d/ds_t - s_t * d/dc_t``."""
+        if not angle:
+            return poly.derivative(var)
+        c, s = cos_name(var), sin_name(var)
+        return self.gens[c] * poly.derivative(s) - self.gens[s] * poly.derivative(c)
+
+
+def _as_pair(value):
+    if isinstance(value, flint.fmpq):
+        return int(value.p), int(value.q)
+    if isinstance(value, sympy.Rational):
+        return int(value.p), int(value.q)
+    frac = Fraction(value)
+    return frac.numerator, frac.denominator
+
+
+def _replace_trig(expr, ring: Ring):
+    mapping = {}
+    for f in expr.atoms(sympy.sin, sympy.cos):
+        (arg,) = f.args
+        if not isinstance(arg, sympy.Symbol):
+            raise ModelError("sin/cos of a non-symbol argument", value=str(f))
+        name = (sin_name if isinstance(f, sympy.sin) else cos_name)(arg.name)
+        if name not in ring.index:
+            raise ModelError("trigonometric function of a symbol that is not a declared angle",
+                             value=str(f))
+        mapping[f] = sympy.Symbol(name)
+    return expr.xreplace(mapping) if mapping else expr
+
+
+def evaluate(poly, source: Ring, values: Mapping[str, object], target: Ring):
+    """Substitute ``values`` (rationals) for some variables and move the result to ``target``.
+
+    Every variable of ``source`` must either be given a value or exist in ``target``.
+    """
+    vals = {source.index[k]: flint.fmpq(*_as_pair(v)) for k, v in values.items()
+            if k in source.index}
+    keep = [(i, target.index[n]) for i, n in enumerate(source.names)
+            if i not in vals and n in target.index]
+    dropped = [i for i, n in enumerate(source.names) if i not in vals and n not in target.index]
+    for monom in poly.monoms():
+        if any(monom[i] for i in dropped):
+            raise KeyError(f"no value for {[source.names[i] for i in dropped if monom[i]]}")
+    zero = (0,) * target.nvars
+    out: dict[tuple, flint.fmpq] = {}
+    powers: dict[tuple[int, int], flint.fmpq] = {}
+    for monom, coeff in poly.terms():
+        c = coeff
+        for i, v in vals.items():
+            e = monom[i]
+            if e:
+                key = (i, e)
+                if key not in powers:
+                    powers[key] = v ** e
+                c = c * powers[key]
+        if c == 0:
+            continue
+        new = list(zero)
+        for i, j in keep:
+            new[j] = monom[i]
+        t = tuple(new)
+        out[t] = out.get(t, 0) + c
+    return target.ctx.from_dict({k: v for k, v in out.items() if v != 0})
+
+
+def embed(poly, source: Ring, target: Ring, rename: Mapping[str, str] | None = None):
+    """Move ``poly`` into ``target``, renaming variables by ``rename`` (default: same names)."""
+    rename = rename or {}
+    idx = [target.index[rename.get(n, n)] for n in source.names]
+    out = {}
+    for monom, coeff in poly.terms():
+        new = [0] * target.nvars
+        for i, e in enumerate(monom):
+            if e:
+                new[idx[i]] += e
+        out[tuple(new)] = coeff
+    return target.ctx.from_dict(out)
+
+
+def sign_normalized(poly):
+    """``(+1, poly)`` or ``(-1, -poly)`` so that the leading coefficient is positive."""
+    if poly.is_zero() or poly.leading_coefficient() > 0:
+        return 1, poly
+    return -1, -poly
+
+
+def to_fmpz_primitive(poly, ring: Ring):
+    """The integer primitive polynomial with positive leading coefficient proportional to ``poly``."""
+    if poly.is_zero():
+        return ring.zctx.from_dict({})
+    terms = poly.to_dict()
+    den = 1
+    for c in terms.values():
+        den = den * int(c.q) // _gcd(den, int(c.q))
+    ints = {k: int(c.p) * (den // int(c.q)) for k, c in terms.items()}
+    g = 0
+    for v in ints.values():
+        g = _gcd(g, abs(v))
+    lead = ints[poly.monoms()[0]]
+    sign = 1 if lead > 0 else -1
+    return ring.zctx.from_dict({k: sign * v // g for k, v in ints.items()})
+
+
+def _gcd(a, b):
+    while b:
+        a, b = b, a % b
+    return a
+
+
+def iter_monomials_sorted(poly) -> Iterable[tuple]:
+    return poly.monoms()
+
+
+def value_at(poly, ring: Ring, values: Mapping[str, object]) -> flint.fmpq:
+    """The rational value of ``poly`` when every variable is given a value."""
+    vals = [flint.fmpq(*_as_pair(values[n])) if any(m[i] for m in poly.monoms()) else None
+            for i, n in enumerate(ring.names)]
+    total = flint.fmpq(0)
+    for monom, coeff in poly.terms():
+        term = coeff
+        for i, e in enumerate(monom):
+            if e:
+                term *= vals[i] ** e
+        total += term
+    return total

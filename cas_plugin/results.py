@@ -1,0 +1,188 @@
+"""Frozen, JSON round-trippable result records and verdict enums."""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import json
+import typing
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = [
+    "DirectionResult",
+    "DirectionVerdict",
+    "Distinguishability",
+    "DistinguishabilityResult",
+    "Identifiability",
+    "IdentifiabilityResult",
+]
+
+
+class Identifiability(str, enum.Enum):
+    """Definition 4: unique -> global, finite -> local, infinite -> unidentifiable."""
+
+    GLOBALLY = "globally_identifiable"
+    LOCALLY = "locally_identifiable"
+    UNIDENTIFIABLE = "unidentifiable"
+
+
+class Distinguishability(str, enum.Enum):
+    """Definition 3 verdict for a pair of models."""
+
+    DISTINGUISHABLE = "distinguishable"
+    INDISTINGUISHABLE = "indistinguishable"
+    INCONCLUSIVE = "inconclusive"
+
+
+class DirectionVerdict(str, enum.Enum):
+    """Outcome of one direction of Definition 3 at one strength."""
+
+    CONTRADICTION = "contradiction"  # no parameters of the other model fit
+    WITNESS = "witness"  # a proved map q = phi(p) fits for every p
+    CONSISTENT = "consistent"  # solutions exist but no closed-form witness was proved
+    OPEN = "open"  # maximum order reached without contradiction or closure
+
+
+class _Record:
+    """Mixin: ``to_dict``/``from_dict``/``to_json``/``from_json`` for frozen dataclasses."""
+
+    def to_dict(self) -> dict:
+        return {f.name: _plain(getattr(self, f.name)) for f in dataclasses.fields(self)}
+
+    def to_json(self, **kw) -> str:
+        return json.dumps(self.to_dict(), sort_keys=True, **kw)
+
+    @classmethod
+    def from_dict(cls, data: dict):
+        hints = typing.get_type_hints(cls)
+        kwargs = {}
+        for f in dataclasses.fields(cls):
+            if f.name in data:
+                kwargs[f.name] = _revive(hints[f.name], data[f.name])
+        return cls(**kwargs)
+
+    @classmethod
+    def from_json(cls, text: str):
+        return cls.from_dict(json.loads(text))
+
+
+def _plain(value):
+    if isinstance(value, enum.Enum):
+        return value.value
+    if isinstance(value, _Record):
+        return value.to_dict()
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _revive(hint, value):
+    origin = typing.get_origin(hint)
+    args = typing.get_args(hint)
+    if value is None:
+        return None
+    if origin is typing.Union or str(origin) == "types.UnionType":
+        for a in args:
+            if a is type(None):
+                continue
+            try:
+                return _revive(a, value)
+            except (TypeError, ValueError, KeyError):
+                continue
+        return value
+    if isinstance(hint, type) and issubclass(hint, enum.Enum):
+        return hint(value)
+    if isinstance(hint, type) and issubclass(hint, _Record):
+        return hint.from_dict(value)
+    if origin is dict and args:
+        return {k: _revive(args[1], v) for k, v in value.items()}
+    if origin in (list, tuple) and args:
+        return [_revive(args[0], v) for v in value]
+    return value
+
+
+@dataclass(frozen=True)
+class IdentifiabilityResult(_Record):
+    """Identifiability of one model (Definition 4) with its evidence."""
+
+    model: str
+    verdict: Identifiability
+    solutions: int | None
+    real_solutions: int | None
+    dimension: int
+    parameters: dict[str, Identifiability]
+    parameter_values: dict[str, int | None]
+    quantities: dict[str, dict[str, Any]]
+    free_parameters: list[str]
+    family: list[str]
+    symmetries: list[dict[str, Any]]
+    order: int
+    closure_order: int | None
+    nu: int
+    nu_prefix: list[str]
+    certificate: list[str]
+    nu_certificate: int
+    certificate_minimum: bool
+    equations: list[dict[str, Any]]
+    bounds: dict[str, Any]
+    mode: str
+    seed: int
+    backend: str
+    point: dict[str, Any]
+    probability: str
+    second_point: dict[str, Any]
+    notes: list[str] = field(default_factory=list)
+    multiplicity: int | None = None
+    seconds: float = 0.0
+
+    @property
+    def identifiable(self) -> bool:
+        return self.verdict is not Identifiability.UNIDENTIFIABLE
+
+
+@dataclass(frozen=True)
+class DirectionResult(_Record):
+    """One direction of Definition 3 ("given p of A, is there a q of B?") at one strength."""
+
+    direction: str  # "a_to_b" or "b_to_a"
+    strength: str  # "generic" or "uniform"
+    verdict: DirectionVerdict
+    order: int  # Taylor order reached
+    nu: int | None  # equations in the graded prefix (coefficients + beta), paper counting
+    prefix: list[str]
+    certificate: list[str]
+    certificate_minimum: bool
+    witness: dict[str, str] | None
+    witness_proved: bool
+    assignment: list[int]  # equation i of A is compared with equation assignment[i] of B
+    notes: list[str] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class DistinguishabilityResult(_Record):
+    """Distinguishability of two models (Definition 3) with its evidence."""
+
+    model_a: str
+    model_b: str
+    verdict: Distinguishability
+    uniform_verdict: Distinguishability
+    directions: dict[str, dict[str, DirectionResult]]
+    order: int
+    nu: int | None
+    nu_generic: int | None
+    nu_certificate: int | None
+    certificate: dict[str, dict[str, list[str]]]
+    witness: dict[str, str] | None
+    given: dict[str, str]
+    equations: list[dict[str, Any]]
+    bounds: dict[str, Any]
+    mode: str
+    seed: int
+    backend: str
+    probability: str
+    second_point: dict[str, Any]
+    notes: list[str] = field(default_factory=list)
+    seconds: float = 0.0

@@ -1,0 +1,159 @@
+"""Random rational points: parameters on their constraint set, sensor points on the contact manifold.
+
+Circle constraints ``u**2 + v**2 - 1`` are sampled from the rational
+parameterisation ``t -> ((1-t^2)/(1+t^2), 2t/(1+t^2))`` with ``t`` avoiding 0 and
++-1 (the values where sin, cos vanish and, for a gripper angle, gimbal lock).
+Spheres use the stereographic parameterisation; any other constraint must be
+solvable for a variable that appears in it linearly.
+"""
+
+from __future__ import annotations
+
+import random
+from itertools import combinations
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Mapping, Sequence
+
+import flint
+
+from .errors import ComputationError
+from .polys import Ring, cos_name, evaluate, sin_name, value_at
+
+__all__ = ["HEIGHT", "Sampler", "SAMPLE_SET_SIZE"]
+
+HEIGHT = 40
+# |{a/b : |a| <= H, 1 <= b <= H}| is about (12/pi^2) H^2
+SAMPLE_SET_SIZE = int(12 / 3.14159265 ** 2 * HEIGHT ** 2)
+
+
+@dataclass
+class Sampler:
+    """A seeded source of generic rational values."""
+
+    seed: int
+
+    def __post_init__(self):
+        self.rng = random.Random(self.seed)
+
+    def rational(self, avoid=()) -> Fraction:
+        while True:
+            value = Fraction(self.rng.randint(-HEIGHT, HEIGHT), self.rng.randint(1, HEIGHT))
+            if value not in avoid and value != 0:
+                return value
+
+    def circle(self) -> tuple[Fraction, Fraction]:
+        t = self.rational(avoid={Fraction(1), Fraction(-1)})
+        return (1 - t * t) / (1 + t * t), 2 * t / (1 + t * t)
+
+    def sphere(self, k: int) -> tuple[Fraction, ...]:
+        coords = [self.rational() for _ in range(k - 1)]
+        norm = sum(c * c for c in coords)
+        return tuple(2 * c / (norm + 1) for c in coords) + ((norm - 1) / (norm + 1),)
+
+    def parameters(self, ring: Ring, constraints: Sequence, names: Sequence[str]) -> dict:
+        """A random rational point of ``names`` satisfying every constraint polynomial."""
+        values: dict[str, Fraction] = {}
+        for poly in constraints:
+            self._satisfy(ring, poly, values)
+        for n in names:
+            if n not in values:
+                values[n] = self.rational()
+        for poly in constraints:
+            if value_at(poly, ring, values) != 0:
+                raise ComputationError(f"sampled point violates constraint {poly}")
+        return values
+
+    def _satisfy(self, ring, poly, values):
+        free = [ring.names[i] for i in range(ring.nvars)
+                if any(m[i] for m in poly.monoms()) and ring.names[i] not in values]
+        if not free:
+            return
+        sphere = _unit_sphere(ring, poly)
+        if sphere and all(v in free for v in sphere):
+            point = self.circle() if len(sphere) == 2 else self.sphere(len(sphere))
+            values.update(zip(sphere, point))
+            return
+        for var in free:
+            i = ring.index[var]
+            if max(m[i] for m in poly.monoms()) != 1:
+                continue
+            trial = dict(values)
+            for other in free:
+                if other != var:
+                    trial[other] = self.rational()
+            rest = Ring([var])
+            lin = evaluate(poly, ring, trial, rest)
+            terms = dict(lin.to_dict())
+            slope = terms.get((1,), 0)
+            if slope == 0:
+                continue
+            const = terms.get((0,), 0)
+            trial[var] = -Fraction(int(const.p), int(const.q)) / Fraction(int(slope.p), int(slope.q)) \
+                if const else Fraction(0)
+            values.update(trial)
+            return
+        raise ComputationError(
+            f"cannot sample a rational point on the constraint {poly}: it is neither a unit "
+            "circle/sphere nor linear in one of its variables",
+            detail="rewrite the constraint, or use --exact")
+
+    def sensor_point(self, ring: Ring, equations: Sequence, sensors: Sequence[str],
+                     angles: Sequence[str], fixed: Mapping[str, Fraction]) -> tuple[dict, bool]:
+        """A sensor point ``s0`` with ``F(fixed, s0) = 0`` for all equations, when possible.
+
+        Angles are drawn on their circles and all but ``len(equations)`` position sensors at
+        random; the remaining positions are solved from the equations when they enter
+        affinely with a non-singular matrix.  Returns the values of the sensor ring variables
+        and whether the point lies on the contact manifold.
+        """
+        values = dict(fixed)
+        for a in angles:
+            c, s = self.circle()
+            values[cos_name(a)], values[sin_name(a)] = c, s
+        positions = [s for s in sensors if s not in angles]
+        drawn = {p: self.rational() for p in positions}
+        for chosen in combinations(positions, min(len(equations), len(positions))):
+            if len(chosen) < len(equations):
+                break
+            trial = dict(values)
+            trial.update({p: v for p, v in drawn.items() if p not in chosen})
+            target = Ring(list(chosen))
+            rows, rhs, affine = [], [], True
+            for poly in equations:
+                lin = evaluate(poly, ring, trial, target)
+                terms = lin.to_dict()
+                if any(sum(m) > 1 for m in terms):
+                    affine = False
+                    break
+                unit = [tuple(int(i == j) for i in range(len(chosen))) for j in range(len(chosen))]
+                rows.append([terms.get(u, flint.fmpq(0)) for u in unit])
+                rhs.append(-terms.get((0,) * len(chosen), flint.fmpq(0)))
+            if not affine:
+                continue
+            k = len(chosen)
+            mat = flint.fmpq_mat(k, k, [c for row in rows for c in row])
+            if mat.rank() < k:
+                continue
+            sol = mat.solve(flint.fmpq_mat(k, 1, rhs))
+            for j, p in enumerate(chosen):
+                trial[p] = Fraction(int(sol[j, 0].p), int(sol[j, 0].q))
+            return trial, True
+        values.update(drawn)
+        return values, False
+
+
+def _unit_sphere(ring: Ring, poly):
+    """Variables ``(u, v, ...)`` if ``poly`` is ``u**2 + v**2 + ... - 1``."""
+    terms = poly.to_dict()
+    const = terms.get((0,) * ring.nvars)
+    if const != -1:
+        return None
+    names = []
+    for monom, coeff in terms.items():
+        if sum(monom) == 0:
+            continue
+        if coeff != 1 or sum(monom) != 2 or max(monom) != 2:
+            return None
+        names.append(ring.names[monom.index(2)])
+    return names if len(names) >= 2 else None

@@ -1,0 +1,137 @@
+"""Signed-permutation maps between parameter sets, found at generic points and proved exactly.
+
+A symmetry of a model (``F(sigma(p), s) == F(p, s)``) or a witness of
+indistinguishability (``F_B(phi(p), s) == F_A(p, s)``) is searched among maps
+sending each target parameter to ``+-`` a source parameter, ``0`` or ``+-1``:
+candidates are tested for consistency with the coefficient ideal at a random
+point, then the complete map is *proved* by reducing the difference of the
+models modulo the constraints and ``c**2 + s**2 - 1``.
+"""
+
+from __future__ import annotations
+
+from typing import Mapping, Sequence
+
+import flint
+
+from .ideal import Ideal
+from .polys import Ring, embed
+
+__all__ = ["find_signed_maps", "prove_map"]
+
+
+def _candidates(target: str, source_names: Sequence[str], preferred: str | None):
+    order = []
+    if preferred:
+        order += [(1, preferred), (-1, preferred)]
+    for s in source_names:
+        if s != preferred:
+            order += [(1, s), (-1, s)]
+    order += [(0, None), (1, "1"), (-1, "1")]
+    return order
+
+
+def find_signed_maps(ideal: Ideal, targets: Sequence[str], source_values: Mapping[str, object],
+                     preferred: Mapping[str, str] | None = None, limit: int = 8,
+                     budget: int = 4000) -> list[dict[str, str]]:
+    """Consistent assignments ``target -> +-source | 0 | +-1`` at the ideal's random point.
+
+    ``ideal`` lives in a ring containing the ``targets``; ``source_values`` are the
+    rational values of the source parameters at the point.  Returns up to ``limit``
+    complete maps, as text (``"-p3"``).
+    """
+    ring = ideal.ring
+    preferred = dict(preferred or {})
+    sources = list(source_values)
+    found: list[dict[str, str]] = []
+    calls = 0
+
+    def value(sign, src):
+        if sign == 0:
+            return flint.fmpq(0)
+        base = flint.fmpq(1) if src == "1" else _fmpq(source_values[src])
+        return base if sign > 0 else -base
+
+    def text(sign, src):
+        if sign == 0:
+            return "0"
+        return (src if sign > 0 else f"-{src}")
+
+    def search(i, current: Ideal, chosen: dict):
+        nonlocal calls
+        if len(found) >= limit or calls > budget:
+            return
+        if i == len(targets):
+            found.append(dict(chosen))
+            return
+        t = targets[i]
+        tried = set()
+        for sign, src in _candidates(t, sources, preferred.get(t)):
+            v = value(sign, src)
+            if v in tried:
+                continue
+            tried.add(v)
+            calls += 1
+            nxt = Ideal(ring, list(current.basis) + [ring.gen(t) - ring.constant(v)],
+                        current.backend)
+            if not nxt.is_unit:
+                chosen[t] = text(sign, src)
+                search(i + 1, nxt, chosen)
+                del chosen[t]
+                if len(found) >= limit:
+                    return
+
+    search(0, ideal, {})
+    return found
+
+
+def _fmpq(v):
+    from fractions import Fraction
+
+    f = Fraction(v)
+    return flint.fmpq(f.numerator, f.denominator)
+
+
+def prove_map(source_ring: Ring, source_eqs: Sequence, hypotheses: Sequence,
+              target_ring: Ring, target_eqs: Sequence, target_constraints: Sequence,
+              mapping: Mapping[str, str], backend="flint") -> tuple[bool, list[str]]:
+    """Prove ``F_target(mapping(p), s) == F_source(p, s)`` and ``H_target(mapping(p)) == 0``.
+
+    Both sides are reduced modulo ``hypotheses`` (the source constraints and the trig
+    relations) in ``source_ring``; returns (proved, reasons for failure).
+    """
+    substitution = {}
+    for t, expr in mapping.items():
+        sign = -1 if expr.startswith("-") else 1
+        name = expr.lstrip("-")
+        if name == "0":
+            substitution[t] = source_ring.zero()
+        elif name == "1":
+            substitution[t] = source_ring.constant(sign)
+        else:
+            substitution[t] = source_ring.gen(name) * sign
+    trig = [source_ring.gen(source_ring.names[c]) ** 2 + source_ring.gen(source_ring.names[s]) ** 2
+            - source_ring.one() for c, s in source_ring.trig]
+    hyp = Ideal(source_ring, list(hypotheses) + trig, backend)
+    reasons = []
+
+    def pull(poly):
+        # compose: target variables -> substitution, sensors -> same-named source variables
+        out = source_ring.zero()
+        for monom, coeff in poly.terms():
+            term = source_ring.constant(coeff)
+            for i, e in enumerate(monom):
+                if e:
+                    name = target_ring.names[i]
+                    base = substitution[name] if name in substitution else source_ring.gen(name)
+                    term = term * base ** e
+            out = out + term
+        return out
+
+    for i, (fs, ft) in enumerate(zip(source_eqs, target_eqs)):
+        if not hyp.contains(pull(ft) - fs):
+            reasons.append(f"equation {i + 1} differs")
+    for j, h in enumerate(target_constraints):
+        if not hyp.contains(pull(h)):
+            reasons.append(f"constraint {j + 1} of the target is not implied")
+    return not reasons, reasons
