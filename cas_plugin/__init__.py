@@ -4,39 +4,47 @@ The layers, bottom to top: polynomials and Gröbner backends (``polys``,
 ``backends``, ``ideal``), Taylor coefficients (``taylor``), model files
 (``model``, ``expressions``), the tests of the paper's Definitions 3 and 4
 (``identifiability``, ``distinguishability``, ``bounds``) and the command line
-(``cli``).
+(``cli``).  Names are imported lazily (PEP 562) so that light entry points,
+such as theorem-base queries, never load SymPy.
 """
 
-from .bounds import distinguishability_bounds, identifiability_bounds
-from .distinguishability import distinguishability
-from .errors import (BudgetExceededError, CasPluginError, ComputationError, ExpressionError,
-                     GeometryError, ModelError, TheoremBaseError)
-from .identifiability import identifiability
-from .model import ContactModel, load_model, model_from_mapping
-from .results import (DirectionResult, DirectionVerdict, Distinguishability,
-                      DistinguishabilityResult, Identifiability, IdentifiabilityResult)
+from importlib import import_module
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "BudgetExceededError",
-    "CasPluginError",
-    "ComputationError",
-    "ContactModel",
-    "DirectionResult",
-    "DirectionVerdict",
-    "Distinguishability",
-    "DistinguishabilityResult",
-    "ExpressionError",
-    "GeometryError",
-    "Identifiability",
-    "IdentifiabilityResult",
-    "ModelError",
-    "TheoremBaseError",
-    "distinguishability",
-    "distinguishability_bounds",
-    "identifiability",
-    "identifiability_bounds",
-    "load_model",
-    "model_from_mapping",
-]
+_EXPORTS = {
+    "BudgetExceededError": "errors",
+    "CasPluginError": "errors",
+    "ComputationError": "errors",
+    "ContactModel": "model",
+    "DirectionResult": "results",
+    "DirectionVerdict": "results",
+    "Distinguishability": "results",
+    "DistinguishabilityResult": "results",
+    "ExpressionError": "errors",
+    "GeometryError": "errors",
+    "Identifiability": "results",
+    "IdentifiabilityResult": "results",
+    "ModelError": "errors",
+    "TheoremBaseError": "errors",
+    "distinguishability": "distinguishability",
+    "distinguishability_bounds": "bounds",
+    "identifiability": "identifiability",
+    "identifiability_bounds": "bounds",
+    "load_model": "model",
+    "model_from_mapping": "model",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name):
+    if name in _EXPORTS:
+        value = getattr(import_module(f".{_EXPORTS[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(list(globals()) + __all__)
