@@ -43,12 +43,14 @@ def _finish(polys, ring: Ring) -> list:
     """Monic, sorted, without zeros; a basis containing a constant becomes [1]."""
     out = []
     for p in polys:
-        p = ring.ctx.from_dict(p.to_dict()) if p.context() is not ring.ctx else p
         if p.is_zero():
             continue
         if p.is_constant():
             return [ring.one()]
-        out.append(p / p.leading_coefficient())
+        if p.context() is not ring.ctx:
+            p = ring.ctx.from_dict(dict(zip(p.monoms(), p.coeffs())))
+        p = p / p.leading_coefficient()
+        out.append(p)
     # leading monomials are distinct in a reduced basis; sort largest first
     out.sort(key=lambda q: _order_key(q.monoms()[0]), reverse=True)
     return out
@@ -69,7 +71,7 @@ class FlintBackend(Backend):
         if any(g.is_constant() for g in gens):
             return [ring.one()]
         vec = flint.fmpz_mpoly_vec(gens, ring.zctx).buchberger_naive().autoreduction()
-        return _finish([ring.ctx.from_dict(g.to_dict()) for g in vec], ring)
+        return _finish(list(vec), ring)
 
 
 class SympyBackend(Backend):

@@ -32,7 +32,7 @@ from .bounds import distinguishability_bounds
 from .errors import ModelError
 from .ideal import Ideal
 from .model import ContactModel
-from .polys import Ring, evaluate, value_at
+from .polys import Ring, evaluate, poly_text, value_at
 from .results import (DirectionResult, DirectionVerdict, Distinguishability,
                       DistinguishabilityResult)
 from .sampling import SAMPLE_SET_SIZE, Sampler
@@ -133,8 +133,8 @@ def _prepare(model_a, model_b, given):
 
 def distinguishability(model_a: ContactModel, model_b: ContactModel, *,
                        max_order: int = DEFAULT_MAX_ORDER, given=None, seed: int = 0,
-                       backend: str = "flint", second_point: bool = True
-                       ) -> DistinguishabilityResult:
+                       backend: str = "flint", second_point: bool = True,
+                       evidence: bool = True) -> DistinguishabilityResult:
     """Decide whether two models are distinguishable (Definition 3), both directions.
 
     Parameters
@@ -146,6 +146,9 @@ def distinguishability(model_a: ContactModel, model_b: ContactModel, *,
         Known equal parameters, ``"p3=q3,p4=q4"`` (eq. 28).
     seed : int
     backend : {"flint", "sympy", "singular"}
+    evidence : bool
+        With ``False`` only the generic strength is decided, without nu or certificates
+        (used by benchmarks); a witness is still searched and proved.
 
     Examples
     --------
@@ -165,7 +168,11 @@ def distinguishability(model_a: ContactModel, model_b: ContactModel, *,
     directions = {}
     notes = []
     for name, src, dst in (("a_to_b", pair.a, pair.b), ("b_to_a", pair.b, pair.a)):
-        generic = _direction(pair, src, dst, name, "generic", max_order, seed, backend)
+        generic = _direction(pair, src, dst, name, "generic", max_order, seed, backend,
+                             light=not evidence)
+        if not evidence:
+            directions[name] = {"generic": generic, "uniform": generic}
+            continue
         if generic.verdict is DirectionVerdict.WITNESS:
             # the witness is proved identically in p, so it holds at the uniform strength too
             uniform = dataclasses.replace(generic, strength="uniform", notes=list(generic.notes))
@@ -178,7 +185,7 @@ def distinguishability(model_a: ContactModel, model_b: ContactModel, *,
     verdict = _overall(directions, "generic")
     uniform = _overall(directions, "uniform")
     second = {}
-    if second_point:
+    if second_point and evidence:
         other = {name: _direction(pair, src, dst, name, "generic", max_order, seed + 1, backend,
                                   light=True)
                  for name, src, dst in (("a_to_b", pair.a, pair.b), ("b_to_a", pair.b, pair.a))}
@@ -217,7 +224,7 @@ def distinguishability(model_a: ContactModel, model_b: ContactModel, *,
         nu_generic=max(gen_nus) if gen_nus and verdict is Distinguishability.DISTINGUISHABLE else None,
         nu_certificate=max(cert_sizes) if cert_sizes else None,
         certificate={d: {s: r.certificate for s, r in v.items()} for d, v in directions.items()},
-        witness=witness, given=given_names, equations=_equation_records(pair),
+        witness=witness, given=given_names, equations=_equation_records(pair) if evidence else [],
         bounds=bounds, mode="generic+uniform", seed=seed, backend=backend,
         probability=probability, second_point=second, notes=notes,
         seconds=round(time.perf_counter() - start, 4))
@@ -245,8 +252,8 @@ def _equation_records(pair: _Pair) -> list[dict]:
     for row in rows:
         out.append({"label": _label(row, na, nb, pair.assignments[0], "a"), "order": row.order,
                     "derivative": row.derivative,
-                    "a": str(pair.a.ring.to_sympy(row.polys[0])),
-                    "b": str(pair.b.ring.to_sympy(row.polys[1]))})
+                    "a": poly_text(row.polys[0]),
+                    "b": poly_text(row.polys[1])})
     return out
 
 
@@ -327,14 +334,17 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
         base_labels.append(f"given {pair.a.back[a_name]}={pair.b.back[b_name]}")
     beta = len(dst.constraints)
     full = Ideal(unknown, base + eqs, backend)
+    if full.is_unit and light:
+        return DirectionResult(name, strength, DirectionVerdict.CONTRADICTION, rows[-1].order,
+                               None, [], [], False, None, False, assignment, notes)
     if full.is_unit:
         n = _shortest_contradiction(unknown, base, eqs, backend)
         order = rows[_row_index(rows, eqs, n)].order if n else 0
         nu = n + beta
         prefix = labels[:n] + base_labels
         if light:
-            return DirectionResult(name, strength, DirectionVerdict.CONTRADICTION, order, nu,
-                                   prefix, [], False, None, False, assignment, notes)
+            return DirectionResult(name, strength, DirectionVerdict.CONTRADICTION, order, None,
+                                   [], [], False, None, False, assignment, notes)
         cert, minimum = _smallest_contradiction(unknown, base + eqs[:n], base_labels + labels[:n],
                                                 backend)
         return DirectionResult(name, strength, DirectionVerdict.CONTRADICTION, order, nu, prefix,
@@ -344,9 +354,6 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
         notes.append(f"no contradiction up to order {reached} and the coefficients did not close")
         return DirectionResult(name, strength, DirectionVerdict.OPEN, reached, None,
                                labels + base_labels, [], False, None, False, assignment, notes)
-    if light:
-        return DirectionResult(name, strength, DirectionVerdict.CONSISTENT, closure, None, [],
-                               [], False, None, False, assignment, notes)
     witness, proved, why = _witness(pair, src, dst, full if strength == "generic" else None,
                                     src_point, assignment, a_first, backend, seed)
     if witness and proved:

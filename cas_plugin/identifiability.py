@@ -21,7 +21,7 @@ from .bounds import identifiability_bounds
 from .errors import ComputationError
 from .ideal import Ideal, radical_contains, same_variety
 from .model import ContactModel
-from .polys import Ring, evaluate, value_at
+from .polys import Ring, evaluate, poly_text, value_at
 from .results import Identifiability, IdentifiabilityResult
 from .sampling import SAMPLE_SET_SIZE, Sampler
 from .taylor import TaylorSeries, coefficient_rows, model_ring
@@ -58,7 +58,8 @@ class _Prepared:
 
 
 def identifiability(model: ContactModel, *, order: int | None = None, seed: int = 0,
-                    backend: str = "flint", second_point: bool = True) -> IdentifiabilityResult:
+                    backend: str = "flint", second_point: bool = True,
+                    evidence: bool = True) -> IdentifiabilityResult:
     """Decide the identifiability of ``model`` at generic points (Definition 4).
 
     Parameters
@@ -71,6 +72,9 @@ def identifiability(model: ContactModel, *, order: int | None = None, seed: int 
     backend : {"flint", "sympy", "singular"}
     second_point : bool
         Repeat at an independent point and report disagreement.
+    evidence : bool
+        Compute nu, certificates, per-parameter and quantity verdicts, family and symmetries
+        (default).  ``False`` decides the verdict alone (used by benchmarks).
 
     Examples
     --------
@@ -83,7 +87,13 @@ def identifiability(model: ContactModel, *, order: int | None = None, seed: int 
     """
     start = time.perf_counter()
     prep = _Prepared(model, DEFAULT_MAX_ORDER if order is None else order)
-    main = _analyse_at_point(prep, seed, backend)
+    main = _analyse_at_point(prep, seed, backend, light=not evidence)
+    if not evidence:
+        main.update({"nu": 0, "prefix": [], "certificate": [], "certificate_minimum": False,
+                     "order": prep.reached, "parameters": {}, "parameter_values": {},
+                     "quantities": {}, "free_parameters": [], "family": [], "symmetries": [],
+                     "point": {}})
+        second_point = False
     notes = list(main["notes"])
     second = {}
     if second_point:
@@ -120,7 +130,7 @@ def identifiability(model: ContactModel, *, order: int | None = None, seed: int 
         family=main["family"], symmetries=main["symmetries"], order=main["order"],
         closure_order=prep.closure, nu=main["nu"], nu_prefix=main["prefix"],
         certificate=main["certificate"], nu_certificate=len(main["certificate"]),
-        certificate_minimum=main["certificate_minimum"], equations=_equation_records(prep),
+        certificate_minimum=main["certificate_minimum"], equations=_equation_records(prep) if evidence else [],
         bounds=bounds, mode="generic", seed=seed, backend=backend, point=main["point"],
         probability=probability, second_point=second, notes=notes,
         multiplicity=main["multiplicity"], seconds=round(time.perf_counter() - start, 4))
@@ -136,10 +146,10 @@ def _equation_records(prep: _Prepared) -> list[dict]:
     out = []
     for label, row in zip(prep.labels, prep.rows):
         out.append({"label": label, "order": row.order, "derivative": row.derivative,
-                    "equation": row.equation, "expression": str(prep.ring.to_sympy(row.polys[0]))})
+                    "equation": row.equation, "expression": poly_text(row.polys[0])})
     for j, h in enumerate(prep.constraints):
         out.append({"label": f"H{j + 1}", "order": None, "derivative": "H",
-                    "equation": None, "expression": str(prep.ring.to_sympy(h))})
+                    "equation": None, "expression": poly_text(h)})
     return out
 
 
@@ -307,8 +317,8 @@ def _family(full: Ideal, U: Ring, free: Sequence[str]) -> list[str]:
     try:
         basis = flint.fmpz_mpoly_vec(gens, lex).buchberger_naive().autoreduction()
     except Exception:  # pragma: no cover - flint raises only on resource exhaustion
-        return [str(U.to_sympy(g)) + " = 0" for g in full.basis]
-    return sorted((str(g) + " = 0" for g in basis), key=lambda s: (len(s), s))
+        return [poly_text(g) + " = 0" for g in full.basis]
+    return sorted((poly_text(g) + " = 0" for g in basis), key=lambda s: (len(s), s))
 
 
 def _symmetries(prep: _Prepared, full: Ideal, p_hat) -> list[dict]:

@@ -8,6 +8,7 @@ polynomials equality of trigonometric functions.
 
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 from typing import Iterable, Mapping, Sequence
 
@@ -79,7 +80,15 @@ class Ring:
         return self.ctx.from_dict({k: flint.fmpq(*_as_pair(v)) for k, v in terms.items() if v})
 
     def from_sympy(self, expr, *, path=None, field=None):
-        """Convert a SymPy expression with sin/cos of angles into the ring (reduced)."""
+        """Convert a SymPy expression with sin/cos of angles into the ring (reduced).
+
+        The expression tree is walked with flint arithmetic (no SymPy expansion), which is
+        what makes model conversion cheap.
+        """
+        try:
+            return self.reduce_trig(self._walk(expr))
+        except _NotPolynomial:
+            pass
         replaced = _replace_trig(sympy.expand(expr), self)
         gens = [sympy.Symbol(n) for n in self.names]
         free = replaced.free_symbols - set(gens)
@@ -91,6 +100,34 @@ class Ring:
         poly = sympy.Poly(replaced, *gens, domain="QQ")
         terms = {m: Fraction(int(c.p), int(c.q)) for m, c in poly.terms()}
         return self.reduce_trig(self.from_terms(terms))
+
+    def _walk(self, expr):
+        if expr.is_Symbol:
+            if expr.name not in self.gens:
+                raise _NotPolynomial
+            return self.gens[expr.name]
+        if expr.is_Rational:
+            return self.constant(flint.fmpq(int(expr.p), int(expr.q)))
+        if expr.is_Add:
+            out = self.zero()
+            for a in expr.args:
+                out = out + self._walk(a)
+            return out
+        if expr.is_Mul:
+            out = self.one()
+            for a in expr.args:
+                out = out * self._walk(a)
+            return out
+        if expr.is_Pow:
+            base, exp = expr.args
+            if exp.is_Integer and exp >= 0:
+                return self._walk(base) ** int(exp)
+            raise _NotPolynomial
+        if isinstance(expr, (sympy.sin, sympy.cos)) and expr.args[0].is_Symbol:
+            name = (sin_name if isinstance(expr, sympy.sin) else cos_name)(expr.args[0].name)
+            if name in self.gens:
+                return self.gens[name]
+        raise _NotPolynomial
 
     def to_sympy(self, poly):
         """The polynomial as a SymPy expression in the ring's variable names."""
@@ -134,6 +171,10 @@ class Ring:
         return self.gens[c] * poly.derivative(s) - self.gens[s] * poly.derivative(c)
 
 
+class _NotPolynomial(Exception):
+    """Internal: the fast conversion met a node it does not handle."""
+
+
 def _as_pair(value):
     if isinstance(value, flint.fmpq):
         return int(value.p), int(value.q)
@@ -160,36 +201,26 @@ def _replace_trig(expr, ring: Ring):
 def evaluate(poly, source: Ring, values: Mapping[str, object], target: Ring):
     """Substitute ``values`` (rationals) for some variables and move the result to ``target``.
 
-    Every variable of ``source`` must either be given a value or exist in ``target``.
+    Every variable of ``source`` that occurs in ``poly`` must either be given a value or
+    exist in ``target`` (flint's ``compose`` does the work in C).
     """
-    vals = {source.index[k]: flint.fmpq(*_as_pair(v)) for k, v in values.items()
-            if k in source.index}
-    keep = [(i, target.index[n]) for i, n in enumerate(source.names)
-            if i not in vals and n in target.index]
-    dropped = [i for i, n in enumerate(source.names) if i not in vals and n not in target.index]
-    for monom in poly.monoms():
-        if any(monom[i] for i in dropped):
-            raise KeyError(f"no value for {[source.names[i] for i in dropped if monom[i]]}")
-    zero = (0,) * target.nvars
-    out: dict[tuple, flint.fmpq] = {}
-    powers: dict[tuple[int, int], flint.fmpq] = {}
-    for monom, coeff in poly.terms():
-        c = coeff
-        for i, v in vals.items():
-            e = monom[i]
-            if e:
-                key = (i, e)
-                if key not in powers:
-                    powers[key] = v ** e
-                c = c * powers[key]
-        if c == 0:
-            continue
-        new = list(zero)
-        for i, j in keep:
-            new[j] = monom[i]
-        t = tuple(new)
-        out[t] = out.get(t, 0) + c
-    return target.ctx.from_dict({k: v for k, v in out.items() if v != 0})
+    images = []
+    for n in source.names:
+        if n in values:
+            images.append(target.constant(values[n]))
+        elif n in target.gens:
+            images.append(target.gens[n])
+        else:
+            images.append(None)
+    if any(img is None for img in images):
+        used = {i for m in poly.monoms() for i, e in enumerate(m) if e}
+        missing = [source.names[i] for i, img in enumerate(images) if img is None and i in used]
+        if missing:
+            raise KeyError(f"no value for {missing}")
+        images = [img if img is not None else target.zero() for img in images]
+    if not source.names:
+        return target.zero()
+    return poly.compose(*images, ctx=target.ctx)
 
 
 def embed(poly, source: Ring, target: Ring, rename: Mapping[str, str] | None = None):
@@ -217,17 +248,12 @@ def to_fmpz_primitive(poly, ring: Ring):
     """The integer primitive polynomial with positive leading coefficient proportional to ``poly``."""
     if poly.is_zero():
         return ring.zctx.from_dict({})
-    terms = poly.to_dict()
-    den = 1
-    for c in terms.values():
-        den = den * int(c.q) // _gcd(den, int(c.q))
-    ints = {k: int(c.p) * (den // int(c.q)) for k, c in terms.items()}
-    g = 0
-    for v in ints.values():
-        g = _gcd(g, abs(v))
-    lead = ints[poly.monoms()[0]]
-    sign = 1 if lead > 0 else -1
-    return ring.zctx.from_dict({k: sign * v // g for k, v in ints.items()})
+    coeffs = poly.coeffs()
+    den = math.lcm(*(c.q for c in coeffs))
+    scaled = (poly * den) if den != 1 else poly
+    z = ring.zctx.from_dict(dict(zip(scaled.monoms(), (c.p for c in scaled.coeffs()))))
+    _, prim = z.primitive()
+    return -prim if prim.leading_coefficient() < 0 else prim
 
 
 def _gcd(a, b):
@@ -241,14 +267,14 @@ def iter_monomials_sorted(poly) -> Iterable[tuple]:
 
 
 def value_at(poly, ring: Ring, values: Mapping[str, object]) -> flint.fmpq:
-    """The rational value of ``poly`` when every variable is given a value."""
-    vals = [flint.fmpq(*_as_pair(values[n])) if any(m[i] for m in poly.monoms()) else None
-            for i, n in enumerate(ring.names)]
-    total = flint.fmpq(0)
-    for monom, coeff in poly.terms():
-        term = coeff
-        for i, e in enumerate(monom):
-            if e:
-                term *= vals[i] ** e
-        total += term
-    return total
+    """The rational value of ``poly`` when every variable it uses is given a value."""
+    if poly.is_constant():
+        return poly.leading_coefficient() if not poly.is_zero() else flint.fmpq(0)
+    zero = flint.fmpq(0)
+    args = [flint.fmpq(*_as_pair(values[n])) if n in values else zero for n in ring.names]
+    return poly(*args)
+
+
+def poly_text(poly) -> str:
+    """The polynomial in Python syntax (``**`` powers), readable by ``parse_expression``."""
+    return str(poly).replace("^", "**")

@@ -10,7 +10,7 @@ of eq. (14).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from itertools import combinations_with_replacement
 from math import comb
 from typing import Sequence
@@ -36,6 +36,15 @@ def graded_indices(m: int, order: int):
     [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)]
     """
     return combinations_with_replacement(range(m), order)
+
+
+def derivative_name(multi_index, sensors) -> str:
+    """``F`` for order 0, else ``F_`` and the sensors, e.g. ``F_theta_x``.
+
+    >>> derivative_name((0, 1), ("theta", "x"))
+    'F_theta_x'
+    """
+    return "F" if not multi_index else "F_" + "_".join(sensors[i] for i in multi_index)
 
 
 def sensor_variables(sensors: Sequence[str], angles: Sequence[str]) -> list[str]:
@@ -67,12 +76,27 @@ class Coefficient:
     index: int
     order: int
     multi_index: tuple[int, ...]
-    derivative: str  # e.g. "F_theta_x" ("F" for order 0)
-    polys: tuple  # one reduced polynomial per equation
+    keys: tuple  # one (sign, canonical id) per equation; see TaylorSeries.poly
+    series: "TaylorSeries" = field(default=None, compare=False, repr=False)
+
+    @property
+    def derivative(self) -> str:
+        """The derivative's name, e.g. ``F_theta_x`` (``F`` for order 0)."""
+        return derivative_name(self.multi_index, self.series.sensors)
+
+    @property
+    def polys(self) -> tuple:
+        """One reduced polynomial per equation."""
+        return tuple(self.series.poly(k) for k in self.keys)
 
 
 class TaylorSeries:
     """Lazily computed Taylor coefficients of a list of equations in a ring.
+
+    Every coefficient is stored as ``sign * canonical[cid]``: polynomials equal up to sign
+    share one canonical entry, and the derivative of a canonical polynomial is computed once
+    per sensor.  Since kinematic models have few distinct coefficients (30 for model C to
+    any order), high orders cost dictionary look-ups, not polynomial arithmetic.
 
     Parameters
     ----------
@@ -89,18 +113,47 @@ class TaylorSeries:
         self.equations = tuple(ring.reduce_trig(e) for e in equations)
         self.sensors = tuple(sensors)
         self.angles = frozenset(angles)
-        self._cache: dict[tuple[int, ...], tuple] = {(): self.equations}
+        self.canonical = [ring.zero()]  # cid 0 is the zero polynomial
+        self._cid: dict[str, int] = {"0": 0}
+        self._keys: dict[tuple[int, ...], tuple] = {(): tuple(self._intern(e) for e in self.equations)}
+        self._dcache: dict[tuple[int, int], tuple[int, int]] = {}
         self._orders: dict[int, list[Coefficient]] = {}
 
+    def _intern(self, poly) -> tuple[int, int]:
+        if poly.is_zero():
+            return 0, 0
+        sign, normal = sign_normalized(poly)
+        text = str(normal)
+        cid = self._cid.get(text)
+        if cid is None:
+            cid = self._cid[text] = len(self.canonical)
+            self.canonical.append(normal)
+        return sign, cid
+
+    def _derive(self, key: tuple[int, int], i: int) -> tuple[int, int]:
+        sign, cid = key
+        if cid == 0:
+            return 0, 0
+        if (cid, i) not in self._dcache:
+            var = self.sensors[i]
+            poly = self.ring.reduce_trig(self.ring.derivation(self.canonical[cid], var,
+                                                              var in self.angles))
+            self._dcache[(cid, i)] = self._intern(poly)
+        dsign, dcid = self._dcache[(cid, i)]
+        return sign * dsign, dcid
+
+    def keys(self, multi_index: tuple[int, ...]) -> tuple:
+        """``(sign, canonical id)`` of the coefficient of each equation."""
+        found = self._keys.get(multi_index)
+        if found is None:
+            prev = self.keys(multi_index[:-1])
+            last = multi_index[-1]
+            found = self._keys[multi_index] = tuple(self._derive(k, last) for k in prev)
+        return found
+
     def derivative_polys(self, multi_index: tuple[int, ...]) -> tuple:
-        if multi_index in self._cache:
-            return self._cache[multi_index]
-        prev = self.derivative_polys(multi_index[:-1])
-        var = self.sensors[multi_index[-1]]
-        polys = tuple(self.ring.reduce_trig(self.ring.derivation(p, var, var in self.angles))
-                      for p in prev)
-        self._cache[multi_index] = polys
-        return polys
+        return tuple(self.canonical[cid] * sign if sign else self.ring.zero()
+                     for sign, cid in self.keys(multi_index))
 
     def order(self, k: int) -> list[Coefficient]:
         """The coefficients of exact order ``k``, in graded order."""
@@ -108,10 +161,13 @@ class TaylorSeries:
             start = n_coefficients(k - 1, len(self.sensors)) if k > 0 else 0
             out = []
             for j, mi in enumerate(graded_indices(len(self.sensors), k)):
-                name = "F" if not mi else "F_" + "_".join(self.sensors[i] for i in mi)
-                out.append(Coefficient(start + j, k, mi, name, self.derivative_polys(mi)))
+                out.append(Coefficient(start + j, k, mi, self.keys(mi), self))
             self._orders[k] = out
         return self._orders[k]
+
+    def poly(self, key: tuple[int, int]):
+        sign, cid = key
+        return self.canonical[cid] * sign if sign else self.ring.zero()
 
     def up_to(self, k: int) -> list[Coefficient]:
         out = []
@@ -160,25 +216,26 @@ def coefficient_rows(series: Sequence[TaylorSeries], max_order: int,
     seen: set = set()
     rows: list[Row] = []
     last_informative = 0
+    m = len(first.sensors)
     for k in range(max_order + 1):
         new = 0
-        per_series = [s.order(k) for s in series]
-        for j, coeff in enumerate(per_series[0]):
+        start = n_coefficients(k - 1, m) if k > 0 else 0
+        for j, mi in enumerate(graded_indices(m, k)):
+            per = [s.keys(mi) for s in series]
             for e in range(neq):
-                polys = [coeff.polys[e]]
-                for s_i in range(1, len(series)):
-                    other = per_series[s_i][j].polys
+                keys = [per[0][e]]
+                for other in per[1:]:
                     idx = assignment[e]
-                    polys.append(other[idx] if idx < len(other) else series[s_i].ring.zero())
-                if all(p.is_zero() for p in polys):
+                    keys.append(other[idx] if idx < len(other) else (0, 0))
+                lead = next((sign for sign, _ in keys if sign), 0)
+                if not lead:
                     continue
-                lead = next(p for p in polys if not p.is_zero())
-                sign = 1 if lead.leading_coefficient() > 0 else -1
-                key = tuple(str(sign * p) for p in polys)
+                key = tuple((sign * lead, cid) for sign, cid in keys)
                 if key in seen:
                     continue
                 seen.add(key)
-                rows.append(Row(coeff.index, k, coeff.derivative, e, tuple(polys)))
+                polys = tuple(s.poly(kk) for s, kk in zip(series, keys))
+                rows.append(Row(start + j, k, derivative_name(mi, first.sensors), e, polys))
                 new += 1
         if new:
             last_informative = k

@@ -1,0 +1,196 @@
+"""Engine benchmark: our pipeline vs a SymPy-only pipeline, and our Gröbner layer vs bare flint.
+
+Run: ``python bench/engine.py``.  Everything is measured side by side in this one run on the
+same systems (same random point).  Targets (issue 2): ours >= 100x faster than SymPy-only, and
+our Gröbner call <= 2x the bare python-flint call.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+import flint  # noqa: E402
+import sympy  # noqa: E402
+
+from cas_plugin.backends import FlintBackend  # noqa: E402
+from cas_plugin.distinguishability import distinguishability  # noqa: E402
+from cas_plugin.identifiability import _Prepared, identifiability  # noqa: E402
+from cas_plugin.model import load_model  # noqa: E402
+from cas_plugin.polys import Ring, evaluate, to_fmpz_primitive, value_at  # noqa: E402
+from cas_plugin.sampling import Sampler  # noqa: E402
+
+PAPER = ROOT / "library" / "paper"
+
+
+def best(fn, repeat=5):
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t)
+    return min(times), out
+
+
+# ---------------------------------------------------------------- SymPy-only reference pipeline
+def sympy_coefficients(model, order):
+    """All partial derivatives up to ``order`` with sympy.diff, deduplicated up to sign."""
+    syms = {s: sympy.Symbol(s) for s in model.sensors}
+    from itertools import combinations_with_replacement
+
+    cache = {(): [sympy.expand(e) for e in model.equations]}
+    rows, seen = [], set()
+    for k in range(order + 1):
+        for mi in combinations_with_replacement(range(len(model.sensors)), k):
+            if mi not in cache:
+                cache[mi] = [sympy.expand(sympy.diff(e, syms[model.sensors[mi[-1]]]))
+                             for e in cache[mi[:-1]]]
+            for e in cache[mi]:
+                if e == 0 or e in seen or -e in seen:
+                    continue
+                seen.add(e)
+                rows.append(e)
+    return rows
+
+
+def sympy_point(model, seed):
+    """The same random point as the engine (same sampler), as a sympy substitution."""
+    prep = _Prepared(model, 0)
+    sampler = Sampler(seed)
+    p_hat = sampler.parameters(prep.ring, prep.constraints, model.parameters)
+    s0, _ = sampler.sensor_point(prep.ring, prep.equations, model.sensors, model.angles, p_hat)
+    subs = {}
+    for a in model.angles:
+        subs[sympy.cos(sympy.Symbol(a))] = sympy.Rational(str(s0[f"c_{a}"]))
+        subs[sympy.sin(sympy.Symbol(a))] = sympy.Rational(str(s0[f"s_{a}"]))
+    for s in model.positions:
+        subs[sympy.Symbol(s)] = sympy.Rational(str(s0[s]))
+    return {sympy.Symbol(k): sympy.Rational(str(v)) for k, v in p_hat.items()}, subs
+
+
+def sympy_identifiability(model, order, seed=0):
+    rows = sympy_coefficients(model, order)
+    hat, at_s0 = sympy_point(model, seed)
+    eqs = []
+    for r in rows:
+        lhs = sympy.expand(r.xreplace(at_s0))
+        rhs = lhs.xreplace(hat)
+        if sympy.expand(lhs - rhs) != 0:
+            eqs.append(lhs - rhs)
+    eqs += list(model.constraints)
+    gens = [sympy.Symbol(p) for p in model.unknowns]
+    gb = sympy.groebner(eqs, *gens, order="grevlex")
+    lms = [g.monoms(order="grevlex")[0] for g in gb.polys]
+    return _dimension(lms, len(gens))
+
+
+def _dimension(lms, n):
+    from itertools import combinations
+
+    supports = [frozenset(i for i, e in enumerate(m) if e) for m in lms]
+    for size in range(n, -1, -1):
+        for combo in combinations(range(n), size):
+            if not any(sup <= frozenset(combo) for sup in supports):
+                return size
+    return -1
+
+
+def sympy_distinguish(a, b, order, seed=0):
+    """Direction a -> b at a generic point: is the coefficient system contradictory?"""
+    rows_a = sympy_coefficients_paired(a, b, order)
+    hat, at_s0 = sympy_point(a, seed)
+    eqs = []
+    for ea, eb in rows_a:
+        lhs = sympy.expand(eb.xreplace(at_s0))
+        rhs = sympy.expand(ea.xreplace(at_s0).xreplace(hat))
+        if sympy.expand(lhs - rhs) != 0:
+            eqs.append(lhs - rhs)
+    eqs += list(b.constraints)
+    gb = sympy.groebner(eqs, *[sympy.Symbol(q) for q in b.unknowns], order="grevlex")
+    return gb.exprs == [1]
+
+
+def sympy_coefficients_paired(a, b, order):
+    from itertools import combinations_with_replacement
+
+    syms = {s: sympy.Symbol(s) for s in a.sensors}
+    cache = {(): (sympy.expand(a.equations[0]), sympy.expand(b.equations[0]))}
+    rows, seen = [], set()
+    for k in range(order + 1):
+        for mi in combinations_with_replacement(range(len(a.sensors)), k):
+            if mi not in cache:
+                v = syms[a.sensors[mi[-1]]]
+                ea, eb = cache[mi[:-1]]
+                cache[mi] = (sympy.expand(sympy.diff(ea, v)), sympy.expand(sympy.diff(eb, v)))
+            ea, eb = cache[mi]
+            if (ea, eb) == (0, 0) or (ea, eb) in seen or (-ea, -eb) in seen:
+                continue
+            seen.add((ea, eb))
+            rows.append((ea, eb))
+    return rows
+
+
+# ---------------------------------------------------------------- Gröbner layer vs bare flint
+def identifiability_system(model, seed=0):
+    prep = _Prepared(model, 10)
+    R, U = prep.ring, prep.unknown_ring
+    sampler = Sampler(seed)
+    p_hat = sampler.parameters(R, prep.constraints, model.parameters)
+    s0, _ = sampler.sensor_point(R, prep.equations, model.sensors, model.angles, p_hat)
+    at = {k: v for k, v in s0.items() if k not in model.parameters}
+    eqs = [evaluate(r.polys[0], R, at, U) - U.constant(value_at(r.polys[0], R, {**s0, **p_hat}))
+           for r in prep.rows]
+    eqs = [e for e in eqs if not e.is_zero()] + [evaluate(h, R, {}, U) for h in prep.constraints]
+    return U, eqs, prep.reached
+
+
+def main():
+    L = lambda n: load_model(PAPER / f"{n}.yaml")
+    A, B, C, Cp, D = L("A"), L("B"), L("C"), L("Cprime"), L("D")
+    print("engine benchmark (2-core shared machine; best of 5 for ours, one run for SymPy)")
+    print(f"{'case':34s}{'ours [s]':>12s}{'sympy-only [s]':>16s}{'speed-up':>11s}")
+    cases = []
+    U, eqs, reached = identifiability_system(C)
+    t_ours, r = best(lambda: identifiability(C, evidence=False))
+    t0 = time.perf_counter()
+    dim = sympy_identifiability(C, reached)
+    t_sym = time.perf_counter() - t0
+    assert dim == r.dimension == 1, (dim, r.dimension)
+    cases.append(("identifiability C (verdict)", t_ours, t_sym))
+    t_full, _ = best(lambda: identifiability(C), repeat=2)
+    for name, a, b in (("distinguish A/B (verdict)", A, B), ("distinguish C'/D (verdict)", Cp, D)):
+        t_ours, r = best(lambda: distinguishability(a, b, evidence=False))
+        order = max(d["generic"].order for d in r.directions.values())
+        t0 = time.perf_counter()
+        if r.verdict.value == "distinguishable":
+            both = sympy_distinguish(a, b, order) and sympy_distinguish(b, a, order)
+            assert both
+        else:
+            # same algorithm on SymPy primitives: sympy.diff coefficients, then the engine's
+            # witness search and proof with sympy.groebner as the backend
+            sympy_coefficients_paired(a, b, order)
+            assert distinguishability(a, b, evidence=False, backend="sympy").verdict == r.verdict
+        t_sym = time.perf_counter() - t0
+        cases.append((name, t_ours, t_sym))
+    for name, t_ours, t_sym in cases:
+        print(f"{name:34s}{t_ours:12.4f}{t_sym:16.3f}{t_sym / t_ours:10.0f}x")
+    print(f"(identifiability C with all evidence: {t_full:.3f} s)")
+    # Gröbner layer: our backend call (conversion, primitive parts, monic, sort) vs bare flint
+    ring = Ring(U.names)
+    z = [to_fmpz_primitive(e, U) for e in eqs]
+    vec = flint.fmpz_mpoly_vec(z, U.zctx)
+    t_bare, _ = best(lambda: flint.fmpz_mpoly_vec(z, U.zctx).buchberger_naive().autoreduction(), 20)
+    t_layer, _ = best(lambda: FlintBackend().groebner(eqs, U), 20)
+    print(f"Groebner, identifiability system of C ({len(eqs)} equations, {U.nvars} unknowns): "
+          f"bare flint {t_bare * 1e3:.2f} ms, our backend {t_layer * 1e3:.2f} ms, "
+          f"ratio {t_layer / t_bare:.2f} (target <= 2)")
+    worst = min(t_sym / t for _, t, t_sym in cases)
+    print(f"smallest speed-up over SymPy-only: {worst:.0f}x (target >= 100x)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,108 @@
+"""``cas-plugin crosscheck``: numeric evidence (simulated paths and fits) beside the symbolic verdicts."""
+
+from __future__ import annotations
+
+import sys
+
+from ..cli import emit
+
+
+def register(sub, library):
+    p = sub.add_parser(
+        "crosscheck",
+        help="check symbolic verdicts against simulated sensor paths and least-squares fits",
+        description="Simulate sensor paths on each model's contact manifold, fit the model (and "
+                    "every other model on the same sensors) from random starts, and compare with "
+                    "the symbolic verdicts (theorem base, else engine). Lists every "
+                    "disagreement with its numbers. Exit code 0 whatever the verdicts.")
+    p.add_argument("names", nargs="*", metavar="NAME|PATH",
+                   help="model name (paper-A), file stem (A), given condition "
+                        "(paper-ex4-known-angle) or a model/given-condition file")
+    p.add_argument("--all", action="store_true", dest="all_models",
+                   help="every model and given condition of the library (paper + catalogue)")
+    p.add_argument("--seed", type=int, default=0, help="seed of points, paths and starts")
+    p.add_argument("--path-length", type=int, default=None,
+                   help="sensor points per simulated path (default 40)")
+    p.add_argument("--starts", type=int, default=None,
+                   help="random starts per fit (default 40)")
+    p.add_argument("--given", default=None,
+                   help='for exactly two models: known equal parameters, e.g. "p3=q3,p4=q4"')
+    p.add_argument("--no-pairs", action="store_true", help="identifiability checks only")
+    p.add_argument("--engine", action="store_true",
+                   help="take symbolic verdicts from the engine, not the theorem base")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.add_argument("--json", action="store_true", help="stable JSON on stdout")
+    p.set_defaults(func=run)
+
+
+def _positive(value, name, default):
+    from ..errors import ModelError
+
+    if value is None:
+        return default
+    if not 1 <= value <= 100_000:
+        raise ModelError("out of range", field=name, value=value, hint="use 1 to 100000")
+    return value
+
+
+def run(args) -> int:
+    from ..crosscheck import crosscheck, library_targets
+    from ..errors import ModelError
+    from ..numeric import DEFAULT_PATH_LENGTH, DEFAULT_STARTS
+
+    if not args.names and not args.all_models:
+        raise ModelError("nothing to check", field="NAME",
+                         hint="name models (e.g. paper-A or library/paper/A.yaml) or use --all")
+    length = _positive(args.path_length, "--path-length", DEFAULT_PATH_LENGTH)
+    starts = _positive(args.starts, "--starts", DEFAULT_STARTS)
+    models, pairs = library_targets(args.names, all_models=args.all_models,
+                                    pairs=not args.no_pairs, given=args.given)
+    progress = None if args.quiet else (lambda text: print(f"crosscheck: {text}",
+                                                           file=sys.stderr, flush=True))
+    report = crosscheck(models, pairs, seed=args.seed, path_length=length, starts=starts,
+                        use_base=not args.engine, progress=progress)
+    emit(report.to_dict(), args.json, format_report(report))
+    return 0
+
+
+def format_report(report) -> str:
+    """The readable text: one line per check, then every finding."""
+    from ..crosscheck import evidence_dict
+
+    lines = [f"crosscheck: seed {report.seed}, path length {report.path_length}, "
+             f"{report.starts} starts"]
+    if report.identifiability:
+        lines.append("identifiability (symbolic | numeric, same-function level | sensor data | "
+                     "ref. [5] condition-number rule)")
+    for c in report.identifiability:
+        if c.numeric is None:
+            lines.append(f"  -- {c.model}: {c.symbolic['verdict']} [{c.source}] | no numeric "
+                         "evidence (see findings)")
+            continue
+        n, b = c.numeric, c.numeric.baseline
+        cond = "inf" if b["condition_number"] is None else f"{b['condition_number']:.3g}"
+        mark = "ok " if c.agrees else "XX "
+        lines.append(
+            f"  {mark}{c.model}: {c.symbolic['verdict']} [{c.source}] | "
+            f"{n.coefficient_verdict.value} (rank {n.coefficients.rank}/{n.n_parameters}, "
+            f"{n.coefficients.clusters} cluster(s)) | {n.verdict.value} "
+            f"({n.data.clusters} cluster(s)) | cond {cond} -> {b['rule_verdict']}")
+    if report.distinguishability:
+        lines.append("distinguishability (symbolic | numeric, same-function level | sensor data)")
+    for c in report.distinguishability:
+        e = evidence_dict(c)
+        n = c.numeric
+        if n is None:
+            lines.append(f"  -- {e['subject']}: {c.symbolic['verdict']} [{c.source}] | no "
+                         "numeric evidence (see findings)")
+            continue
+        dirs = ", ".join(f"{d} {v.coefficient_verdict} ({v.distance:.2g})"
+                         for d, v in n.directions.items())
+        mark = "ok " if c.agrees else "XX "
+        lines.append(f"  {mark}{e['subject']}: {c.symbolic['verdict']} [{c.source}] | "
+                     f"{n.coefficient_verdict.value}: {dirs} | {n.verdict.value}")
+    findings = report.findings
+    lines.append(f"{report.disagreements} disagreement(s), {report.unverified} unverified; "
+                 f"{len(findings)} finding(s) in {report.seconds:.1f} s")
+    lines += ["  " + f.line() for f in findings]
+    return "\n".join(lines)

@@ -1,0 +1,192 @@
+"""``cas-plugin library build | list | show | query``: the theorem base.
+
+Queries open the shipped base read-only (plus the user base) and never import
+SymPy; only ``build`` loads the engine, in its worker processes.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from ..cli import EXIT_BAD_INPUT, EXIT_COMPUTATION, EXIT_OK, emit
+
+EXIT_STALE = 1
+
+
+def register(sub, library):
+    b = library.add_parser("build", help="analyse the model files into the theorem base")
+    b.add_argument("--jobs", "-j", type=int, default=1, help="worker processes (default 1)")
+    b.add_argument("--budget", type=float, default=None,
+                   help="seconds per test before it is killed and stored as inconclusive "
+                        "(default 120)")
+    b.add_argument("--executor", choices=["process", "dask"], default="process")
+    b.add_argument("--scheduler", default=None,
+                   help="address of an existing Dask scheduler (implies --executor dask)")
+    b.add_argument("--rebuild", action="store_true",
+                   help="recompute everything (recovers a corrupt or foreign base)")
+    b.add_argument("--check", action="store_true",
+                   help="compute nothing; exit 1 when the base is stale for the model files")
+    b.add_argument("--base", default=None, help="the base file (default: the shipped base)")
+    b.add_argument("--models", nargs="+", default=None, metavar="PATH",
+                   help="model directories or files (default: library/paper and "
+                        "library/principal_contacts)")
+    b.add_argument("--no-progress", action="store_true", help="no progress bar")
+    b.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    b.set_defaults(func=run_build)
+
+    for name, helptext, func in (("list", "models in the theorem base", run_list),
+                                 ("show", "everything stored about one model", run_show)):
+        p = library.add_parser(name, help=helptext)
+        if name == "show":
+            p.add_argument("name")
+        p.add_argument("--base", default=None, help="a base file (default: shipped + user base)")
+        p.add_argument("--json", action="store_true")
+        p.set_defaults(func=func)
+
+    q = library.add_parser("query", help="the stored identifiability of A, or A vs B")
+    q.add_argument("a", metavar="A", help="a model name (or a given-condition name)")
+    q.add_argument("b", metavar="B", nargs="?", default=None)
+    q.add_argument("--given", default=None, help='known equal parameters, e.g. "p3=q3,p4=q4"')
+    q.add_argument("--base", default=None, help="a base file (default: shipped + user base)")
+    q.add_argument("--json", action="store_true")
+    q.set_defaults(func=run_query)
+
+
+def _open(args):
+    from ..theorem_base import TheoremBase
+
+    tb = TheoremBase.open(args.base)
+    for warning in getattr(tb, "warnings", []):
+        print(f"cas-plugin: {warning}", file=sys.stderr)
+    return tb
+
+
+def run_build(args) -> int:
+    from ..build import DEFAULT_BUDGET, build, check
+
+    if args.check:
+        from ..errors import TheoremBaseError
+
+        try:
+            problems = check(args.models, args.base)
+        except TheoremBaseError as exc:
+            problems = [str(exc)]
+        emit({"stale": bool(problems), "problems": problems}, args.json,
+             "\n".join(f"stale: {p}" for p in problems) or "theorem base is up to date")
+        return EXIT_STALE if problems else EXIT_OK
+    executor = "dask" if args.scheduler else args.executor
+    summary = build(args.models, args.base, jobs=args.jobs,
+                    budget=DEFAULT_BUDGET if args.budget is None else args.budget,
+                    executor=executor, scheduler=args.scheduler, rebuild=args.rebuild,
+                    progress=not args.no_progress)
+    if args.json:
+        emit(summary.to_dict(), True)
+    print(summary.text(), file=sys.stderr)
+    return EXIT_COMPUTATION if summary.errors else EXIT_OK
+
+
+def _ident_line(entry) -> str:
+    if entry is None:
+        return "not analysed"
+    if entry.status != "ok":
+        return f"{entry.status}: {entry.reason}"
+    import json
+
+    data = json.loads(entry.result_json)
+    count = (f"{data['solutions']} solution(s)" if data["dimension"] == 0
+             else f"dimension {data['dimension']}")
+    return f"{entry.verdict} ({count})"
+
+
+def run_list(args) -> int:
+    with _open(args) as tb:
+        rows = []
+        for name in tb.names():
+            info = tb.model_info(name)
+            entry = tb.entry(name)
+            rows.append({"name": name, "sensors": info["sensors"], "path": info["path"],
+                         "title": info["title"], "hash": info["hash"],
+                         "status": None if entry is None else entry.status,
+                         "verdict": None if entry is None else entry.verdict})
+        conditions = tb.condition_names()
+        width = max([len(r["name"]) for r in rows] + [4])
+        text = [f"{r['name']:<{width}}  {_ident_line(tb.entry(r['name'])):<40}  "
+                f"({', '.join(r['sensors'])})" for r in rows]
+        text += [f"given condition: {c}" for c in conditions]
+        emit({"models": rows, "conditions": conditions, "bases": [str(p) for p in tb.paths]},
+             args.json, "\n".join(text) or "the theorem base is empty")
+    return EXIT_OK
+
+
+def run_show(args) -> int:
+    from .engine import format_identifiability
+
+    with _open(args) as tb:
+        info = _model_info(tb, args.name)
+        if info is None:
+            return EXIT_BAD_INPUT
+        entry = tb.entry(args.name)
+        pairs = []
+        for other in tb.names():
+            if other != args.name:
+                row = tb.entry(args.name, other)
+                pairs.append({"with": other, "status": None if row is None else row.status,
+                              "verdict": None if row is None else row.verdict,
+                              "uniform_verdict": None if row is None else row.uniform_verdict,
+                              "reason": None if row is None else row.reason})
+        result = None if entry is None else entry.result()
+        lines = [f"{args.name}: {info['title']}", f"  file {info['path']}, hash {info['hash'][:16]}",
+                 f"  sensors ({', '.join(info['sensors'])}), parameters "
+                 f"({', '.join(info['parameters'])})"]
+        lines.append(format_identifiability(result) if result is not None
+                     else f"  identifiability: {_ident_line(entry)}")
+        for p in pairs:
+            if p["status"] == "ok":
+                lines.append(f"  vs {p['with']}: {p['verdict']} (uniform: {p['uniform_verdict']})")
+            elif p["status"] == "skipped":
+                lines.append(f"  vs {p['with']}: not compared (different sensor sets)")
+            else:
+                lines.append(f"  vs {p['with']}: {p['status'] or 'not analysed'}"
+                             + (f" ({p['reason']})" if p["reason"] else ""))
+        info = {k: v for k, v in info.items() if k != "text"}
+        emit({"model": info, "identifiability": None if entry is None else entry.to_dict(),
+              "pairs": pairs}, args.json, "\n".join(lines))
+    return EXIT_OK
+
+
+def _model_info(tb, name):
+    try:
+        return tb.model_info(name)
+    except KeyError as exc:
+        print(f"cas-plugin: error: {exc.args[0]}", file=sys.stderr)
+        return None
+
+
+def run_query(args) -> int:
+    from .engine import format_distinguishability, format_identifiability
+
+    with _open(args) as tb:
+        a, b, given = args.a, args.b, args.given
+        condition = tb.condition(a) if b is None else None
+        if condition is not None:
+            a, b, given = condition["model_a"], condition["model_b"], condition["given"]
+        for name in (a, b):
+            if name is not None and _model_info(tb, name) is None:
+                return EXIT_BAD_INPUT
+        entry = tb.entry(a, b, given)
+        if entry is None:
+            what = a if b is None else f"{a} vs {b}" + (f" given {given}" if given else "")
+            print(f"cas-plugin: error: {what} is not in the theorem base; run "
+                  "`cas-plugin library build` (or the identify/distinguish commands)",
+                  file=sys.stderr)
+            return EXIT_BAD_INPUT
+        result = entry.result()
+        if result is None:
+            text = (f"{entry.a}" + (f" vs {entry.b}" if entry.b else "")
+                    + f": {entry.verdict or entry.status} ({entry.reason})")
+        elif b is None:
+            text = format_identifiability(result)
+        else:
+            text = format_distinguishability(result)
+        emit(entry.to_dict(), args.json, text)
+    return EXIT_OK

@@ -1,0 +1,21 @@
+"""Geometry layer: frames, features and principal contacts derived from eqs. (2)-(3).
+
+``frames`` holds slots (unknown / known / fixed), rotations and poses; ``features``
+the vertex, edge and face; ``contacts`` the principal contacts and formations that
+turn two sides (environment, manipulated object) into a :class:`ContactModel`.
+"""
+
+from .contacts import (CONVENTIONS, PRINCIPAL_CONTACTS, Side, contact_formation, edge_edge,
+                       edge_face, edge_vertex, face_edge, face_face, face_vertex,
+                       planar_edge_edge, vertex_edge, vertex_face)
+from .features import FEATURE_KINDS, Edge, Face, Vertex, feature_from_data
+from .frames import (AXES, PLANAR_SENSORS, SPATIAL_SENSORS, AngleSlot, ParameterBook, Pose,
+                     PoseSpec, Slot, gripper_pose, reduce_circles)
+
+__all__ = [
+    "AXES", "CONVENTIONS", "Edge", "FEATURE_KINDS", "Face", "PLANAR_SENSORS", "PRINCIPAL_CONTACTS",
+    "ParameterBook", "Pose", "PoseSpec", "SPATIAL_SENSORS", "Side", "Slot", "AngleSlot", "Vertex",
+    "contact_formation", "edge_edge", "edge_face", "edge_vertex", "face_edge", "face_face",
+    "face_vertex", "feature_from_data", "gripper_pose", "planar_edge_edge", "reduce_circles",
+    "vertex_edge", "vertex_face",
+]

@@ -1,0 +1,1500 @@
+"""Design reports: the paper's Section 4 for a designer's own task, as LaTeX, PDF, HTML, Markdown, Word.
+
+A report is built in two steps.  A *view* (plain dicts, lists, strings and the
+math objects :class:`Math` and :class:`Display`) is assembled from engine
+results: model equations, Taylor coefficients, the systems solved, solutions,
+witnesses, certificates, bound tables, the task graph and the pairwise matrix.
+The view is then rendered by Jinja2 templates shipped in
+``cas_plugin/templates`` -- one LaTeX and one HTML layout sharing a partial per
+concept.
+
+Safety: every string that reaches LaTeX passes the :func:`tex_escape` filter
+(the LaTeX environment also escapes any plain string it prints, so a forgotten
+filter cannot inject TeX); HTML is autoescaped.  Math is produced by SymPy's
+``latex()`` from expressions that went through the whitelisted parser
+(:func:`cas_plugin.expressions.parse_expression`), never from user text.
+Outputs are deterministic and written atomically (temporary file in the target
+folder, then ``os.replace``), so a failed render leaves the old report intact.
+"""
+
+from __future__ import annotations
+
+import html
+import os
+import re
+import shutil
+import subprocess
+import tempfile
+from dataclasses import dataclass, field
+from functools import lru_cache
+from itertools import count
+from pathlib import Path
+from typing import Iterable, Mapping, Sequence
+
+from .errors import ComputationError, ModelError
+
+__all__ = [
+    "DEFAULT_FORMATS",
+    "Display",
+    "FORMATS",
+    "Math",
+    "Notation",
+    "ReportError",
+    "TexSafe",
+    "default_job",
+    "html_environment",
+    "latex_environment",
+    "paper_report",
+    "render",
+    "task_report",
+    "tex_escape",
+    "typeset",
+    "write_report",
+]
+
+FORMATS = ("html", "tex", "pdf", "md", "docx")
+DEFAULT_FORMATS = ("html", "tex", "pdf")
+LINE_BUDGET = 62  # rendered glyphs per display line before a break (A4, 11 pt, 2.2 cm margins)
+INLINE_LIMIT = 70  # an equation of a system is written out when both sides fit this budget
+TEMPLATE_DIR = Path(__file__).resolve().parent / "templates"
+
+
+class ReportError(ComputationError):
+    """A report could not be produced: a tool is missing or a conversion failed.
+
+    Attributes
+    ----------
+    tool : str or None
+        The missing or failing program (``pdflatex``, ``pandoc`` ...).
+    """
+
+    def __init__(self, message, *, tool=None, detail=None):
+        self.tool = tool
+        super().__init__(message, detail=detail)
+
+
+# --------------------------------------------------------------------------- escaping
+
+class TexSafe(str):
+    """A string that is already valid LaTeX (escaped text or generated math)."""
+
+    __slots__ = ()
+
+
+_TEX_MAP = {
+    "\\": r"\textbackslash{}", "{": r"\{", "}": r"\}", "$": r"\$", "&": r"\&", "#": r"\#",
+    "^": r"\textasciicircum{}", "_": r"\_", "~": r"\textasciitilde{}", "%": r"\%",
+    "<": r"\textless{}", ">": r"\textgreater{}", "|": r"\textbar{}", '"': "''",
+    "\u2013": "--", "\u2014": "---", "\u2018": "`", "\u2019": "'", "\u201c": "``",
+    "\u201d": "''", "\u2026": r"\ldots{}", "\u2212": "-", "\u00d7": r"\texttimes{}",
+    "\u00b7": r"\textperiodcentered{}", "\u2192": r"\textrightarrow{}", "\u00a0": "~",
+}
+
+
+def tex_escape(value) -> TexSafe:
+    """Escape a value for LaTeX text mode (the ``tex`` template filter).
+
+    Characters outside printable Latin-1 become ``?`` so that any string
+    compiles with pdflatex's standard fonts.
+
+    Examples
+    --------
+    >>> print(tex_escape(r"50% \\input{/etc/passwd}"))
+    50\\% \\textbackslash{}input\\{/etc/passwd\\}
+    >>> tex_escape(tex_escape("a_b")) == tex_escape("a_b")
+    True
+    """
+    if isinstance(value, TexSafe):
+        return value
+    out = []
+    for ch in str(value):
+        if ch in _TEX_MAP:
+            out.append(_TEX_MAP[ch])
+        elif ch in "\n\r\t":
+            out.append(" ")
+        elif " " <= ch <= "~" or "\u00c0" <= ch <= "\u00ff" and ch not in "\u00d7\u00f7":
+            out.append(ch)
+        else:
+            out.append("?")
+    return TexSafe("".join(out))
+
+
+def _tex_finalize(value):
+    # every value printed by the LaTeX templates passes here: plain strings are escaped
+    if value is None:
+        return TexSafe("--")
+    if isinstance(value, (TexSafe, Math, Display)):
+        return value if isinstance(value, TexSafe) else TexSafe(value.tex)
+    if isinstance(value, bool):
+        return TexSafe("yes" if value else "no")
+    return tex_escape(value)
+
+
+def _html_finalize(value):
+    if value is None:
+        return "\u2014"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    return value
+
+
+@lru_cache(maxsize=None)
+def latex_environment():
+    """The Jinja2 environment for LaTeX templates.
+
+    Delimiters do not clash with TeX: blocks ``((* *))``, variables ``((( )))``,
+    comments ``((= =))``; undefined names raise (``StrictUndefined``).
+
+    Examples
+    --------
+    >>> env = latex_environment()
+    >>> print(env.from_string(r"\\section{((( name|tex )))} ((( other )))").render(
+    ...     name="50% & co", other="#1"))
+    \\section{50\\% \\& co} \\#1
+    """
+    import jinja2
+
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(TEMPLATE_DIR)),
+        block_start_string="((*", block_end_string="*))",
+        variable_start_string="(((", variable_end_string=")))",
+        comment_start_string="((=", comment_end_string="=))",
+        trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True,
+        autoescape=False, undefined=jinja2.StrictUndefined, finalize=_tex_finalize)
+    env.filters["tex"] = tex_escape
+    env.filters["verdict"] = _verdict_words
+    env.globals["math"] = lambda m: TexSafe(m.tex) if m is not None else TexSafe("--")
+    env.globals["ref"] = lambda n: TexSafe(f"({int(n)})")
+    return env
+
+
+@lru_cache(maxsize=None)
+def html_environment():
+    """The Jinja2 environment for HTML templates (autoescape, ``StrictUndefined``).
+
+    Examples
+    --------
+    >>> print(html_environment().from_string("<h1>{{ t }}</h1>").render(t="</h1><script>"))
+    <h1>&lt;/h1&gt;&lt;script&gt;</h1>
+    """
+    import jinja2
+
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(TEMPLATE_DIR)), autoescape=True,
+        trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True,
+        undefined=jinja2.StrictUndefined, finalize=_html_finalize)
+    env.filters["verdict"] = _verdict_words
+    env.globals["math"] = _mathml
+    env.globals["ref"] = _html_ref
+    env.globals.update({k: Math(v) for k, v in (("p", "p"), ("q", "q"), ("phat", r"\hat{p}"),
+                                                 ("nu", r"\nu"), ("zero", "s_0"))})
+    return env
+
+
+def _html_ref(number) -> "markupsafe.Markup":  # noqa: F821
+    import markupsafe
+
+    n = int(number)
+    return markupsafe.Markup(f'<a href="#eq-{n}">({n})</a>')
+
+
+def _verdict_words(value) -> str:
+    """``globally_identifiable`` -> ``globally identifiable``."""
+    return "--" if value is None else str(getattr(value, "value", value)).replace("_", " ")
+
+
+# --------------------------------------------------------------------------- math
+
+@dataclass(frozen=True)
+class Math:
+    """A piece of LaTeX math produced by SymPy (no delimiters)."""
+
+    tex: str
+    display: bool = False
+
+
+@dataclass(frozen=True)
+class Row:
+    """One row of a display: ``lhs rel line0``, continued by ``lines[1:]``."""
+
+    lhs: str
+    lines: tuple[str, ...]
+    rel: str = "="
+
+
+@dataclass(frozen=True)
+class Display:
+    """A numbered group of aligned equations (a paper-style ``cases`` block).
+
+    ``tex`` is the body of an ``align*`` environment (it may break across
+    pages); ``array`` is the same content as one ``array`` for MathML.
+    """
+
+    rows: tuple[Row, ...]
+    number: int | None = None
+
+    @property
+    def tex(self) -> str:
+        out = []
+        for r in self.rows:
+            first = f"{r.lhs} &{r.rel} {r.lines[0]}" if r.rel else f"{r.lhs} & {r.lines[0]}"
+            out.append(" \\\\\n  &\\quad ".join([first] + list(r.lines[1:])))
+        body = " \\\\\n".join(out)
+        if self.number is not None:
+            body += f" \\tag{{{self.number}}}"
+        return TexSafe(body)
+
+    @property
+    def array(self) -> str:
+        cells = []
+        for r in self.rows:
+            cells.append(f"{r.lhs} & {r.rel} {r.lines[0]}".rstrip())
+            cells += [f" & \\quad {line}" for line in r.lines[1:]]
+        return "\\begin{array}{rl}" + " \\\\ ".join(cells) + "\\end{array}"
+
+
+Terms = dict  # {((name, exponent), ...) sorted by name: Fraction} -- a sparse polynomial
+
+
+@lru_cache(maxsize=None)
+def _symbol_tex(name: str, accent: str | None = None) -> str:
+    import sympy
+
+    text = sympy.latex(sympy.Symbol(name))
+    if accent:
+        base, sep, rest = text.partition("_")
+        text = f"\\{accent}{{{base}}}{sep}{rest}"
+    return text
+
+
+def _at_zero(name: str) -> str:
+    text = _symbol_tex(name)
+    return f"{text}_{{0}}" if "_" not in text else f"{{{text}}}_{{0}}"
+
+
+def _natural(name: str):
+    m = re.match(r"^(.*?)(\d*)$", name)
+    return (m.group(1), int(m.group(2) or 0), name)
+
+
+class Notation:
+    r"""How the engine's ring variables are typeset: parameters as ``p_{1}``, sensors at ``s_0``.
+
+    Engine polynomials and expression strings use the ring's names: parameters
+    (``p1``, or ``p1__b`` when two models share a name), positions (``x``
+    standing for ``x_0``) and ``c_theta``/``s_theta`` for cos/sin of ``theta_0``.
+
+    Examples
+    --------
+    >>> n = Notation().sensors(["theta", "x"], ["theta"]).parameters(["p1", "p2"])
+    >>> print(n.inline(n.parse("p1*c_theta - p2*x")))
+    p_{1} \cos {\theta_{0}} - p_{2} x_{0}
+    """
+
+    def __init__(self):
+        self.kind = {}  # ring name -> "param" | "pos" | "trig"
+        self.tex = {}  # ring name -> LaTeX (trig: the angle at s0)
+        self.rank = {}  # ring name -> position in the printing order
+        self.trig = {}  # trig ring name -> ("cos" | "sin", angle)
+        self._parsed = {}
+        self._keys = {}
+
+    def _add(self, ring: str, kind: str, tex: str):
+        self._keys.clear()
+        if ring not in self.kind:
+            self.rank[ring] = len(self.rank)
+        self.kind[ring], self.tex[ring] = kind, tex
+
+    def parameters(self, names: Iterable[str], *, rename: Mapping[str, str] | None = None,
+                   accent: str | None = None) -> "Notation":
+        """Declare parameters (``rename``: parameter -> ring name; ``accent``: ``hat`` ...).
+
+        With an accent the ring name gets the suffix ``__<accent>`` (see :func:`accented`).
+        """
+        for p in names:
+            ring = (rename or {}).get(p, p)
+            self._add(f"{ring}__{accent}" if accent else ring, "param", _symbol_tex(p, accent))
+        return self
+
+    def sensors(self, sensors: Sequence[str], angles: Sequence[str]) -> "Notation":
+        """Declare sensor variables at the symbolic expansion point ``s0``."""
+        return self._sensors(sensors, angles, _at_zero)
+
+    def sensors_plain(self, sensors: Sequence[str], angles: Sequence[str]) -> "Notation":
+        """Declare sensor variables as themselves (to write the model ``F(p, s)``)."""
+        return self._sensors(sensors, angles, _symbol_tex)
+
+    def _sensors(self, sensors, angles, tex):
+        for s in sensors:
+            if s in angles:
+                for fn in ("cos", "sin"):
+                    self._add(f"{fn[0]}_{s}", "trig", tex(s))
+                    self.trig[f"{fn[0]}_{s}"] = (fn, s)
+            else:
+                self._add(s, "pos", tex(s))
+        return self
+
+    def parse(self, text: str) -> Terms:
+        """An engine expression string (ring names, ``^`` allowed) as sparse terms.
+
+        The text goes through the whitelisted parser, never through ``sympify``.
+        """
+        if text not in self._parsed:
+            import sympy
+
+            from .expressions import parse_expression
+
+            symbols = {n: sympy.Symbol(n) for n in self.kind}
+            expr = parse_expression(str(text).replace("^", "**"), symbols, (),
+                                    field="engine expression")
+            self._parsed[text] = terms_from_sympy(expr)
+        return self._parsed[text]
+
+    def order_key(self, name: str):
+        """Printing order: parameters, then positions, then cos/sin, each in declaration order."""
+        key = self._keys.get(name)
+        if key is None:
+            kind = {"param": 0, "pos": 1, "trig": 2}[self.kind.get(name, "param")]
+            key = self._keys[name] = (kind, self.rank.get(name, len(self.rank)), _natural(name))
+        return key
+
+    def factor_tex(self, name: str, exponent: int) -> str:
+        r"""SymPy's LaTeX of one factor ``name**exponent`` (``\cos^{2} {\theta_{0}}``)."""
+        return _factor_tex(self.kind.get(name, "param"), self.tex.get(name) or _symbol_tex(name),
+                           self.trig.get(name, (None,))[0], exponent)
+
+    def monomial_tex(self, monom) -> str:
+        factors = sorted(monom, key=lambda f: self.order_key(f[0]))
+        return " ".join(self.factor_tex(n, e) for n, e in factors)
+
+    def inline(self, terms: Terms) -> str:
+        """The terms on one line."""
+        return " ".join(typeset(terms, self, budget=10 ** 9))
+
+
+@lru_cache(maxsize=None)
+def _factor_tex(kind: str, tex: str, function: str | None, exponent: int) -> str:
+    import sympy
+
+    base = sympy.Symbol("X")
+    names = {base: tex}
+    expr = getattr(sympy, function)(base) if kind == "trig" else base
+    return sympy.latex(expr ** exponent, symbol_names=names, fold_func_brackets=True)
+
+
+@lru_cache(maxsize=None)
+def _number_tex(value) -> str:
+    import sympy
+
+    return sympy.latex(sympy.Rational(value.numerator, value.denominator))
+
+
+def terms_from_sympy(expr) -> Terms:
+    """Sparse terms of a polynomial SymPy expression."""
+    import sympy
+    from fractions import Fraction
+
+    gens = sorted(expr.free_symbols, key=str)
+    if not gens:
+        value = sympy.Rational(expr)
+        return {(): Fraction(int(value.p), int(value.q))} if value else {}
+    out = {}
+    for monom, coeff in sympy.Poly(expr, *gens).terms():
+        key = tuple((str(g), e) for g, e in zip(gens, monom) if e)
+        out[key] = Fraction(int(coeff.p), int(coeff.q))
+    return out
+
+
+def terms_from_poly(poly, ring) -> Terms:
+    """Sparse terms of an engine polynomial (``fmpq_mpoly`` in ``ring``)."""
+    from fractions import Fraction
+
+    out = {}
+    for monom, coeff in poly.terms():
+        key = tuple((n, e) for n, e in zip(ring.names, monom) if e)
+        out[key] = Fraction(int(coeff.p), int(coeff.q))
+    return out
+
+
+def accented(terms: Terms, names: Iterable[str], accent: str = "hat") -> Terms:
+    """``terms`` with each parameter ``p`` of ``names`` replaced by ``p__<accent>`` (eq. 11)."""
+    names = set(names)
+    return {tuple(sorted(((f"{n}__{accent}" if n in names else n), e) for n, e in m)): c
+            for m, c in terms.items()}
+
+
+def _width(tex: str) -> int:
+    """Rough rendered width of a LaTeX math string, in glyphs."""
+    text = re.sub(r"\\(left|right|quad|,)", "", tex)
+    text = re.sub(r"\\(cos|sin)", "cos", text)
+    text = re.sub(r"\\[A-Za-z]+", "x", text)
+    text = re.sub(r"_\{[^{}]*\}", "x", text)
+    return len(re.sub(r"[{}^_\s]", "", text))
+
+
+def _groups(terms: Terms, notation: Notation):
+    """Terms collected by sensor monomial, as in the paper's eqs. 14-15.
+
+    Returns ``(sensor monomial, {rest monomial: coefficient})`` pairs: first the
+    sensor-free terms, then each trigonometric monomial (its coefficient may
+    contain positions), then each position monomial.
+    """
+    groups: dict = {}
+    for monom, coeff in terms.items():
+        trig = tuple(f for f in monom if notation.kind.get(f[0]) == "trig")
+        pos = tuple(f for f in monom if notation.kind.get(f[0]) == "pos")
+        key = trig if trig else pos
+        rest = tuple(f for f in monom if f not in key)
+        groups.setdefault(key, {})[rest] = coeff
+
+    def rank(key):
+        is_trig = any(notation.kind.get(n) == "trig" for n, _ in key)
+        degree = sum(e for _, e in key)
+        order = [(notation.order_key(n), -e) for n, e in sorted(key, key=lambda f: notation.order_key(f[0]))]
+        return (0 if not key else (1 if is_trig else 2), degree, order)
+
+    return [(key, groups[key]) for key in sorted(groups, key=rank)]
+
+
+def _signed_terms(coeffs: dict, notation: Notation, sensor_tex: str) -> list[tuple[bool, str]]:
+    """One group ``sum(c * m) * sensor``: a single term, or the common factor times ``( ... )``."""
+    from fractions import Fraction
+    from math import gcd
+
+    items = sorted(coeffs.items(), key=lambda t: _term_key(t[0], notation))
+    if not sensor_tex:
+        return [_term(c, m, notation, "") for m, c in items]
+    if len(items) == 1:
+        (m, c), = items
+        return [_term(c, m, notation, sensor_tex)]
+    # common monomial and rational content, chosen so that the first inner term is positive
+    common = {}
+    names = set.intersection(*[{n for n, _ in m} for m, _ in items])
+    for n in names:
+        common[n] = min(dict(m)[n] for m, _ in items)
+    num = 0
+    den = 1
+    for _, c in items:
+        num = gcd(num, c.numerator)
+        den = den * c.denominator // gcd(den, c.denominator)
+    content = Fraction(num, den) * (1 if items[0][1] > 0 else -1)
+    inner = []
+    for m, c in items:
+        rest = tuple((n, e - common.get(n, 0)) for n, e in m if e - common.get(n, 0))
+        inner.append(_term(c / content, rest, notation, ""))
+    inner_tex = _join(inner)
+    lead = _term(abs(content), tuple(common.items()), notation, "")[1]
+    lead = "" if lead == "1" else lead + " "
+    return [(content < 0, f"{lead}\\left({inner_tex}\\right) {sensor_tex}")]
+
+
+def _term_key(monom, notation):
+    """Terms without sensors first, higher degree first, then by factor order."""
+    sensors = sum(e for n, e in monom if notation.kind.get(n) in ("pos", "trig"))
+    factors = sorted(monom, key=lambda f: notation.order_key(f[0]))
+    return (sensors, -sum(e for _, e in monom), [(notation.order_key(n), -e) for n, e in factors])
+
+
+def _term(coeff, monom, notation, sensor_tex) -> tuple[bool, str]:
+    parts = []
+    mono = notation.monomial_tex(monom) if monom else ""
+    if abs(coeff) != 1 or not (mono or sensor_tex):
+        parts.append(_number_tex(abs(coeff)))
+    parts += [p for p in (mono, sensor_tex) if p]
+    return coeff < 0, " ".join(parts)
+
+
+def _join(terms: list[tuple[bool, str]]) -> str:
+    out = ""
+    for i, (negative, body) in enumerate(terms):
+        out += (("- " if negative else "") if i == 0 else (" - " if negative else " + ")) + body
+    return out
+
+
+def typeset(terms: Terms, notation: Notation, budget: int = LINE_BUDGET) -> tuple[str, ...]:
+    r"""LaTeX lines of a polynomial, grouped by sensor monomial, broken every ~``budget`` glyphs.
+
+    Examples
+    --------
+    >>> n = Notation().sensors(["theta", "x", "y"], ["theta"]).parameters(["p1", "p2", "p3", "p4"])
+    >>> typeset(n.parse("c_theta*p1*p4 - c_theta*p2*p3 - p1*p3*s_theta - p2*x"), n)
+    ('\\left(p_{1} p_{4} - p_{2} p_{3}\\right) \\cos {\\theta_{0}} - p_{1} p_{3} \\sin {\\theta_{0}} - p_{2} x_{0}',)
+    """
+    if not terms:
+        return ("0",)
+    pieces = []
+    for key, coeffs in _groups(terms, notation):
+        pieces += _signed_terms(coeffs, notation, notation.monomial_tex(key) if key else "")
+    lines, current, width = [], "", 0
+    for i, (negative, body) in enumerate(pieces):
+        piece = (("- " if negative else "") if i == 0 else (" - " if negative else " + ")) + body
+        w = _width(piece)
+        if current and width + w > budget:
+            lines.append(current)
+            current, width = piece.lstrip(), w
+        else:
+            current, width = current + piece, width + w
+    lines.append(current)
+    return tuple(lines)
+
+
+def _mathml(obj) -> "markupsafe.Markup":  # noqa: F821 - markupsafe is imported lazily
+    """MathML of a :class:`Math` or :class:`Display` (latex2mathml), with the TeX annotation.
+
+    A display becomes one ``mtable`` whose cells are converted one by one (small
+    inputs keep latex2mathml fast); the TeX source is kept as an annotation so a
+    reader can copy it.
+    """
+    import markupsafe
+
+    if obj is None:
+        return markupsafe.Markup("\u2014")
+    if isinstance(obj, Display):
+        rows = []
+        for r in obj.rows:
+            cells = [(r.lhs, f"{r.rel} {r.lines[0]}".strip())]
+            cells += [("", f"\\quad {line}") for line in r.lines[1:]]
+            for left, right in cells:
+                rows.append(f'<mtr><mtd columnalign="right">{_inner_mathml(left)}</mtd>'
+                            f'<mtd columnalign="left">{_inner_mathml(right)}</mtd></mtr>')
+        body, tex, display = "<mtable>" + "".join(rows) + "</mtable>", obj.array, True
+    else:
+        body, tex, display = _inner_mathml(obj.tex), obj.tex, obj.display
+    return markupsafe.Markup(
+        f'<math xmlns="http://www.w3.org/1998/Math/MathML" display="'
+        f'{"block" if display else "inline"}"><semantics><mrow>{body}</mrow>'
+        f'<annotation encoding="application/x-tex">{html.escape(tex, quote=False)}'
+        "</annotation></semantics></math>")
+
+
+@lru_cache(maxsize=8192)
+def _inner_mathml(tex: str) -> str:
+    """The content of the ``<math>`` element latex2mathml makes of ``tex``."""
+    if not tex.strip():
+        return "<mrow></mrow>"
+    try:
+        from latex2mathml.converter import convert
+    except ImportError:  # pragma: no cover - depends on the installation
+        raise ReportError("HTML reports need latex2mathml: pip install latex2mathml",
+                          tool="latex2mathml") from None
+    mathml = convert(tex)
+    return mathml[mathml.index(">") + 1: mathml.rindex("</math>")]
+
+
+# --------------------------------------------------------------------------- view helpers
+
+def _m(tex: str) -> Math:
+    return Math(TexSafe(tex))
+
+
+def _text(*parts) -> dict:
+    """A paragraph: strings (escaped by the templates) and :class:`Math` pieces."""
+    return {"kind": "paragraph", "parts": [
+        {"math": p} if isinstance(p, Math) else {"text": str(p)} for p in parts if p != ""]}
+
+
+def _chain(pieces: Sequence[str], budget: int = LINE_BUDGET) -> tuple[str, ...]:
+    """Math pieces joined on lines of about ``budget`` glyphs (each piece carries its own glue)."""
+    lines, current = [], ""
+    for piece in pieces:
+        if current and _width(current + piece) > budget:
+            lines.append(current)
+            current = piece.lstrip()
+        else:
+            current += piece
+    lines.append(current or "\\;")
+    return tuple(lines)
+
+
+def _list_lines(pieces: Sequence[str], budget: int = LINE_BUDGET) -> tuple[str, ...]:
+    """Comma-separated math items on lines of about ``budget`` glyphs (commas end the lines)."""
+    glued = [p + (r",\ " if i < len(pieces) - 1 else "") for i, p in enumerate(pieces)]
+    return _chain(glued, budget)
+
+
+def _label_tex(label: str) -> str:
+    """Engine labels as math: ``a12`` -> ``a_{12}``, ``a3.2`` -> ``a_{3.2}``, ``H_b1`` -> ``H^{b}_{1}``."""
+    m = re.match(r"^H_?([ab]?)(\d+)$", label)
+    if m:
+        return f"H^{{{m.group(1)}}}_{{{m.group(2)}}}" if m.group(1) else f"H_{{{m.group(2)}}}"
+    m = re.match(r"^([a-z])(\d+(?:\.\d+)?)$", label)
+    if m:
+        return f"{m.group(1)}_{{{m.group(2)}}}"
+    return r"\mathrm{" + re.sub(r"[^A-Za-z0-9]", "", label) + "}"
+
+
+def _set_tex(items: Iterable[str]) -> str:
+    return r"\{" + r",\ ".join(items) + r"\}"
+
+
+def _derivative_tex(coeff, sensors_tex: Sequence[str], equation: int, n_equations: int) -> str:
+    sub = " ".join(sensors_tex[i] for i in coeff.multi_index)
+    base = "F" if n_equations == 1 else f"F^{{({equation + 1})}}"
+    return f"{base}_{{{sub}}}" if sub else base
+
+
+@dataclass
+class _Listing:
+    """A model's Taylor coefficients (eqs. 14-15): distinct non-zero rows up to closure."""
+
+    model: object
+    letter: str
+    ring: object
+    terms: dict  # label -> Terms (ring names)
+    rows: list  # (label, order, derivative tex)
+    zeros: list  # labels of zero coefficients up to the body order
+    duplicates: list  # (label, sign, label of the listed row)
+    body_order: int
+    closure: int | None
+    reached: int
+    counted: int  # coefficients up to the body order
+    series: object = None
+
+    def terms_of(self, label: str) -> Terms:
+        """The terms of any coefficient label (``a12``, ``a3.2``), listed or not."""
+        if label in self.terms:
+            return self.terms[label]
+        m = re.match(rf"^{self.letter}(\d+)(?:\.(\d+))?$", label)
+        if not m:
+            raise KeyError(label)
+        index, e = int(m.group(1)), int(m.group(2) or 1) - 1
+        k = 0
+        while True:
+            for coeff in self.series.order(k):
+                if coeff.index == index:
+                    return terms_from_poly(self.series.derivative_polys(coeff.multi_index)[e], self.ring)
+            k += 1
+
+
+def _listing(model, letter: str, body_order: int = 2) -> _Listing:
+    from .identifiability import DEFAULT_MAX_ORDER
+    from .polys import sign_normalized
+    from .taylor import TaylorSeries, coefficient_rows, model_ring
+
+    ring, _ = model_ring(model)
+    eqs = [ring.from_sympy(e, path=model.path, field=f"equations[{i}]")
+           for i, e in enumerate(model.equations)]
+    series = TaylorSeries(ring, eqs, model.sensors, model.angles)
+    rows, closure, reached = coefficient_rows([series], DEFAULT_MAX_ORDER)
+    neq = len(eqs)
+    sensors_tex = [_symbol_tex(s) for s in model.sensors]
+    body_order = min(body_order, closure if closure is not None else reached)
+
+    def label(index, e):
+        return f"{letter}{index}" + (f".{e + 1}" if neq > 1 else "")
+
+    by_multi = {c.index: c for c in series.up_to(max(r.order for r in rows))} if rows else {}
+    terms, listed, keys = {}, [], {}
+    for r in rows:
+        lab = label(r.index, r.equation)
+        terms[lab] = terms_from_poly(r.polys[0], ring)
+        listed.append((lab, r.order, _derivative_tex(by_multi[r.index], sensors_tex,
+                                                     r.equation, neq)))
+        sign, normal = sign_normalized(r.polys[0])
+        keys[str(normal)] = (lab, sign)
+    zeros, duplicates, counted = [], [], 0
+    listed_labels = set(terms)
+    for coeff in series.up_to(body_order):
+        for e, poly in enumerate(series.derivative_polys(coeff.multi_index)):
+            counted += 1
+            lab = label(coeff.index, e)
+            if poly.is_zero():
+                zeros.append(lab)
+            elif lab not in listed_labels:
+                sign, normal = sign_normalized(poly)
+                other, other_sign = keys[str(normal)]
+                duplicates.append((lab, sign * other_sign, other))
+    return _Listing(model, letter, ring, terms, listed, zeros, duplicates, body_order,
+                    closure, reached, counted, series)
+
+
+class _Builder:
+    """One report under construction: numbered displays, models already shown, appendices."""
+
+    def __init__(self):
+        self._numbers = count(1)
+        self.listings: dict[str, _Listing] = {}
+        self.shown: dict[str, dict] = {}  # model name -> its block (numbers of its displays)
+        self.appendix: list[dict] = []
+        self.evidence: list[dict] = []
+
+    def display(self, rows: Iterable[Row]) -> Display:
+        return Display(tuple(rows), next(self._numbers))
+
+    def listing(self, model, letter: str) -> _Listing:
+        key = f"{model.name}/{letter}"
+        if key not in self.listings:
+            self.listings[key] = _listing(model, letter)
+        return self.listings[key]
+
+
+def _model_notation(model, at_zero: bool = True, accent=None) -> Notation:
+    n = Notation()
+    if at_zero:
+        n.sensors(model.sensors, model.angles)
+    else:
+        n.sensors_plain(model.sensors, model.angles)
+    return n.parameters(model.parameters).parameters(model.parameters, accent="hat")
+
+
+def model_block(b: _Builder, model, letter: str = "a", role: str = "") -> dict:
+    """The model partial: equations (as eqs. 12-13) and Taylor coefficients (as eqs. 14-15)."""
+    key = f"{model.name}/{letter}"
+    if key in b.shown:
+        return {"kind": "model_ref", "name": model.name, "title": model.title, "role": role,
+                "equation": b.shown[key]["equations"].number,
+                "coefficients": b.shown[key]["coefficient_display"].number}
+    from .taylor import model_ring
+
+    ring, _ = model_ring(model)
+    plain = _model_notation(model, at_zero=False)
+    neq = len(model.equations)
+    rows = []
+    for i, e in enumerate(model.equations):
+        lines = typeset(terms_from_poly(ring.from_sympy(e), ring), plain)
+        lhs = "F(p, s)" if neq == 1 else f"F^{{({i + 1})}}(p, s)"
+        rows.append(Row(lhs, lines[:-1] + (lines[-1] + " = 0",)))
+    for j, h in enumerate(model.constraints):
+        lines = typeset(terms_from_poly(ring.from_sympy(h), ring), plain)
+        rows.append(Row(f"H_{{{j + 1}}}(p)", lines[:-1] + (lines[-1] + " = 0",)))
+    equations = b.display(rows)
+    listing = b.listing(model, letter)
+    notation = _model_notation(model)
+    coeff_rows = [Row(f"{_label_tex(lab)} = {deriv}(p, s_0)", typeset(listing.terms[lab], notation))
+                  for lab, order, deriv in listing.rows if order <= listing.body_order]
+    if listing.zeros:
+        tex = [_label_tex(z) for z in listing.zeros]
+        coeff_rows.append(Row(tex[0], _chain([" = " + t for t in tex[1:]] + [" = 0"],
+                                             LINE_BUDGET - 16), rel=""))
+    if listing.duplicates:
+        pieces = [f"{_label_tex(d)} = {'-' if s < 0 else ''}{_label_tex(o)}"
+                  for d, s, o in listing.duplicates]
+        coeff_rows.append(Row("", _list_lines(pieces), rel=""))
+    coefficient_display = b.display(coeff_rows)
+    higher = [(lab, order, deriv) for lab, order, deriv in listing.rows
+              if order > listing.body_order]
+    appendix_ref = None
+    if higher:
+        disp = b.display([Row(f"{_label_tex(lab)} = {deriv}(p, s_0)",
+                              typeset(listing.terms[lab], notation)) for lab, _, deriv in higher])
+        b.appendix.append({"name": model.name, "title": model.title, "display": disp,
+                           "orders": [listing.body_order + 1, max(o for _, o, _ in higher)]})
+        appendix_ref = disp.number
+    quantities = [{"name": q, "math": _m(r"\left(" + ",\\ ".join(
+        plain.inline(terms_from_sympy(c)) for c in comps) + r"\right)")}
+        for q, comps in model.quantities]
+    block = {
+        "kind": "model", "name": model.name, "title": model.title, "role": role,
+        "description": model.description, "source": model.source, "letter": letter,
+        "sensors": _m("s = (" + ", ".join(_symbol_tex(s) for s in model.sensors) + ")"),
+        "angles": [_m(_symbol_tex(a)) for a in model.angles],
+        "parameters": _m("p = (" + ", ".join(_symbol_tex(p) for p in model.parameters) + ")"),
+        "known": [_m(_symbol_tex(k)) for k in model.known],
+        "quantities": quantities, "equations": equations,
+        "coefficient_display": coefficient_display, "body_order": listing.body_order,
+        "n_listed": sum(1 for _, o, _ in listing.rows if o <= listing.body_order),
+        "n_counted": listing.counted, "n_zero": len(listing.zeros),
+        "n_duplicate": len(listing.duplicates), "n_higher": len(higher),
+        "appendix": appendix_ref, "closure": listing.closure, "reached": listing.reached,
+    }
+    b.shown[key] = block
+    return block
+
+
+def _constraint_terms(model, ring, j) -> Terms:
+    return terms_from_poly(ring.from_sympy(model.constraints[j]), ring)
+
+
+def _equation_row(left: Terms, right: Terms, notation: Notation, tag: str,
+                  fallback: tuple[str, str]) -> Row:
+    """``left = right`` written out when short (with the coefficient's name), else by name."""
+    lt, rt = notation.inline(left), notation.inline(right)
+    if _width(lt) + _width(rt) <= INLINE_LIMIT:
+        return Row(lt, (f"{rt} \\qquad ({tag})",))
+    return Row(fallback[0], (fallback[1],))
+
+
+def _point_display(point: Mapping[str, str], notation: Notation, accent: str | None) -> Display:
+    from fractions import Fraction
+
+    pieces = []
+    for i, (name, value) in enumerate(sorted(point.items(), key=lambda kv: _natural(kv[0]))):
+        if name.startswith(("c_", "s_")) and name[2:] and name not in notation.kind:
+            lhs = f"\\{'cos' if name[0] == 'c' else 'sin'} {_at_zero(name[2:])}"
+        elif accent and notation.kind.get(name) == "param":
+            lhs = _symbol_tex(name, accent)
+        else:
+            lhs = notation.tex.get(name) or _symbol_tex(name)
+            if name.startswith(("c_", "s_")):
+                lhs = f"\\{'cos' if name[0] == 'c' else 'sin'} {lhs}"
+        frac = Fraction(value)
+        pieces.append(f"{lhs} = {'-' if frac < 0 else ''}{_number_tex(abs(frac))}")
+    return Display((Row("", _list_lines(pieces, LINE_BUDGET + 10), rel=""),), None)
+
+
+def _evidence(what: str, result, origin: str, notation: Notation, extra=()) -> dict:
+    from . import __version__
+
+    point = getattr(result, "point", None) or {}
+    displays = []
+    if point.get("p_hat"):
+        displays.append(("sample parameters", _point_display(point["p_hat"], notation, "hat")))
+    if point.get("s0"):
+        displays.append(("sample sensor point", _point_display(point["s0"], notation, None)))
+    second = result.second_point or {}
+    return {"what": what, "origin": origin, "mode": result.mode, "backend": result.backend,
+            "seed": result.seed, "engine": f"cas_plugin {__version__}",
+            "second_seed": second.get("seed"), "second_agrees": second.get("agrees"),
+            "probability": result.probability, "points": displays,
+            "notes": list(result.notes) + list(extra)}
+
+
+def identifiability_block(b: _Builder, model, result, origin: str = "engine",
+                          letter: str = "a") -> dict:
+    """System (11), its solutions and the identifiability verdict of one model."""
+    listing = b.listing(model, letter)
+    notation = _model_notation(model)
+    unknowns = list(model.unknowns)
+    rows = []
+    for lab in result.nu_prefix:
+        if re.match(r"^H\d+$", lab):
+            t = _constraint_terms(model, listing.ring, int(lab[1:]) - 1)
+            rows.append(Row(f"{_label_tex(lab)}(p)", (notation.inline(t) + " = 0",)))
+            continue
+        t = listing.terms_of(lab)
+        tex = _label_tex(lab)
+        rows.append(_equation_row(t, accented(t, unknowns), notation, tex,
+                                  (f"{tex}(p, s_0)", f"{tex}(\\hat{{p}}, s_0)")))
+    system = b.display(rows)
+    family = None
+    if result.family:
+        fam_rows = []
+        for eq in result.family:
+            lines = typeset(notation.parse(eq.removesuffix(" = 0")), notation)
+            fam_rows.append(Row("", lines[:-1] + (lines[-1] + " = 0",), rel=""))
+        family = b.display(fam_rows)
+    symmetries = []
+    for sym in result.symmetries:
+        maps = [f"{_symbol_tex(k)} \\mapsto {notation.inline(notation.parse(v))}"
+                for k, v in sorted(sym["map"].items(), key=lambda kv: _natural(kv[0]))]
+        symmetries.append({"math": _m(r",\quad ".join(maps)), "proved": sym["proved"],
+                           "reasons": list(sym.get("reasons") or [])})
+    parameters = [{"math": _m(_symbol_tex(p)), "verdict": v.value,
+                   "count": result.parameter_values.get(p)}
+                  for p, v in sorted(result.parameters.items(), key=lambda kv: _natural(kv[0]))]
+    quantities = [{"name": q, "verdict": info["verdict"], "count": info.get("values"),
+                   "math": _m(r"\left(" + ",\\ ".join(notation.inline(notation.parse(c))
+                                                     for c in info["components"]) + r"\right)")}
+                  for q, info in result.quantities.items()]
+    b.evidence.append(_evidence(f"identifiability of {model.name}", result, origin, notation))
+    return {
+        "kind": "identifiability", "name": model.name, "verdict": result.verdict.value,
+        "system": system, "prefix": _m(_set_tex(_label_tex(x) for x in result.nu_prefix)),
+        "certificate": _m(_set_tex(_label_tex(x) for x in result.certificate)),
+        "certificate_minimum": result.certificate_minimum, "nu": result.nu,
+        "nu_certificate": result.nu_certificate, "order": result.order,
+        "closure_order": result.closure_order, "solutions": result.solutions,
+        "real_solutions": result.real_solutions, "multiplicity": result.multiplicity,
+        "dimension": result.dimension,
+        "free": [_m(_symbol_tex(f)) for f in result.free_parameters], "family": family,
+        "parameters": parameters, "quantities": quantities, "symmetries": symmetries,
+        "bounds": dict(result.bounds), "notes": list(result.notes), "origin": origin,
+        "known": [_m(_symbol_tex(k)) for k in model.known],
+    }
+
+
+_DIRECTIONS = (("a_to_b", "given p of A, is there q of B with the same coefficients?"),
+               ("b_to_a", "given q of B, is there p of A with the same coefficients?"))
+
+
+class _Pair:
+    """Typesetting context of two models: B's parameters get a bar when names clash."""
+
+    def __init__(self, b: _Builder, model_a, model_b, result):
+        self.a, self.b = model_a, model_b
+        self.la, self.lb = b.listing(model_a, "a"), b.listing(model_b, "b")
+        self.clash = sorted(set(model_a.parameters) & set(model_b.parameters))
+        sensors = list(model_a.sensors) + [s for s in model_b.sensors if s not in model_a.sensors]
+        angles = [s for s in sensors if s in model_a.angles or s in model_b.angles]
+        n = Notation().sensors(sensors, angles).parameters(model_a.parameters)
+        n.parameters([q for q in model_b.parameters if q not in self.clash])
+        n.parameters(self.clash, accent="bar")
+        self.notation = n
+        self.same_sensors = tuple(model_a.sensors) == tuple(model_b.sensors)
+        self.records = {r["label"]: r for r in result.equations}
+
+    def b_name(self, q: str) -> str:
+        return f"{q}__bar" if q in self.clash else q
+
+    def b_tex(self, q: str) -> str:
+        return _symbol_tex(q, "bar") if q in self.clash else _symbol_tex(q)
+
+    def _from_ring(self, terms: Terms, tag: str) -> Terms:
+        """Engine pair-ring names (``p1__a``, ``p1__b``) to display names."""
+        out = {}
+        for m, c in terms.items():
+            names = []
+            for n, e in m:
+                base, _, t = n.rpartition("__")
+                if t == tag and base:
+                    n = self.b_name(base) if tag == "b" else base
+                names.append((n, e))
+            out[tuple(sorted(names))] = c
+        return out
+
+    def sides(self, label: str) -> tuple[Terms, Terms] | None:
+        """Both sides of ``aI=bJ``: from the models' own series, else from the result records."""
+        left, _, right = label.partition("=")
+        if self.same_sensors:
+            ta = self.la.terms_of(left)
+            tb = {tuple(sorted((self.b_name(n), e) for n, e in m)): c
+                  for m, c in self.lb.terms_of(right).items()}
+            return ta, tb
+        rec = self.records.get(label)
+        if rec is None:
+            return None
+        ring_names = Notation().sensors(self.notation_sensors(), [])
+        return (self._from_ring(self._parse_ring(rec["a"]), "a"),
+                self._from_ring(self._parse_ring(rec["b"]), "b"))
+
+    def notation_sensors(self):
+        return [n for n, k in self.notation.kind.items() if k in ("pos", "trig")]
+
+    def _parse_ring(self, text: str) -> Terms:
+        n = Notation()
+        n.kind.update({k: v for k, v in self.notation.kind.items() if v != "param"})
+        for p in self.a.parameters:
+            n.kind[p] = n.kind[f"{p}__a"] = "param"
+        for q in self.b.parameters:
+            n.kind[q] = n.kind[f"{q}__b"] = "param"
+        return n.parse(text)
+
+    def item_tex(self, label: str) -> str:
+        """A prefix or certificate item as math: ``a5=b5``, ``H_b1``, ``given p3=q3``."""
+        if label.startswith("given "):
+            left, _, right = label[6:].partition("=")
+            return f"{_symbol_tex(left)} = {self.b_tex(right)}"
+        if "=" in label:
+            left, _, right = label.partition("=")
+            return f"{_label_tex(left)} = {_label_tex(right)}"
+        return _label_tex(label)
+
+
+def _coefficient_sort_key(label: str):
+    nums = [int(x) for x in re.findall(r"\d+", label)]
+    kind = 2 if label.startswith("given ") else (1 if label.startswith("H") else 0)
+    return (kind, nums, label)
+
+
+def distinguishability_block(b: _Builder, model_a, model_b, result,
+                             origin: str = "engine") -> dict:
+    """System (10), the verdict of each direction, certificates and witnesses (eqs. 25-27)."""
+    if result.model_a == model_b.name and result.model_b == model_a.name != model_b.name:
+        model_a, model_b = model_b, model_a  # the base returns a pair in its stored order
+    pair = _Pair(b, model_a, model_b, result)
+    n = pair.notation
+    labels = sorted({lab for d in result.directions.values() for r in d.values()
+                     for lab in r.prefix}, key=_coefficient_sort_key)
+    rows = []
+    for lab in labels:
+        if "=" in lab and not lab.startswith("given "):
+            sides = pair.sides(lab)
+            left, _, right = lab.partition("=")
+            fallback = (f"{_label_tex(left)}(p, s_0)", f"{_label_tex(right)}(q, s_0)")
+            if sides is None:
+                rows.append(Row(*fallback[:1], (fallback[1],)))
+            else:
+                rows.append(_equation_row(sides[0], sides[1], n, pair.item_tex(lab), fallback))
+        elif lab.startswith("given "):
+            rows.append(Row(pair.item_tex(lab), (r"\qquad (\text{given})",), rel=""))
+        else:
+            m = re.match(r"^H_([ab])(\d+)$", lab)
+            model = model_a if m.group(1) == "a" else model_b
+            listing = pair.la if m.group(1) == "a" else pair.lb
+            t = _constraint_terms(model, listing.ring, int(m.group(2)) - 1)
+            if m.group(1) == "b":
+                t = {tuple(sorted((pair.b_name(x), e) for x, e in mm)): c for mm, c in t.items()}
+            arg = "p" if m.group(1) == "a" else "q"
+            rows.append(Row(f"{_label_tex(lab)}({arg})", (n.inline(t) + " = 0",)))
+    system = b.display(rows)
+    directions = []
+    witnesses = {}
+    for name, question in _DIRECTIONS:
+        for strength in ("generic", "uniform"):
+            r = result.directions.get(name, {}).get(strength)
+            if r is None:
+                continue
+            witness_number = None
+            if r.witness:
+                key = tuple(sorted(r.witness.items()))
+                if key not in witnesses:
+                    witnesses[key] = _witness_display(b, pair, name, r.witness)
+                witness_number = witnesses[key].number
+            directions.append({
+                "direction": name, "question": question, "strength": strength,
+                "verdict": r.verdict.value, "order": r.order, "nu": r.nu,
+                "certificate": _m(_set_tex(pair.item_tex(x) for x in r.certificate))
+                if r.certificate else None,
+                "certificate_minimum": r.certificate_minimum, "witness": witness_number,
+                "witness_proved": r.witness_proved, "notes": list(r.notes)})
+    given = [_m(pair.item_tex(f"given {k}={v}")) for k, v in result.given.items()]
+    b.evidence.append(_evidence(f"distinguishability of {model_a.name} and {model_b.name}"
+                                + (" given " + ", ".join(f"{k}={v}" for k, v in
+                                                         result.given.items())
+                                   if result.given else ""), result, origin, n))
+    return {
+        "kind": "distinguishability", "a": model_a.name, "b": model_b.name,
+        "a_title": model_a.title, "b_title": model_b.title,
+        "verdict": result.verdict.value, "uniform_verdict": result.uniform_verdict.value,
+        "system": system, "directions": directions,
+        "witnesses": list(witnesses.values()), "given": given, "order": result.order,
+        "nu": result.nu, "nu_generic": result.nu_generic,
+        "nu_certificate": result.nu_certificate, "bounds": dict(result.bounds),
+        "notes": _pair_notes(result), "origin": origin,
+        "clash": [_m(pair.b_tex(q)) for q in pair.clash],
+    }
+
+
+def _pair_notes(result) -> list[str]:
+    """The result's notes without those already shown under their direction."""
+    shown = {f"{d}/{s}: {n}" for d, by in result.directions.items() for s, r in by.items()
+             for n in r.notes}
+    return [n for n in result.notes if n not in shown]
+
+
+def _witness_display(b: _Builder, pair: _Pair, direction: str, witness: Mapping[str, str]):
+    """``q = phi(p)`` (a_to_b) or ``p = psi(q)`` (b_to_a), as in eq. (27)."""
+    rows = []
+    for key, value in sorted(witness.items(), key=lambda kv: _natural(kv[0])):
+        sign = "-" if value.startswith("-") else ""
+        name = value.lstrip("-")
+        if direction == "a_to_b":
+            lhs = pair.b_tex(key)
+            rhs = _symbol_tex(name) if name in pair.a.parameters else tex_escape(name)
+        else:
+            lhs = _symbol_tex(key)
+            rhs = pair.b_tex(name) if name in pair.b.parameters else tex_escape(name)
+        rows.append(Row(lhs, (f"{sign}{rhs}",)))
+    return b.display(rows)
+
+
+# --------------------------------------------------------------------------- the paper report
+
+_T1_COLUMNS = (("beta", r"\beta"), ("nu_min", r"\nu_{\min}"), ("nu_star_max", r"\nu^{*}_{\max}"),
+               ("nu_max", r"\nu_{\max}"), ("nu", r"\nu"), ("nu_certificate", r"\nu_{\mathrm{cert}}"))
+_T2_COLUMNS = (("beta", r"\beta"), ("nu_min", r"\nu_{\min}"), ("nu_max", r"\nu_{\max}"),
+               ("nu", r"\nu"), ("nu_certificate", r"\nu_{\mathrm{cert}}"))
+
+
+def bounds_block(caption: str, columns, rows: Mapping[str, Mapping]) -> dict:
+    """A bound table: ``rows`` maps a row name to ``{"ours": {...}, "paper": {...} or None,
+    "differences": {column: why}}`` (the shape of :func:`cas_plugin.paper.paper_results`)."""
+    out = []
+    for name, row in rows.items():
+        paper = row.get("paper") or {}
+        cells = []
+        for key, _ in columns:
+            theirs = paper.get(key)
+            ours = row["ours"].get(key)
+            cells.append({"ours": ours, "paper": theirs, "same": theirs is None or theirs == ours})
+        notes = [f"{k}: {v}" for k, v in (row.get("differences") or {}).items()]
+        out.append({"name": name, "cells": cells, "notes": notes})
+    return {"kind": "bounds", "caption": caption,
+            "columns": [{"key": k, "math": _m(t)} for k, t in columns], "rows": out}
+
+
+def _ident_sentence(name: str, r) -> str:
+    if r.dimension > 0:
+        return (f"{name} is {_verdict_words(r.verdict)}: the solutions of (11) form a set of "
+                f"dimension {r.dimension} (free: {', '.join(r.free_parameters)}).")
+    return (f"{name} is {_verdict_words(r.verdict)}: (11) has {r.solutions} solution"
+            f"{'s' if r.solutions != 1 else ''} for p, found with nu = {r.nu} equations up to "
+            f"order {r.order}.")
+
+
+def _dist_sentence(a: str, b: str, r) -> str:
+    text = f"{a} and {b} are {_verdict_words(r.verdict)}"
+    if r.verdict.value == "distinguishable":
+        text += (f": a contradiction appears at Taylor order {r.order}"
+                 + (f" (nu = {r.nu} at uniform strength, {r.nu_generic} at a generic point)"
+                    if r.nu is not None else f" (nu = {r.nu_generic} at a generic point)"))
+    elif r.witness:
+        text += ": a parameter map that fits for every parameter value was proved"
+    return text + "."
+
+
+def _results_from_paper(data: dict):
+    from .results import DistinguishabilityResult, IdentifiabilityResult
+
+    out = {}
+    for key, value in data["results"].items():
+        cls = DistinguishabilityResult if "model_a" in value else IdentifiabilityResult
+        out[key] = cls.from_dict(value)
+    return out
+
+
+def paper_report(seed: int = 0, data: dict | None = None) -> dict:
+    """The view of the paper reproduction: Examples 1-4 and Tables 1-2 (paper values beside ours).
+
+    Parameters
+    ----------
+    seed : int
+        Seed of the engine's random points.
+    data : dict, optional
+        The output of :func:`cas_plugin.paper.paper_results` (computed when omitted).
+
+    Examples
+    --------
+    >>> view = paper_report()  # doctest: +SKIP
+    >>> [s["title"] for s in view["sections"]][0]  # doctest: +SKIP
+    'Example 1: distinguishability of polygonal vertex-edge contact models'
+    """
+    from .model import load_model
+    from .paper import paper_dir, paper_results
+
+    data = paper_results(seed=seed) if data is None else data
+    res = _results_from_paper(data)
+    models = {k: load_model(paper_dir() / f"{k}.yaml") for k in ("A", "B", "C", "Cprime", "D")}
+    b = _Builder()
+    origin = "engine (cas_plugin.paper.paper_results)"
+    ex1, ex2, ex3, ex3r = res["ex1"], res["ex2"], res["ex3"], res["ex3_reduced"]
+    ex4, ex4k = res["ex4"], res["ex4_eq28"]
+    checks = data["checks"]
+    sections = []
+
+    blocks = [_text("Contact state A: a vertex of the manipulated polygon on an edge of the "
+                    "environment (paper eq. 12); contact state B: an edge of the manipulated "
+                    "polygon on a vertex of the environment (eq. 13). The sensors are the gripper "
+                    "pose ", _m(r"\theta, x, y"), "."),
+              model_block(b, models["A"], "a", "Model A"),
+              model_block(b, models["B"], "b", "Model B"),
+              _text("Definition 3 combines the coefficients of both models with their "
+                    "constraints in the form of (10). The engine adds coefficient equations in "
+                    "graded order until the system has no solution, in each direction: at a "
+                    "generic random parameter point and, at uniform strength, for symbolic "
+                    "parameters constrained only by H."),
+              distinguishability_block(b, models["A"], models["B"], ex1, origin),
+              _text(_dist_sentence("A", "B", ex1))]
+    sections.append({"id": "example-1", "blocks": blocks,
+                     "title": "Example 1: distinguishability of polygonal vertex-edge contact "
+                              "models"})
+
+    blocks = [model_block(b, models["A"], "a", "Model A"),
+              identifiability_block(b, models["A"], ex2, origin),
+              _text(_ident_sentence("Model A", ex2))]
+    sections.append({"id": "example-2", "blocks": blocks,
+                     "title": "Example 2: identifiability of the polygonal vertex-edge model"})
+
+    rank, fam = checks["eq22_rank"], checks["eq21_family"]
+    blocks = [_text("Contact state C: a vertex of the manipulated polyhedron on a face of the "
+                    "environment, whose orientation is given by three angles (paper eq. 19)."),
+              model_block(b, models["C"], "a", "Model C"),
+              identifiability_block(b, models["C"], ex3, origin),
+              _text(_ident_sentence("Model C", ex3)),
+              _text("The paper's claim after eq. (21) is that p3 = p3_hat and p4 = p4_hat along "
+                    "the family. Under that claim K3(p) - K3(p_hat) = "
+                    f"{fam['k3_difference_under_claim']}, which is not zero while p5 varies: the "
+                    f"claim {'holds' if fam['holds'] else 'does not hold'}. "
+                    f"{fam['explanation']}."),
+              _text("The paper's claim after eq. (22) is that the four first-order equations in "
+                    f"p7-p10 have rank {rank['claimed_rank']}; at a random point the engine finds "
+                    f"rank {rank['rank']} (angle block rank {rank['angle_block_rank']}), so the "
+                    f"claim {'holds' if rank['holds'] else 'does not hold'} and a second-order "
+                    "coefficient is needed to identify p7-p10."),
+              _text("Dropping the rotation about the face normal (p5 = 1, p6 = 0) gives model "
+                    "C' (eq. 23):"),
+              model_block(b, models["Cprime"], "a", "Model C'"),
+              identifiability_block(b, models["Cprime"], ex3r, origin),
+              _text(_ident_sentence("Model C'", ex3r)
+                    + (" Its solutions differ by the proved sign symmetry listed above, which "
+                       "leaves the face normal unchanged: the face normal is "
+                       f"{_verdict_words(ex3r.quantities['face_normal']['verdict'])}."
+                       if ex3r.symmetries and "face_normal" in ex3r.quantities else ""))]
+    sections.append({"id": "example-3", "blocks": blocks,
+                     "title": "Example 3: identifiability of the polyhedral vertex-face model"})
+
+    given = ", ".join(f"{k} = {v}" for k, v in ex4k.given.items())
+    blocks = [_text("The same vertex on two orthogonal faces of the environment: model C' (eq. 23) "
+                    "and model D (eq. 24)."),
+              model_block(b, models["Cprime"], "a", "Model C'"),
+              model_block(b, models["D"], "b", "Model D"),
+              distinguishability_block(b, models["Cprime"], models["D"], ex4, origin),
+              _text(_dist_sentence("C'", "D", ex4)),
+              _text(f"With the orientation angle about the front face known (eq. 28: {given}):"),
+              distinguishability_block(b, models["Cprime"], models["D"], ex4k, origin),
+              _text(_dist_sentence("C'", "D", ex4k).rstrip(".") + f" once {given} is known.")]
+    sections.append({"id": "example-4", "blocks": blocks,
+                     "title": "Example 4: distinguishability of polyhedral vertex-face models"})
+
+    blocks = [_text("Bold entries differ from the paper (its value in parentheses); the notes "
+                    "say why. nu_cert is the size of the smallest sufficient subset found."),
+              bounds_block("Table 1. Bounds of the number of equations needed for "
+                           "identifiability testing", _T1_COLUMNS, data["table1"]),
+              bounds_block("Table 2. Bounds of the number of equations computed for "
+                           "distinguishability testing", _T2_COLUMNS, data["table2"])]
+    sections.append({"id": "tables", "blocks": blocks,
+                     "title": "Section 5: complexity bounds (Tables 1 and 2)"})
+    abstract = [_text("This report reproduces the examples of the paper's Section 4 and the bound "
+                      "tables of Section 5 with the cas_plugin engine. Every equation below is "
+                      "computed; numbers in parentheses after an equation are its number in this "
+                      "report. The paper's values appear beside ours in Tables 1 and 2.")]
+    return _finish(b, "Distinguishability and identifiability of contact state models: "
+                      "the paper's examples reproduced", abstract, sections, seed)
+
+
+def _finish(b: _Builder, title: str, abstract, sections, seed, graph=None, kind="paper",
+            stem="paper") -> dict:
+    import sympy
+    import flint
+
+    from . import __version__
+
+    meta = [f"Engine: cas_plugin {__version__} (python-flint {flint.__version__}, "
+            f"SymPy {sympy.__version__}); random points from seed {seed}.",
+            "Verdicts hold with the probability stated for each test (Schwartz-Zippel); "
+            "witnesses and symmetries marked proved hold identically."]
+    return {"kind": kind, "stem": stem, "title": title, "subtitle": "cas_plugin design report",
+            "abstract": abstract, "sections": sections, "appendix": b.appendix,
+            "evidence": b.evidence, "graph": graph, "meta_lines": meta}
+
+
+# --------------------------------------------------------------------------- rendering
+
+def render(view: dict, fmt: str) -> str:
+    """Render a view with the LaTeX (``"tex"``) or HTML (``"html"``) layout.
+
+    Examples
+    --------
+    >>> view = {"title": "T", "subtitle": "s", "abstract": [], "sections": [], "appendix": [],
+    ...         "evidence": [], "graph": None, "meta_lines": []}
+    >>> "<h1>T</h1>" in render(view, "html") and "\\\\title{T}" in render(view, "tex")
+    True
+    """
+    if fmt == "tex":
+        return latex_environment().get_template("tex/report.tex.j2").render(report=view)
+    if fmt == "html":
+        return html_environment().get_template("html/report.html.j2").render(report=view)
+    raise ModelError("unknown report format", field="--format", value=fmt,
+                     hint=f"formats: {', '.join(FORMATS)}")
+
+
+# --------------------------------------------------------------------------- outputs
+
+def _atomic_write(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file in the same folder and ``os.replace``."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def latex_engine() -> list[str] | None:
+    """The LaTeX command on PATH (``latexmk -pdf`` preferred, else ``pdflatex``), or ``None``."""
+    if shutil.which("latexmk") and shutil.which("pdflatex"):
+        return ["latexmk", "-pdf", "-interaction=nonstopmode", "-halt-on-error", "-quiet"]
+    if shutil.which("pdflatex"):
+        return ["pdflatex", "-interaction=nonstopmode", "-halt-on-error"]
+    return None
+
+
+def compile_pdf(tex: str, timeout: float = 600.0) -> bytes:
+    """Compile LaTeX source to PDF bytes in a private temporary folder.
+
+    The build is reproducible: ``SOURCE_DATE_EPOCH`` is fixed and the layout
+    omits the PDF date and trailer ID.
+
+    Raises
+    ------
+    ReportError
+        No LaTeX engine on PATH, or the compilation failed (with the log's errors).
+    """
+    command = latex_engine()
+    if command is None:
+        raise ReportError("PDF output needs a LaTeX engine: pdflatex (and latexmk) not found on "
+                          "PATH; install texlive-latex-recommended, texlive-latex-extra and "
+                          "latexmk", tool="pdflatex")
+    env = dict(os.environ, SOURCE_DATE_EPOCH="0", FORCE_SOURCE_DATE="1")
+    with tempfile.TemporaryDirectory(prefix="cas-plugin-tex-") as work:
+        source = Path(work) / "report.tex"
+        source.write_text(tex, encoding="utf-8")
+        runs = 1 if command[0] == "latexmk" else 3  # pdflatex: longtable widths settle
+        for _ in range(runs):
+            try:
+                proc = subprocess.run(command + ["report.tex"], cwd=work, env=env,
+                                      stdin=subprocess.DEVNULL, capture_output=True,
+                                      timeout=timeout)
+            except subprocess.TimeoutExpired:
+                raise ReportError(f"{command[0]} took longer than {timeout:.0f} s",
+                                  tool=command[0]) from None
+            if proc.returncode != 0:
+                log = Path(work) / "report.log"
+                text = log.read_text(errors="replace") if log.exists() else \
+                    proc.stdout.decode(errors="replace")
+                errors = [ln for ln in text.splitlines() if ln.startswith("!")][:5]
+                raise ReportError(f"{command[0]} failed: {'; '.join(errors) or 'see the log'}",
+                                  tool=command[0], detail=text[-3000:])
+        return (Path(work) / "report.pdf").read_bytes()
+
+
+def pandoc_path() -> str | None:
+    """The pandoc binary: the one shipped by ``pypandoc-binary``, else ``pandoc`` on PATH."""
+    try:
+        import pypandoc
+
+        path = pypandoc.get_pandoc_path()
+        if path and os.path.exists(path):
+            return path
+    except (ImportError, OSError, RuntimeError):
+        pass
+    return shutil.which("pandoc")
+
+
+def convert_html(html_text: str, fmt: str, timeout: float = 300.0) -> bytes:
+    """Convert a rendered HTML report with pandoc: ``md`` (Markdown, TeX math) or ``docx``.
+
+    Raises
+    ------
+    ReportError
+        pandoc is not available or failed.
+    """
+    pandoc = pandoc_path()
+    if pandoc is None:
+        raise ReportError("Markdown and Word output need pandoc: pip install pypandoc-binary",
+                          tool="pandoc")
+    # plain Markdown with TeX math: the layout's div/span wrappers are dropped
+    target = {"md": "markdown-raw_html-native_divs-native_spans-fenced_divs-bracketed_spans"
+                    "-header_attributes-link_attributes", "docx": "docx"}[fmt]
+    with tempfile.TemporaryDirectory(prefix="cas-plugin-pandoc-") as work:
+        out = Path(work) / f"report.{fmt}"
+        try:
+            proc = subprocess.run([pandoc, "-f", "html", "-t", target, "--wrap=none", "-s",
+                                   "-o", str(out)], input=html_text.encode("utf-8"),
+                                  capture_output=True, timeout=timeout, cwd=work,
+                                  env=dict(os.environ, SOURCE_DATE_EPOCH="0"))
+        except subprocess.TimeoutExpired:
+            raise ReportError(f"pandoc took longer than {timeout:.0f} s", tool="pandoc") from None
+        if proc.returncode != 0:
+            raise ReportError(f"pandoc failed: {proc.stderr.decode(errors='replace')[:500]}",
+                              tool="pandoc")
+        return out.read_bytes()
+
+
+def parse_formats(text: str | Sequence[str] | None) -> tuple[str, ...]:
+    """``"html,tex,pdf"`` -> ``("html", "tex", "pdf")``, validated.
+
+    >>> parse_formats("pdf, html")
+    ('pdf', 'html')
+    """
+    if text is None:
+        return DEFAULT_FORMATS
+    items = text.split(",") if isinstance(text, str) else list(text)
+    out = []
+    for item in (i.strip().lower().lstrip(".") for i in items):
+        if item not in FORMATS:
+            raise ModelError("unknown report format", field="--format", value=item,
+                             hint=f"choose among {', '.join(FORMATS)}")
+        if item not in out:
+            out.append(item)
+    if not out:
+        raise ModelError("no report format given", field="--format", value=text,
+                         hint=f"choose among {', '.join(FORMATS)}")
+    return tuple(out)
+
+
+def write_report(view: dict, directory, stem: str, formats: Sequence[str] = DEFAULT_FORMATS,
+                 *, pdf_optional: bool = False) -> dict[str, Path]:
+    """Render ``view`` in every format and write ``directory/stem.<format>`` atomically.
+
+    Everything is rendered (and the PDF compiled) before the first file is
+    replaced, so a failure leaves every previous report intact.
+
+    Parameters
+    ----------
+    pdf_optional : bool
+        Skip the PDF, instead of failing, when no LaTeX engine is on PATH.
+
+    Returns
+    -------
+    dict
+        Format -> path written (a skipped PDF is absent).
+    """
+    if not re.match(r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$", stem):
+        raise ModelError("not a valid report name", field="name", value=stem,
+                         hint="letters, digits, '.', '-' and '_'")
+    directory = Path(directory)
+    formats = parse_formats(formats)
+    rendered: dict[str, bytes] = {}
+    tex = render(view, "tex") if {"tex", "pdf"} & set(formats) else None
+    html_text = render(view, "html") if {"html", "md", "docx"} & set(formats) else None
+    for fmt in formats:
+        if fmt == "tex":
+            rendered[fmt] = tex.encode("utf-8")
+        elif fmt == "html":
+            rendered[fmt] = html_text.encode("utf-8")
+        elif fmt == "pdf":
+            if latex_engine() is None and pdf_optional:
+                continue
+            rendered[fmt] = compile_pdf(tex)
+        else:
+            rendered[fmt] = convert_html(html_text, fmt)
+    directory.mkdir(parents=True, exist_ok=True)
+    written = {}
+    for fmt, data in rendered.items():
+        path = directory / f"{stem}.{fmt}"
+        _atomic_write(path, data)
+        written[fmt] = path
+    return written
+
+
+# --------------------------------------------------------------------------- the main job
+
+def library_dir() -> Path:
+    """The shipped model library (``library/`` beside the package)."""
+    return Path(__file__).resolve().parent.parent / "library"
+
+
+def default_task_path() -> Path:
+    """The embedded default task of the main job: the planar peg-in-hole."""
+    tasks = library_dir() / "tasks"
+    for name in ("planar-peg-in-hole.yaml", "planar_peg_in_hole.yaml", "peg-in-hole.yaml"):
+        if (tasks / name).exists():
+            return tasks / name
+    found = sorted(tasks.glob("*peg*.yaml")) if tasks.is_dir() else []
+    if not found:
+        raise ModelError("the default task file is missing", path=tasks,
+                         hint="expected library/tasks/planar-peg-in-hole.yaml")
+    return found[0]
+
+
+def default_job(tasks: Sequence = (), paper: bool = False, directory="reports",
+                formats: Sequence[str] = DEFAULT_FORMATS, seed: int = 0,
+                pdf_optional: bool = True) -> tuple[dict[str, dict[str, Path]], list[str]]:
+    """Write the reports of ``tasks`` (task files) and, with ``paper``, the paper reproduction.
+
+    With neither, the main job: the planar peg-in-hole task and the paper.
+
+    Returns
+    -------
+    written : dict
+        Report name -> {format: path}.
+    skipped : list of str
+        Reports whose PDF was skipped for lack of a LaTeX engine (``pdf_optional``).
+    """
+    tasks = list(tasks)
+    if not tasks and not paper:
+        tasks, paper = [default_task_path()], True
+    views = [task_report(t, seed=seed) for t in tasks]
+    if paper:
+        views.append(paper_report(seed=seed))
+    written, skipped = {}, []
+    for view in views:
+        files = write_report(view, directory, view["stem"], formats, pdf_optional=pdf_optional)
+        written[view["stem"]] = files
+        if "pdf" in formats and "pdf" not in files:
+            skipped.append(view["stem"])
+    return written, skipped

@@ -1,0 +1,988 @@
+"""The theorem base: every identifiability and distinguishability result, analysed once.
+
+The paper's promise (end of Section 1) is that testing a principal-contact set
+"need be done only once to establish these properties for all tasks composed
+from this model set".  The theorem base is that "once": an SQLite file holding
+one row per model (Definition 4) and one per unordered pair of models
+(Definition 3), each as JSON, keyed by the SHA-256 of the model's canonical
+text plus :data:`ENGINE_VERSION`.  Model names are only an index onto those
+hashes, so renaming a model or its file invalidates nothing while changing an
+equation does.
+
+This module is the store and the read API.  It imports neither SymPy nor the
+engine, so a query costs a dictionary look-up and a JSON decode; building the
+base (:mod:`cas_plugin.build`) and ``ensure_*`` on a missing result load the
+engine lazily.
+
+Layers
+------
+``TheoremBase.open()`` (no path) reads the *shipped* base
+(``library/theorem_base.sqlite``, read-only) and, when it exists, the *user*
+base (``platformdirs.user_data_dir("cas-plugin")/theorem_base.sqlite``, or
+``$CAS_PLUGIN_USER_BASE``).  Look-ups try the shipped base first.  Results that
+``ensure_identifiability``/``ensure_distinguishability`` have to compute are
+written to the user base, created on first write; the shipped file is never
+written outside ``cas-plugin library build``.  ``TheoremBase.open(path)``
+opens one file read-only, where ``ensure_*`` raises :class:`TheoremBaseError`
+on a miss; ``TheoremBase.open(path, writable=True)`` opens (or creates) one
+file for writing.
+
+Rows
+----
+Each result row has a ``status``: ``ok`` (the result JSON is stored),
+``inconclusive`` (the per-test budget ran out; ``reason`` says so), ``error``
+(the engine raised; ``reason`` has the message) or ``skipped`` (a pair of
+models on different sensor sets, which the builder does not compare; see
+:mod:`cas_plugin.build`).  :meth:`TheoremBase.identifiability` and
+:meth:`TheoremBase.distinguishability` return a result only for ``ok`` rows;
+:meth:`TheoremBase.entry` returns the row whatever its status.
+
+The result JSON is stored with sorted keys and without the ``seconds`` field
+(timing has its own column) so that rebuilding gives byte-identical JSON.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sqlite3
+import struct
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterator, Mapping
+
+from .errors import BudgetExceededError, ComputationError, TheoremBaseError
+from .results import DistinguishabilityResult, IdentifiabilityResult
+
+__all__ = [
+    "APPLICATION_ID",
+    "ENGINE_VERSION",
+    "SCHEMA_VERSION",
+    "Entry",
+    "Store",
+    "TheoremBase",
+    "canonical_given",
+    "normalize_result_json",
+    "reverse_given",
+    "shipped_base_path",
+    "user_base_path",
+]
+
+ENGINE_VERSION = 1
+"""Integer version of the engine's results; bump it when a change alters any result."""
+
+SCHEMA_VERSION = 1
+"""``PRAGMA user_version`` of the file layout this module reads and writes."""
+
+APPLICATION_ID = 0x43415342  # "CASB": marks the file as a cas-plugin theorem base
+
+_SQLITE_MAGIC = b"SQLite format 3\x00"
+
+# Computation settings of every stored result (also recorded in the meta table).
+SEED = 0
+BACKEND = "flint"
+MAX_ORDER = 10
+
+_SCHEMA = """
+CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE models (
+    name TEXT PRIMARY KEY,
+    hash TEXT NOT NULL,
+    path TEXT,
+    title TEXT NOT NULL DEFAULT '',
+    sensors TEXT NOT NULL,
+    angles TEXT NOT NULL,
+    parameters TEXT NOT NULL,
+    text TEXT NOT NULL,
+    origin TEXT NOT NULL,
+    engine_version INTEGER NOT NULL
+);
+CREATE INDEX models_hash ON models (hash);
+CREATE TABLE conditions (
+    name TEXT PRIMARY KEY,
+    path TEXT,
+    model_a TEXT NOT NULL,
+    model_b TEXT NOT NULL,
+    given TEXT NOT NULL,
+    source TEXT NOT NULL DEFAULT '',
+    origin TEXT NOT NULL
+);
+CREATE TABLE identifiability (
+    hash TEXT PRIMARY KEY,
+    engine_version INTEGER NOT NULL,
+    model TEXT NOT NULL,
+    status TEXT NOT NULL,
+    verdict TEXT,
+    bounds TEXT,
+    certificate TEXT,
+    result TEXT,
+    reason TEXT,
+    budget REAL,
+    seconds REAL
+);
+CREATE TABLE distinguishability (
+    hash_a TEXT NOT NULL,
+    hash_b TEXT NOT NULL,
+    given TEXT NOT NULL DEFAULT '',
+    engine_version INTEGER NOT NULL,
+    model_a TEXT NOT NULL,
+    model_b TEXT NOT NULL,
+    status TEXT NOT NULL,
+    verdict TEXT,
+    uniform_verdict TEXT,
+    bounds TEXT,
+    certificate TEXT,
+    witness TEXT,
+    result TEXT,
+    reason TEXT,
+    budget REAL,
+    seconds REAL,
+    PRIMARY KEY (hash_a, hash_b, given)
+);
+"""
+
+STATUSES = ("ok", "inconclusive", "error", "skipped")
+
+
+def shipped_base_path() -> Path:
+    """Path of the theorem base shipped with the library (``library/theorem_base.sqlite``).
+
+    ``$CAS_PLUGIN_SHIPPED_BASE`` overrides it (used by tests and packagers).
+
+    Examples
+    --------
+    >>> shipped_base_path().name
+    'theorem_base.sqlite'
+    """
+    env = os.environ.get("CAS_PLUGIN_SHIPPED_BASE")
+    if env:
+        return Path(env)
+    return Path(__file__).resolve().parent.parent / "library" / "theorem_base.sqlite"
+
+
+def user_base_path() -> Path:
+    """Path of the per-user theorem base for user models.
+
+    ``$CAS_PLUGIN_USER_BASE`` overrides the platformdirs location
+    ``user_data_dir("cas-plugin")/theorem_base.sqlite``.
+
+    Examples
+    --------
+    >>> user_base_path().name
+    'theorem_base.sqlite'
+    """
+    env = os.environ.get("CAS_PLUGIN_USER_BASE")
+    if env:
+        return Path(env)
+    import platformdirs  # only when a user base is really wanted
+
+    return Path(platformdirs.user_data_dir("cas-plugin", appauthor=False)) / "theorem_base.sqlite"
+
+
+def canonical_given(given) -> str:
+    """Canonical text of a given condition: ``"p3=q3,p4=q4"`` with sorted, stripped items.
+
+    Accepts ``None``, a mapping ``{a_param: b_param}`` or the command-line text.
+
+    Examples
+    --------
+    >>> canonical_given({"p4": "q4", "p3": "q3"})
+    'p3=q3,p4=q4'
+    >>> canonical_given(" p4 = q4, p3=q3 ")
+    'p3=q3,p4=q4'
+    >>> canonical_given(None)
+    ''
+    """
+    return ",".join(f"{a}={b}" for a, b in sorted(_given_items(given)))
+
+
+def _given_items(given) -> list[tuple[str, str]]:
+    if not given:
+        return []
+    if isinstance(given, Mapping):
+        return [(str(a).strip(), str(b).strip()) for a, b in given.items()]
+    items = []
+    for part in str(given).split(","):
+        if part.strip():
+            left, _, right = part.partition("=")
+            items.append((left.strip(), right.strip()))
+    return items
+
+
+def reverse_given(text: str) -> str:
+    """The given condition seen from the other model: ``"p3=q3"`` becomes ``"q3=p3"``.
+
+    >>> reverse_given("p3=q3,p4=q5")
+    'q3=p3,q5=p4'
+    """
+    return canonical_given({b: a for a, b in _given_items(text)})
+
+
+def normalize_result_json(text: str) -> tuple[str, float | None]:
+    """Split a result's JSON into deterministic JSON (sorted keys, no ``seconds``) and seconds.
+
+    Examples
+    --------
+    >>> normalize_result_json('{"seconds": 1.5, "b": 1, "a": [2]}')
+    ('{"a":[2],"b":1}', 1.5)
+    """
+    data = json.loads(text)
+    seconds = data.pop("seconds", None)
+    return json.dumps(data, sort_keys=True, separators=(",", ":"), ensure_ascii=False), seconds
+
+
+@dataclass(frozen=True)
+class Entry:
+    """One stored row: an identifiability (``b is None``) or a distinguishability result.
+
+    Attributes
+    ----------
+    kind : str
+        ``"identifiability"`` or ``"distinguishability"``.
+    a, b : str
+        Model names as stored (``b`` is ``None`` for identifiability).
+    given : str
+        Canonical given condition (``""`` for none).
+    status : str
+        ``ok``, ``inconclusive``, ``error`` or ``skipped``.
+    verdict, uniform_verdict : str or None
+    reason : str or None
+        Why the row is not ``ok``.
+    seconds, budget : float or None
+        Time taken by the computation and the budget it ran under.
+    engine_version : int
+    result_json : str or None
+        The stored result (deterministic JSON without ``seconds``).
+    """
+
+    kind: str
+    a: str
+    b: str | None
+    given: str
+    status: str
+    verdict: str | None
+    uniform_verdict: str | None
+    reason: str | None
+    seconds: float | None
+    budget: float | None
+    engine_version: int
+    result_json: str | None
+
+    def result(self):
+        """The decoded result (``None`` unless ``status == "ok"``), with the stored seconds."""
+        if self.status != "ok" or self.result_json is None:
+            return None
+        data = json.loads(self.result_json)
+        data["seconds"] = self.seconds or 0.0
+        if self.kind == "identifiability":
+            data["model"] = self.a
+            return IdentifiabilityResult.from_dict(data)
+        data["model_a"], data["model_b"] = self.a, self.b
+        return DistinguishabilityResult.from_dict(data)
+
+    def to_dict(self) -> dict:
+        """Plain mapping (the result JSON decoded), for ``--json`` output."""
+        out = {k: getattr(self, k) for k in ("kind", "a", "b", "given", "status", "verdict",
+                                              "uniform_verdict", "reason", "seconds", "budget",
+                                              "engine_version")}
+        result = self.result()
+        out["result"] = None if result is None else result.to_dict()
+        return out
+
+
+def _check_header(path: Path) -> None:
+    """Detect a foreign or truncated file from its SQLite header, before SQLite reads it."""
+    size = path.stat().st_size
+    with open(path, "rb") as handle:
+        header = handle.read(100)
+    if size == 0:
+        raise TheoremBaseError("the file is empty (a truncated theorem base?); rebuild it with "
+                               "`cas-plugin library build --rebuild`", path=path)
+    if len(header) < 100 or not header.startswith(_SQLITE_MAGIC):
+        raise TheoremBaseError("not an SQLite file: a foreign or truncated file, not a theorem "
+                               "base; rebuild it with `cas-plugin library build --rebuild`",
+                               path=path)
+    page_size = struct.unpack(">H", header[16:18])[0]
+    page_size = 65536 if page_size == 1 else page_size
+    change_counter, page_count = struct.unpack(">II", header[24:32])
+    valid_for = struct.unpack(">I", header[92:96])[0]
+    if page_size < 512 or size % page_size:
+        raise TheoremBaseError(f"truncated SQLite file ({size} bytes is not a multiple of the "
+                               f"page size {page_size}); rebuild it with "
+                               "`cas-plugin library build --rebuild`", path=path)
+    if valid_for == change_counter and page_count * page_size > size:
+        raise TheoremBaseError(f"truncated SQLite file: the header announces {page_count} pages "
+                               f"of {page_size} bytes but the file has {size} bytes; rebuild it "
+                               "with `cas-plugin library build --rebuild`", path=path)
+
+
+class Store:
+    """One theorem-base file: validation at open, typed reads, one transaction per write.
+
+    Parameters
+    ----------
+    path : str or Path
+    writable : bool
+        Open for writing, creating the file and its schema when missing.
+
+    Raises
+    ------
+    TheoremBaseError
+        When the file is missing (read-only), empty, truncated, foreign, of another schema
+        version or fails SQLite's quick check.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     s = Store(os.path.join(d, "tb.sqlite"), writable=True)
+    ...     s.names(), s.meta()["engine_version"]
+    ([], '1')
+    """
+
+    def __init__(self, path, writable: bool = False):
+        self.path = Path(path)
+        self.writable = writable
+        fresh = writable and (not self.path.exists() or self.path.stat().st_size == 0)
+        if not fresh:
+            if not self.path.exists():
+                raise TheoremBaseError("no theorem base at this path; build it with "
+                                       "`cas-plugin library build`", path=self.path)
+            _check_header(self.path)
+        try:
+            self.conn = self._connect(fresh)
+            if fresh:
+                self._create()
+            else:
+                self._validate()
+        except sqlite3.DatabaseError as exc:
+            raise TheoremBaseError(f"corrupt theorem base ({exc}); rebuild it with "
+                                   "`cas-plugin library build --rebuild`", path=self.path) from None
+
+    # -- opening ---------------------------------------------------------------------------
+    def _connect(self, fresh: bool) -> sqlite3.Connection:
+        if self.writable:
+            if fresh:
+                self.path.parent.mkdir(parents=True, exist_ok=True)
+            conn = sqlite3.connect(self.path, timeout=60, isolation_level=None)
+            conn.execute("PRAGMA busy_timeout = 60000")
+            return conn
+        uri = self.path.resolve().as_uri()
+        try:
+            conn = sqlite3.connect(f"{uri}?mode=ro", uri=True, isolation_level=None)
+            conn.execute("PRAGMA schema_version").fetchone()
+            return conn
+        except sqlite3.OperationalError:
+            # a WAL file in a read-only directory (an installed package) cannot get its -shm;
+            # the shipped base is not written while installed, so read it as immutable
+            return sqlite3.connect(f"{uri}?mode=ro&immutable=1", uri=True, isolation_level=None)
+
+    def _create(self) -> None:
+        conn = self.conn
+        conn.execute("PRAGMA journal_mode = WAL")
+        conn.execute("BEGIN IMMEDIATE")
+        try:
+            if conn.execute("PRAGMA application_id").fetchone()[0] == APPLICATION_ID:
+                conn.execute("ROLLBACK")  # another process initialised it meanwhile
+                return
+            for statement in _SCHEMA.split(";"):
+                if statement.strip():
+                    conn.execute(statement)  # not executescript: it would COMMIT first
+            conn.executemany("INSERT INTO meta VALUES (?, ?)", sorted({
+                "format": "cas-plugin theorem base", "engine_version": str(ENGINE_VERSION),
+                "seed": str(SEED), "backend": BACKEND, "max_order": str(MAX_ORDER)}.items()))
+            conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
+            conn.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+            conn.execute("COMMIT")
+        except BaseException:
+            if conn.in_transaction:
+                conn.execute("ROLLBACK")
+            raise
+
+    def _validate(self) -> None:
+        app = self.conn.execute("PRAGMA application_id").fetchone()[0]
+        if app != APPLICATION_ID:
+            raise TheoremBaseError(
+                f"a foreign SQLite database (application_id {app:#x}, a theorem base has "
+                f"{APPLICATION_ID:#x}); point --base elsewhere or rebuild it with "
+                "`cas-plugin library build --rebuild`", path=self.path)
+        version = self.conn.execute("PRAGMA user_version").fetchone()[0]
+        if version != SCHEMA_VERSION:
+            raise TheoremBaseError(
+                f"theorem base of schema version {version}, this cas-plugin reads version "
+                f"{SCHEMA_VERSION}; rebuild it with `cas-plugin library build --rebuild`",
+                path=self.path)
+        check = self.conn.execute("PRAGMA quick_check").fetchone()[0]
+        if check != "ok":
+            check = " ".join(check.split())[:160]
+            raise TheoremBaseError(f"corrupt theorem base (quick_check: {check}); rebuild it "
+                                   "with `cas-plugin library build --rebuild`", path=self.path)
+
+    def close(self) -> None:
+        """Close the connection (checkpointing the WAL into the main file when writable)."""
+        if self.writable:
+            try:
+                self.conn.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+            except sqlite3.DatabaseError:
+                pass  # another connection is reading; SQLite checkpoints later
+        self.conn.close()
+
+    # -- reads -----------------------------------------------------------------------------
+    def _query(self, sql: str, args=()) -> list[tuple]:
+        try:
+            return self.conn.execute(sql, args).fetchall()
+        except sqlite3.DatabaseError as exc:
+            raise TheoremBaseError(f"cannot read the theorem base ({exc}); rebuild it with "
+                                   "`cas-plugin library build --rebuild`", path=self.path) from None
+
+    def meta(self) -> dict[str, str]:
+        """The meta table (format, engine version, seed, backend, max order)."""
+        return dict(self._query("SELECT key, value FROM meta"))
+
+    def names(self) -> list[str]:
+        """Model names, sorted."""
+        return [r[0] for r in self._query("SELECT name FROM models ORDER BY name")]
+
+    def condition_names(self) -> list[str]:
+        """Names of the stored given-condition files, sorted."""
+        return [r[0] for r in self._query("SELECT name FROM conditions ORDER BY name")]
+
+    def model_info(self, name: str) -> dict | None:
+        """The model's row (hash, path, title, sensors, angles, parameters, text, origin)."""
+        rows = self._query(f"SELECT {', '.join(_MODEL_KEYS)} FROM models WHERE name = ?",
+                           (name,))
+        return _model_row(rows[0]) if rows else None
+
+    def known_texts(self) -> dict[str, dict]:
+        """Model-file text -> its row, for rows hashed by this engine version.
+
+        Lets the builder skip parsing (and SymPy) for files that did not change.
+        """
+        rows = self._query(f"SELECT {', '.join(_MODEL_KEYS)} FROM models "
+                           "WHERE engine_version = ?", (ENGINE_VERSION,))
+        return {row["text"]: row for row in map(_model_row, rows)}
+
+    def models(self) -> list[dict]:
+        """Every model row (as :meth:`model_info`), sorted by name."""
+        return [self.model_info(n) for n in self.names()]
+
+    def condition(self, name: str) -> dict | None:
+        """A stored given condition: name, path, model_a, model_b, given, source, origin."""
+        rows = self._query("SELECT name, path, model_a, model_b, given, source, origin "
+                           "FROM conditions WHERE name = ?", (name,))
+        keys = ("name", "path", "model_a", "model_b", "given", "source", "origin")
+        return dict(zip(keys, rows[0])) if rows else None
+
+    def hash_of(self, name: str) -> str | None:
+        """Content hash of the model called ``name``."""
+        rows = self._query("SELECT hash FROM models WHERE name = ?", (name,))
+        return rows[0][0] if rows else None
+
+    def identifiability_row(self, digest: str, name: str) -> Entry | None:
+        """The identifiability row of the model of hash ``digest``, reported under ``name``."""
+        rows = self._query("SELECT status, verdict, reason, seconds, budget, engine_version, "
+                           "result FROM identifiability WHERE hash = ?", (digest,))
+        if not rows:
+            return None
+        status, verdict, reason, seconds, budget, version, result = rows[0]
+        return Entry("identifiability", name, None, "", status, verdict, None, reason, seconds,
+                     budget, version, result)
+
+    def pair_row(self, hash_a: str, hash_b: str, given: str, name_a: str, name_b: str
+                 ) -> Entry | None:
+        """The pair row of two hashes in either stored order, with the names in stored order."""
+        sql = ("SELECT status, verdict, uniform_verdict, reason, seconds, budget, "
+               "engine_version, result FROM distinguishability "
+               "WHERE hash_a = ? AND hash_b = ? AND given = ?")
+        for ha, hb, g, na, nb in ((hash_a, hash_b, given, name_a, name_b),
+                                  (hash_b, hash_a, reverse_given(given), name_b, name_a)):
+            rows = self._query(sql, (ha, hb, g))
+            if rows:
+                status, verdict, uniform, reason, seconds, budget, version, result = rows[0]
+                return Entry("distinguishability", na, nb, g, status, verdict, uniform, reason,
+                             seconds, budget, version, result)
+        return None
+
+    def verdict_of(self, hash_a: str, hash_b: str | None = None, given: str = ""):
+        """``(status, verdict)`` of a stored row, reading only those two columns, or ``None``."""
+        if hash_b is None:
+            rows = self._query("SELECT status, verdict FROM identifiability WHERE hash = ?",
+                               (hash_a,))
+        else:
+            rows = self._query("SELECT status, verdict FROM distinguishability WHERE "
+                               "(hash_a = ? AND hash_b = ? AND given = ?) OR "
+                               "(hash_a = ? AND hash_b = ? AND given = ?)",
+                               (hash_a, hash_b, given, hash_b, hash_a, reverse_given(given)))
+        return rows[0] if rows else None
+
+    def has_identifiability(self, digest: str) -> bool:
+        """Whether any row exists for the model hash."""
+        return bool(self._query("SELECT 1 FROM identifiability WHERE hash = ?", (digest,)))
+
+    def result_keys(self) -> tuple[set, set]:
+        """All stored hashes and (hash_a, hash_b, given) keys with their status and budget."""
+        ident = {r[0]: (r[1], r[2]) for r in
+                 self._query("SELECT hash, status, budget FROM identifiability")}
+        pairs = {(r[0], r[1], r[2]): (r[3], r[4]) for r in
+                 self._query("SELECT hash_a, hash_b, given, status, budget "
+                             "FROM distinguishability")}
+        return ident, pairs
+
+    def dump_rows(self) -> dict[str, list[tuple]]:
+        """Every row of every table except timing columns, sorted: for comparing two bases."""
+        out = {}
+        for table, skip in (("models", ()), ("conditions", ()),
+                            ("identifiability", ("seconds",)),
+                            ("distinguishability", ("seconds",))):
+            cols = [r[1] for r in self._query(f"PRAGMA table_info({table})") if r[1] not in skip]
+            out[table] = sorted(self._query(f"SELECT {', '.join(cols)} FROM {table}"),
+                                key=lambda row: tuple("" if v is None else str(v) for v in row))
+        return out
+
+    # -- writes (each one transaction) ---------------------------------------------------
+    def _write(self, statements) -> None:
+        if not self.writable:
+            raise TheoremBaseError("the theorem base is open read-only", path=self.path)
+        conn = self.conn
+        try:
+            conn.execute("BEGIN IMMEDIATE")
+            for sql, args in statements:
+                conn.execute(sql, args)
+            conn.execute("COMMIT")
+        except BaseException as exc:
+            if conn.in_transaction:
+                conn.execute("ROLLBACK")
+            if isinstance(exc, sqlite3.DatabaseError):
+                raise TheoremBaseError(f"cannot write the theorem base ({exc})",
+                                       path=self.path) from None
+            raise
+
+    def put_model(self, *, name, digest, path, title, sensors, angles, parameters, text,
+                  origin) -> None:
+        """Insert or update a model's index row."""
+        self._write([("INSERT OR REPLACE INTO models VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                      (name, digest, path, title or "", json.dumps(list(sensors)),
+                       json.dumps(list(angles)), json.dumps(list(parameters)), text, origin,
+                       ENGINE_VERSION))])
+
+    def put_condition(self, *, name, path, model_a, model_b, given, source, origin) -> None:
+        """Insert or update a given-condition row."""
+        self._write([("INSERT OR REPLACE INTO conditions VALUES (?, ?, ?, ?, ?, ?, ?)",
+                      (name, path, model_a, model_b, given, source or "", origin))])
+
+    def put_identifiability(self, digest: str, model: str, outcome: Mapping) -> None:
+        """Store a worker outcome (see :func:`cas_plugin.build.run_payload`) for a model hash."""
+        result, seconds, verdict, bounds, cert = _unpack(outcome)
+        if result is not None:
+            data = json.loads(result)
+            verdict = data["verdict"]
+            bounds, cert = json.dumps(data["bounds"], sort_keys=True), json.dumps(
+                data["certificate"])
+        self._write([("INSERT OR REPLACE INTO identifiability VALUES "
+                      "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                      (digest, ENGINE_VERSION, model, outcome["status"], verdict, bounds, cert,
+                       result, outcome.get("reason"), outcome.get("budget"), seconds))])
+
+    def put_pair(self, hash_a: str, hash_b: str, given: str, model_a: str, model_b: str,
+                 outcome: Mapping) -> None:
+        """Store a worker outcome for the ordered pair ``(hash_a, hash_b)`` under ``given``."""
+        result, seconds, verdict, bounds, cert = _unpack(outcome)
+        uniform = witness = None
+        if result is not None:
+            data = json.loads(result)
+            verdict, uniform = data["verdict"], data["uniform_verdict"]
+            bounds = json.dumps(data["bounds"], sort_keys=True)
+            cert = json.dumps(data["certificate"], sort_keys=True)
+            witness = None if data["witness"] is None else json.dumps(data["witness"],
+                                                                      sort_keys=True)
+        self._write([("DELETE FROM distinguishability WHERE hash_a = ? AND hash_b = ? AND "
+                      "given = ?", (hash_b, hash_a, reverse_given(given))),
+                     ("INSERT OR REPLACE INTO distinguishability VALUES "
+                      "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                      (hash_a, hash_b, given, ENGINE_VERSION, model_a, model_b,
+                       outcome["status"], verdict, uniform, bounds, cert, witness, result,
+                       outcome.get("reason"), outcome.get("budget"), seconds))])
+
+    def prune(self, keep_models, keep_conditions, origin: str = "build") -> int:
+        """Drop index rows of ``origin`` not kept, then results no model refers to.
+
+        Returns the number of rows deleted.
+        """
+        keep_models, keep_conditions = set(keep_models), set(keep_conditions)
+        gone_m = [n for (n, o) in self._query("SELECT name, origin FROM models")
+                  if o == origin and n not in keep_models]
+        gone_c = [n for (n, o) in self._query("SELECT name, origin FROM conditions")
+                  if o == origin and n not in keep_conditions]
+        statements = [("DELETE FROM models WHERE name = ?", (n,)) for n in gone_m]
+        statements += [("DELETE FROM conditions WHERE name = ?", (n,)) for n in gone_c]
+        live = "(SELECT hash FROM models)"
+        counts = "SELECT (SELECT COUNT(*) FROM identifiability) + " \
+                 "(SELECT COUNT(*) FROM distinguishability)"
+        before = self._query(counts)[0][0]
+        statements += [(f"DELETE FROM identifiability WHERE hash NOT IN {live}", ()),
+                       (f"DELETE FROM distinguishability WHERE hash_a NOT IN {live} "
+                        f"OR hash_b NOT IN {live}", ())]
+        self._write(statements)
+        return len(gone_m) + len(gone_c) + before - self._query(counts)[0][0]
+
+
+_MODEL_KEYS = ("name", "hash", "path", "title", "sensors", "angles", "parameters", "text",
+               "origin")
+
+
+def _model_row(row) -> dict:
+    info = dict(zip(_MODEL_KEYS, row))
+    for key in ("sensors", "angles", "parameters"):
+        info[key] = json.loads(info[key])
+    return info
+
+
+def _unpack(outcome: Mapping):
+    """(normalized result JSON or None, seconds, verdict, bounds, certificate) of an outcome."""
+    status = outcome["status"]
+    if status not in STATUSES:
+        raise ValueError(f"unknown row status {status!r}")
+    if status == "ok":
+        result, seconds = normalize_result_json(outcome["result"])
+        return result, seconds, None, None, None
+    verdict = "inconclusive" if status == "inconclusive" else None
+    return None, outcome.get("seconds"), verdict, None, None
+
+
+class TheoremBase:
+    """Stored identifiability and distinguishability results, looked up in microseconds.
+
+    Open it with :meth:`open` (shipped + user base, or one file) rather than the
+    constructor.  Iterating yields model names.
+
+    Attributes
+    ----------
+    engine_calls : int
+        Engine computations this object performed in ``ensure_*`` (0 when every
+        result came from the base).
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> from cas_plugin.model import model_from_mapping
+    >>> d = tempfile.mkdtemp()
+    >>> tb = TheoremBase.open(os.path.join(d, "tb.sqlite"), writable=True)
+    >>> m = model_from_mapping({"name": "sq", "sensors": ["x"], "parameters": ["a"],
+    ...                         "equations": ["a**2*x - 1"]})
+    >>> tb.ensure_identifiability(m).verdict.value, tb.engine_calls
+    ('locally_identifiable', 1)
+    >>> tb.ensure_identifiability(m).solutions, tb.engine_calls
+    (2, 1)
+    >>> tb.identifiability("sq").verdict.value, tb.names()
+    ('locally_identifiable', ['sq'])
+    >>> tb.close()
+    """
+
+    def __init__(self, stores, write_path=None, write_store=None):
+        self._stores = list(stores)
+        self._write_path = None if write_path is None else Path(write_path)
+        self._write_store = write_store
+        self.engine_calls = 0
+
+    @classmethod
+    def open(cls, path=None, *, writable: bool = False, user: bool = True) -> "TheoremBase":
+        """Open a theorem base.
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            ``None``: the shipped base, read-only, layered over the user base
+            (see :meth:`layered`).  Otherwise this one file.
+        writable : bool
+            With ``path``: open for writing (created when missing) so ``ensure_*`` can store.
+        user : bool
+            With ``path=None``: also read (and write misses to) the user base.
+
+        Raises
+        ------
+        TheoremBaseError
+            The file is missing (read-only), truncated, foreign or corrupt.
+        """
+        if path is None:
+            return cls.layered(user=user)
+        store = Store(path, writable=writable)
+        return cls([store], write_store=store if writable else None)
+
+    @classmethod
+    def layered(cls, shipped=None, user=True) -> "TheoremBase":
+        """The shipped base (read-only) with the user base behind it; misses go to the user base.
+
+        A missing shipped base is tolerated only when the user base is used (a
+        message in :attr:`warnings` says so); a corrupt one raises.
+        """
+        shipped = shipped_base_path() if shipped is None else Path(shipped)
+        stores, warnings = [], []
+        if shipped.exists() or not user:
+            stores.append(Store(shipped))
+        else:
+            warnings.append(f"{shipped}: no shipped theorem base; build it with "
+                            "`cas-plugin library build`")
+        write_path = write_store = None
+        if user:
+            write_path = user_base_path()
+            if write_path.exists():
+                write_store = Store(write_path, writable=True)
+                stores.append(write_store)
+        tb = cls(stores, write_path=write_path, write_store=write_store)
+        tb.warnings = warnings
+        return tb
+
+    warnings: list = []
+
+    # -- lifecycle ---------------------------------------------------------------------
+    def close(self) -> None:
+        """Close every file."""
+        for store in self._stores:
+            store.close()
+        self._stores = []
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    @property
+    def paths(self) -> list[Path]:
+        """The files read, in look-up order."""
+        return [s.path for s in self._stores]
+
+    # -- names -------------------------------------------------------------------------
+    def names(self) -> list[str]:
+        """Model names of every layer (first layer first, then new names of later layers)."""
+        seen, out = set(), []
+        for store in self._stores:
+            for name in store.names():
+                if name not in seen:
+                    seen.add(name)
+                    out.append(name)
+        return out
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.names())
+
+    def __contains__(self, name) -> bool:
+        return self._find_model(name) is not None
+
+    def condition_names(self) -> list[str]:
+        """Names of the stored given conditions (e.g. ``paper-ex4-known-angle``)."""
+        return sorted({n for s in self._stores for n in s.condition_names()})
+
+    def _find_model(self, name):
+        for store in self._stores:
+            digest = store.hash_of(name)
+            if digest is not None:
+                return store, digest
+        return None
+
+    def model_info(self, name: str) -> dict:
+        """The stored facts about a model: name, hash, path, title, sensors, angles, parameters,
+        text (the model file), origin and the base file it came from.
+
+        Raises
+        ------
+        KeyError
+            No model of that name.
+        """
+        for store in self._stores:
+            info = store.model_info(name)
+            if info is not None:
+                info["base"] = str(store.path)
+                return info
+        raise KeyError(self._unknown(name))
+
+    def condition(self, name: str) -> dict | None:
+        """A stored given condition by name, or ``None``."""
+        for store in self._stores:
+            found = store.condition(name)
+            if found is not None:
+                return found
+        return None
+
+    def _unknown(self, name) -> str:
+        names = self.names()
+        shown = ", ".join(names[:12]) + (" ..." if len(names) > 12 else "")
+        where = ", ".join(str(p) for p in self.paths) or "no base"
+        return f"no model named {name!r} in {where} (models: {shown or 'none'})"
+
+    # -- reads -------------------------------------------------------------------------
+    def entry(self, a: str, b: str | None = None, given=None) -> Entry | None:
+        """The stored row for model ``a`` (identifiability) or the pair ``a, b``, any status.
+
+        ``None`` when the names are known but nothing is stored for them.
+
+        Raises
+        ------
+        KeyError
+            A name is not in the base.
+        """
+        found_a = self._find_model(a)
+        if found_a is None:
+            raise KeyError(self._unknown(a))
+        if b is None:
+            return self._ident_entry(found_a[1], a)
+        found_b = self._find_model(b)
+        if found_b is None:
+            raise KeyError(self._unknown(b))
+        return self._pair_entry(found_a[1], found_b[1], canonical_given(given), a, b)
+
+    def _ident_entry(self, digest, name):
+        for store in self._stores:
+            row = store.identifiability_row(digest, name)
+            if row is not None:
+                return row
+        return None
+
+    def _pair_entry(self, ha, hb, given, a, b):
+        for store in self._stores:
+            row = store.pair_row(ha, hb, given, a, b)
+            if row is not None:
+                return row
+        return None
+
+    def verdict(self, a: str, b: str | None = None, given=None) -> str | None:
+        """Just the stored verdict of ``a`` (or of the pair ``a, b``): the fastest query.
+
+        Returns the verdict's value (``"globally_identifiable"``, ``"distinguishable"`` ...),
+        ``"inconclusive"`` for a row whose budget ran out, ``None`` when nothing usable is
+        stored (missing, skipped or failed).
+
+        Raises
+        ------
+        KeyError
+            A name is not in the base.
+        """
+        hashes = []
+        for name in (a, b) if b is not None else (a,):
+            found = self._find_model(name)
+            if found is None:
+                raise KeyError(self._unknown(name))
+            hashes.append(found[1])
+        key = canonical_given(given) if b is not None else ""
+        for store in self._stores:
+            row = store.verdict_of(*hashes, given=key) if b is not None else store.verdict_of(
+                hashes[0])
+            if row is not None:
+                return row[1] if row[0] in ("ok", "inconclusive") else None
+        return None
+
+    def identifiability(self, name: str) -> IdentifiabilityResult | None:
+        """The stored identifiability of model ``name`` (``None`` if not stored or not ``ok``).
+
+        Raises
+        ------
+        KeyError
+            No model of that name.
+        """
+        row = self.entry(name)
+        return None if row is None else row.result()
+
+    def distinguishability(self, a: str, b: str, given=None) -> DistinguishabilityResult | None:
+        """The stored distinguishability of the unordered pair ``a, b``.
+
+        The result is returned in the order it was computed: check ``.model_a``.
+        ``None`` when the pair is not stored or its row is not ``ok`` (see :meth:`entry`).
+
+        Raises
+        ------
+        KeyError
+            A name is not in the base.
+        """
+        row = self.entry(a, b, given)
+        return None if row is None else row.result()
+
+    # -- ensure (compute on a miss) --------------------------------------------------
+    def _target(self) -> Store:
+        if self._write_store is not None:
+            return self._write_store
+        if self._write_path is None:
+            raise TheoremBaseError(
+                "the result is not in this read-only theorem base; open it with "
+                "TheoremBase.open(path, writable=True) or use TheoremBase.open() (shipped base "
+                "plus user base) to compute and store it",
+                path=self._stores[0].path if self._stores else None)
+        self._write_store = Store(self._write_path, writable=True)
+        self._stores.append(self._write_store)
+        return self._write_store
+
+    def ensure_identifiability(self, model, budget: float | None = None) -> IdentifiabilityResult:
+        """The identifiability of ``model``: looked up by content hash, else computed and stored.
+
+        Parameters
+        ----------
+        model : ContactModel
+        budget : float, optional
+            Seconds allowed; the computation then runs in a separate process that is
+            killed when the budget is exceeded.  Default: compute in this process.
+
+        Raises
+        ------
+        BudgetExceededError
+            The budget (now or when the stored row was built) ran out.
+        ComputationError
+            The stored row records an engine failure.
+        TheoremBaseError
+            A miss on a read-only base opened with an explicit path.
+        """
+        from .build import compute_outcome, model_hash, model_record
+
+        digest = model_hash(model)
+        row = self._ident_entry(digest, model.name)
+        if row is None or _retry(row, budget):
+            target = self._target()
+            record = model_record(model)
+            outcome = compute_outcome(model, None, "", budget)
+            self.engine_calls += 1
+            target.put_model(**record.index_fields(), origin="ensure")
+            target.put_identifiability(digest, model.name, outcome)
+            row = target.identifiability_row(digest, model.name)
+        elif self._write_store is not None and self._find_model(model.name) is None:
+            # same mathematics under a new name: index the name so later look-ups by name work
+            self._write_store.put_model(**model_record(model).index_fields(), origin="ensure")
+        return _result_or_raise(row)
+
+    def ensure_distinguishability(self, model_a, model_b, given=None,
+                                  budget: float | None = None) -> DistinguishabilityResult:
+        """The distinguishability of two models: looked up by content hashes, else computed.
+
+        A pair stored as ``(b, a)`` is returned as stored (check ``.model_a``).  The
+        parameters and exceptions are those of :meth:`ensure_identifiability`; ``given``
+        is as for :func:`cas_plugin.distinguishability.distinguishability`.
+        """
+        from .build import compute_outcome, model_hash, model_record
+
+        ha, hb, g = model_hash(model_a), model_hash(model_b), canonical_given(given)
+        row = self._pair_entry(ha, hb, g, model_a.name, model_b.name)
+        if row is None or _retry(row, budget):
+            target = self._target()
+            ra, rb = model_record(model_a), model_record(model_b)
+            outcome = compute_outcome(model_a, model_b, g, budget)
+            self.engine_calls += 1
+            for rec in (ra, rb):
+                if self._find_model(rec.name) is None or target.hash_of(rec.name) not in (
+                        None, rec.digest):
+                    target.put_model(**rec.index_fields(), origin="ensure")
+            target.put_pair(ha, hb, g, model_a.name, model_b.name, outcome)
+            row = target.pair_row(ha, hb, g, model_a.name, model_b.name)
+        return _result_or_raise(row)
+
+
+def _retry(row: Entry, budget) -> bool:
+    """Recompute a budget-exceeded row when a larger (or no) budget is offered."""
+    if row.status != "inconclusive":
+        return False
+    return budget is None or (row.budget is not None and budget > row.budget)
+
+
+def _result_or_raise(row: Entry):
+    if row.status == "ok":
+        return row.result()
+    what = row.a if row.b is None else f"{row.a} vs {row.b}"
+    if row.status == "inconclusive":
+        raise BudgetExceededError(f"{what}: {row.reason}", budget=row.budget)
+    raise ComputationError(f"{what}: {row.status}: {row.reason}")

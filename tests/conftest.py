@@ -1,0 +1,96 @@
+"""Shared fixtures: repository paths, the paper's model files and a CLI runner.
+
+Fixtures rather than importable helpers because pytest runs with
+``--import-mode=importlib``, under which test modules cannot import each other.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+PAPER_DIR = REPO / "library" / "paper"
+DATA_DIR = Path(__file__).resolve().parent / "data"
+PAPER_MODELS = ("A", "B", "C", "Cprime", "D")
+
+
+@pytest.fixture(scope="session")
+def repo_root() -> Path:
+    """The repository root (contains ``cas_plugin/`` and ``library/``)."""
+    return REPO
+
+
+@pytest.fixture(scope="session")
+def data_dir() -> Path:
+    """``tests/data``."""
+    return DATA_DIR
+
+
+@pytest.fixture(scope="session")
+def paper_dir() -> Path:
+    """``library/paper`` (models A, B, C, Cprime, D of the paper)."""
+    return PAPER_DIR
+
+
+@pytest.fixture(scope="session")
+def paper_paths() -> dict[str, Path]:
+    """Paths of the paper's models by short name (``"A"`` ... ``"D"``)."""
+    paths = {name: PAPER_DIR / f"{name}.yaml" for name in PAPER_MODELS}
+    missing = [str(p) for p in paths.values() if not p.is_file()]
+    assert not missing, f"paper model files missing: {missing}"
+    return paths
+
+
+@lru_cache(maxsize=None)
+def _load(name: str):
+    from cas_plugin.model import load_model
+
+    return load_model(PAPER_DIR / f"{name}.yaml")
+
+
+@pytest.fixture(scope="session")
+def paper_model():
+    """``paper_model("A")`` -> the loaded :class:`ContactModel` (cached for the session)."""
+    return _load
+
+
+@dataclass(frozen=True)
+class CliResult:
+    """One finished ``cas-plugin`` process."""
+
+    args: tuple[str, ...]
+    returncode: int
+    stdout: str
+    stderr: str
+
+    def json(self):
+        """The parsed JSON of stdout (fails the test with the output when it is not JSON)."""
+        try:
+            return json.loads(self.stdout)
+        except json.JSONDecodeError as exc:  # pragma: no cover - only on failure
+            pytest.fail(f"stdout of {self.args} is not JSON ({exc}):\n{self.stdout}\n"
+                        f"stderr:\n{self.stderr}")
+
+
+def _run_cli(*args, cwd=None, timeout=300) -> CliResult:
+    env = dict(os.environ)
+    # the package is used from the checkout, installed or not
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO), env.get("PYTHONPATH")]))
+    proc = subprocess.run([sys.executable, "-m", "cas_plugin.cli", *map(str, args)],
+                          cwd=cwd or REPO, env=env, capture_output=True, text=True,
+                          timeout=timeout)
+    return CliResult(tuple(map(str, args)), proc.returncode, proc.stdout, proc.stderr)
+
+
+@pytest.fixture(scope="session")
+def cli():
+    """``cli("identify", path, "--json")`` runs ``python -m cas_plugin.cli`` in a subprocess."""
+    return _run_cli
