@@ -27,9 +27,9 @@ _EXPORTS = {
     "IdentifiabilityResult": "results",
     "ModelError": "errors",
     "TheoremBaseError": "errors",
-    "distinguishability": "distinguishability",
+    "distinguish": "distinguishability",
     "distinguishability_bounds": "bounds",
-    "identifiability": "identifiability",
+    "identify": "identifiability",
     "identifiability_bounds": "bounds",
     "load_model": "model",
     "model_from_mapping": "model",
@@ -38,9 +38,13 @@ _EXPORTS = {
 __all__ = sorted(_EXPORTS)
 
 
+# the verbs are the modules' main functions (the modules themselves keep their concept names)
+_ALIASES = {"identify": "identifiability", "distinguish": "distinguishability"}
+
+
 def __getattr__(name):
     if name in _EXPORTS:
-        value = getattr(import_module(f".{_EXPORTS[name]}", __name__), name)
+        value = getattr(import_module(f".{_EXPORTS[name]}", __name__), _ALIASES.get(name, name))
         globals()[name] = value
         return value
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

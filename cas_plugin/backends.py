@@ -28,32 +28,54 @@ __all__ = ["BACKENDS", "Backend", "available_backends", "get_backend", "singular
 
 
 class Backend:
-    """Interface: ``groebner(polys, ring) -> list`` of monic fmpq_mpoly (reduced, sorted)."""
+    """Interface: the reduced degrevlex Gröbner basis of integer polynomials.
+
+    ``groebner_z(zpolys, ring)`` takes primitive ``fmpz_mpoly`` of ``ring.zctx`` and returns
+    the reduced basis as primitive integer polynomials with positive leading coefficient,
+    sorted by leading monomial (largest first); ``[1]`` for the unit ideal.  This is the
+    engine's path.  ``groebner(polys, ring)`` is the convenience form: rational or integer
+    polynomials in, monic ``fmpq_mpoly`` out.
+    """
 
     name = "abstract"
 
-    def groebner(self, polys: Sequence, ring: Ring) -> list:
+    def groebner_z(self, zpolys: Sequence, ring: Ring) -> list:
         raise NotImplementedError
+
+    def groebner(self, polys: Sequence, ring: Ring) -> list:
+        zpolys = [p if p.context() is ring.zctx else to_fmpz_primitive(p, ring) for p in polys]
+        return [to_monic_fmpq(g, ring) for g in self.groebner_z(zpolys, ring)]
 
     def __repr__(self):
         return f"<backend {self.name}>"
 
 
-def _finish(polys, ring: Ring) -> list:
-    """Monic, sorted, without zeros; a basis containing a constant becomes [1]."""
+def to_monic_fmpq(z, ring: Ring):
+    """An integer polynomial of ``ring.zctx`` as the monic rational polynomial of ``ring.ctx``."""
+    p = ring.ctx.from_dict(dict(zip(z.monoms(), z.coeffs())))
+    return p / p.leading_coefficient()
+
+
+def _finish_z(polys, ring: Ring) -> list:
+    """Primitive, positive leading coefficient, sorted; a basis with a constant becomes [1]."""
     out = []
     for p in polys:
         if p.is_zero():
             continue
         if p.is_constant():
-            return [ring.one()]
-        if p.context() is not ring.ctx:
-            p = ring.ctx.from_dict(dict(zip(p.monoms(), p.coeffs())))
-        p = p / p.leading_coefficient()
+            return [ring.zctx.from_dict({(0,) * ring.nvars: 1})]
+        if p.leading_coefficient() < 0:
+            p = -p
         out.append(p)
-    # leading monomials are distinct in a reduced basis; sort largest first
+    # python-flint's terms are in the context's order, so the first monomial leads; a
+    # reduced basis has distinct leading monomials; sort largest first
     out.sort(key=lambda q: _order_key(q.monoms()[0]), reverse=True)
     return out
+
+
+def _finish(polys, ring: Ring) -> list:
+    """Rational polynomials (any scaling) to the primitive sorted integer form."""
+    return _finish_z([to_fmpz_primitive(p, ring) for p in polys if not p.is_zero()], ring)
 
 
 def _order_key(monom):
@@ -64,24 +86,25 @@ def _order_key(monom):
 class FlintBackend(Backend):
     name = "flint"
 
-    def groebner(self, polys, ring):
-        gens = [to_fmpz_primitive(p, ring) for p in polys if not p.is_zero()]
+    def groebner_z(self, zpolys, ring):
+        gens = [g for g in zpolys if not g.is_zero()]
         if not gens:
             return []
         if any(g.is_constant() for g in gens):
-            return [ring.one()]
+            return [ring.zctx.from_dict({(0,) * ring.nvars: 1})]
         vec = flint.fmpz_mpoly_vec(gens, ring.zctx).buchberger_naive().autoreduction()
-        return _finish(list(vec), ring)
+        return _finish_z(vec, ring)
 
 
 class SympyBackend(Backend):
     name = "sympy"
 
-    def groebner(self, polys, ring):
+    def groebner_z(self, zpolys, ring):
         import sympy
 
         gens = [sympy.Symbol(n) for n in ring.names]
-        exprs = [ring.to_sympy(p) for p in polys if not p.is_zero()]
+        exprs = [ring.to_sympy(ring.ctx.from_dict(dict(zip(p.monoms(), p.coeffs()))))
+                 for p in zpolys if not p.is_zero()]
         if not exprs:
             return []
         basis = sympy.groebner(exprs, *gens, order="grevlex", domain="QQ")
@@ -163,8 +186,9 @@ class SingularBackend(Backend):
     def __init__(self, timeout: float | None = 120.0):
         self.timeout = timeout
 
-    def groebner(self, polys, ring):
-        polys = [p for p in polys if not p.is_zero()]
+    def groebner_z(self, zpolys, ring):
+        polys = [ring.ctx.from_dict(dict(zip(p.monoms(), p.coeffs())))
+                 for p in zpolys if not p.is_zero()]
         if not polys:
             return []
         names = [f"v{i + 1}" for i in range(ring.nvars)]

@@ -32,7 +32,8 @@ from .bounds import distinguishability_bounds
 from .errors import ModelError
 from .ideal import Ideal
 from .model import ContactModel
-from .polys import Ring, evaluate, poly_text, value_at
+from .polys import (PointValue, Ring, Substitution, evaluate, poly_text, to_fmpz_primitive,
+                    value_at)
 from .results import (DirectionResult, DirectionVerdict, Distinguishability,
                       DistinguishabilityResult)
 from .sampling import SAMPLE_SET_SIZE, Sampler
@@ -113,6 +114,7 @@ class _Pair:
     angles: list
     given: dict  # ring names: a-name -> b-name
     assignments: list
+    rows_cache: dict = dataclasses.field(default_factory=dict)
 
 
 def _prepare(model_a, model_b, given):
@@ -284,7 +286,11 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
         for i, j in enumerate(assignment):
             inverse[j] = i
         series, assign = [pair.b.series, pair.a.series], inverse
-    rows, closure, reached = coefficient_rows(series, max_order, assign)
+    # rows depend on the direction and matching only: share them between strengths and points
+    cache_key = (src is pair.a, tuple(assign), max_order)
+    if cache_key not in pair.rows_cache:
+        pair.rows_cache[cache_key] = coefficient_rows(series, max_order, assign)
+    rows, closure, reached = pair.rows_cache[cache_key]
     na, nb = len(pair.a.equations), len(pair.b.equations)
     a_first = src is pair.a
 
@@ -304,17 +310,18 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
     notes = []
     if strength == "generic":
         unknown = Ring(dst.params)
-        src_vals = {**src_point, **s0}
-        lift_src = lambda poly: unknown.constant(value_at(poly, src.ring, src_vals))
+        src_value = PointValue(src.ring, {**src_point, **s0})
+        lift_src = lambda poly: unknown.constant(src_value(poly))
         if not on_manifold:
             notes.append("s0 is not on the source's contact manifold (no rational solution)")
     else:
         unknown = Ring(src.params + dst.params)
         s0 = {k: v for k, v in s0.items()}
-        lift_src = lambda poly: evaluate(poly, src.ring, s0, unknown)
+        lift_src = Substitution(src.ring, s0, unknown)
     eqs, labels = [], []
+    dst_at_s0 = Substitution(dst.ring, s0, unknown)
     for row in rows:
-        poly = evaluate(row.polys[1], dst.ring, s0, unknown) - lift_src(row.polys[0])
+        poly = dst_at_s0(row.polys[1]) - lift_src(row.polys[0])
         if poly.is_zero():
             continue
         eqs.append(poly)
@@ -333,6 +340,9 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
         base.append(unknown.gen(d_name) - rhs)
         base_labels.append(f"given {pair.a.back[a_name]}={pair.b.back[b_name]}")
     beta = len(dst.constraints)
+    # convert once: every ideal below is built from these integer polynomials
+    base = [to_fmpz_primitive(b, unknown) for b in base]
+    eqs = [to_fmpz_primitive(e, unknown) for e in eqs]
     full = Ideal(unknown, base + eqs, backend)
     if full.is_unit and light:
         return DirectionResult(name, strength, DirectionVerdict.CONTRADICTION, rows[-1].order,

@@ -136,7 +136,7 @@ def exact_identifiability(model: ContactModel, *, order: int | None = None, seed
     >>> from cas_plugin.model import model_from_mapping
     >>> m = model_from_mapping({"name": "line", "sensors": ["x"], "parameters": ["a", "b"],
     ...                         "equations": ["a*x + b"]})
-    >>> exact_identifiability(m).verdict.value  # doctest: +SKIP
+    >>> exact_identifiability(m).verdict.value
     'globally_identifiable'
     """
     start = time.perf_counter()

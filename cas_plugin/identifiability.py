@@ -21,7 +21,8 @@ from .bounds import identifiability_bounds
 from .errors import ComputationError
 from .ideal import Ideal, radical_contains, same_variety
 from .model import ContactModel
-from .polys import Ring, evaluate, poly_text, value_at
+from .polys import (PointValue, Ring, Substitution, evaluate, poly_text, to_fmpz_primitive,
+                    value_at)
 from .results import Identifiability, IdentifiabilityResult
 from .sampling import SAMPLE_SET_SIZE, Sampler
 from .taylor import TaylorSeries, coefficient_rows, model_ring
@@ -170,13 +171,17 @@ def _analyse_at_point(prep: _Prepared, seed: int, backend: str, light: bool = Fa
     at_s0.update(known)
     full_point = {**s0, **p_hat}
     eqs, labels = [], []
+    substitute, value = Substitution(R, at_s0, U), PointValue(R, full_point)
     for label, row in zip(prep.labels, prep.rows):
-        poly = evaluate(row.polys[0], R, at_s0, U) - U.constant(value_at(row.polys[0], R, full_point))
+        poly = substitute(row.polys[0]) - U.constant(value(row.polys[0]))
         if not poly.is_zero():
             eqs.append(poly)
             labels.append(label)
     hs = [evaluate(h, R, known, U) for h in prep.constraints]
     h_labels = [f"H{j + 1}" for j in range(len(hs))]
+    # convert once: every ideal below is built from these integer polynomials
+    eqs = [to_fmpz_primitive(e, U) for e in eqs]
+    hs = [to_fmpz_primitive(h, U) for h in hs if not h.is_zero()]
     full = Ideal(U, eqs + hs, backend)
     if full.is_unit:
         raise ComputationError("the identifiability system has no solution although p = p_hat "
@@ -274,7 +279,7 @@ def _value_verdict(full: Ideal, U: Ring, poly, true_value, seed):
         return Identifiability.GLOBALLY, 1
     # finitely many values iff a random value is (generically) not taken
     r = Sampler(seed + 7919).rational()
-    if Ideal(U, list(full.basis) + [poly - U.constant(r)], full.backend).is_unit:
+    if Ideal(U, list(full.zbasis) + [poly - U.constant(r)], full.backend).is_unit:
         return Identifiability.LOCALLY, None
     return Identifiability.UNIDENTIFIABLE, None
 
@@ -305,11 +310,8 @@ def _family(full: Ideal, U: Ring, free: Sequence[str]) -> list[str]:
     """The solution set as a lex Gröbner basis with the free parameters smallest."""
     order = [n for n in U.names if n not in free] + list(free)
     lex = flint.fmpz_mpoly_ctx.get(tuple(order), "lex")
-    from .polys import to_fmpz_primitive
-
     gens = []
-    for g in full.basis:
-        z = to_fmpz_primitive(g, U)
+    for z in full.zbasis:
         terms = {}
         for monom, coeff in z.to_dict().items():
             terms[tuple(monom[U.index[n]] for n in order)] = coeff

@@ -302,8 +302,11 @@ def load_model(path) -> ContactModel:
 
     Examples
     --------
-    >>> from importlib.resources import files
-    >>> m = load_model(files("cas_plugin").parent / "library" / "paper" / "A.yaml")  # doctest: +SKIP
+    >>> from pathlib import Path
+    >>> import cas_plugin
+    >>> root = Path(cas_plugin.__file__).resolve().parent.parent
+    >>> load_model(root / "library" / "paper" / "A.yaml").parameters
+    ('p1', 'p2', 'p3', 'p4', 'p5')
     """
     path = Path(path)
     try:

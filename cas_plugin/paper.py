@@ -50,8 +50,7 @@ def paper_results(seed: int = 0) -> dict:
 
     Examples
     --------
-    >>> r = paper_results()  # doctest: +SKIP
-    >>> r["examples"]["Example 2"]["verdict"]
+    >>> paper_results()["examples"]["Example 2"]["verdict"]
     'globally_identifiable'
     """
     m = _models()

@@ -56,6 +56,8 @@ class Ring:
         self.zctx = flint.fmpz_mpoly_ctx.get(self.names or ("_unused",), "degrevlex")
         self.trig = tuple((self.index[c], self.index[s]) for c, s in trig_pairs)
         self.gens = dict(zip(self.names, self.ctx.gens()))
+        self._trig_relations = {self.index[c]: self.gens[c] ** 2 + self.gens[s] ** 2 - self.one()
+                                for c, s in trig_pairs}
 
     def __repr__(self):
         return f"Ring({', '.join(self.names)})"
@@ -85,6 +87,8 @@ class Ring:
         The expression tree is walked with flint arithmetic (no SymPy expansion), which is
         what makes model conversion cheap.
         """
+        if isinstance(expr, (int, Fraction)):
+            expr = sympy.Rational(Fraction(expr).numerator, Fraction(expr).denominator)
         try:
             return self.reduce_trig(self._walk(expr))
         except _NotPolynomial:
@@ -142,26 +146,18 @@ class Ring:
         return total
 
     def reduce_trig(self, poly):
-        """Rewrite ``c**2`` as ``1 - s**2`` for every trig pair until no power of ``c`` exceeds 1."""
+        """Rewrite ``c**2`` as ``1 - s**2`` for every trig pair until no power of ``c`` exceeds 1.
+
+        This is the remainder modulo ``c**2 + s**2 - 1`` (leading term ``c**2`` since ``c``
+        precedes ``s``); the pairs share no variable, so one division per pair suffices.
+        """
         if not self.trig or poly.is_zero():
             return poly
-        if all(m[c] <= 1 for m in poly.monoms() for c, _ in self.trig):
-            return poly
-        terms: dict[tuple, flint.fmpq] = {}
-        stack = list(poly.terms())
-        while stack:
-            monom, coeff = stack.pop()
-            for c, s in self.trig:
-                if monom[c] >= 2:
-                    base = list(monom)
-                    base[c] -= 2
-                    stack.append((tuple(base), coeff))
-                    base[s] += 2
-                    stack.append((tuple(base), -coeff))
-                    break
-            else:
-                terms[monom] = terms.get(monom, 0) + coeff
-        return self.ctx.from_dict({k: v for k, v in terms.items() if v != 0})
+        degrees = poly.degrees()
+        for c, s in self.trig:
+            if degrees[c] > 1:
+                poly = poly % self._trig_relations[c]
+        return poly
 
     def derivation(self, poly, var: str, angle: bool):
         """d/d(var) of ``poly``; for an angle ``t``: ``c_t * d/ds_t - s_t * d/dc_t``."""
@@ -198,29 +194,41 @@ def _replace_trig(expr, ring: Ring):
     return expr.xreplace(mapping) if mapping else expr
 
 
-def evaluate(poly, source: Ring, values: Mapping[str, object], target: Ring):
-    """Substitute ``values`` (rationals) for some variables and move the result to ``target``.
+class Substitution:
+    """Substitute fixed rational values for some variables of ``source`` and move to ``target``.
 
-    Every variable of ``source`` that occurs in ``poly`` must either be given a value or
-    exist in ``target`` (flint's ``compose`` does the work in C).
+    The images of the variables are built once, so applying it to many polynomials costs one
+    C-level ``compose`` each.  Variables neither given a value nor in ``target`` map to zero
+    and must not occur in the polynomials (checked).
     """
-    images = []
-    for n in source.names:
-        if n in values:
-            images.append(target.constant(values[n]))
-        elif n in target.gens:
-            images.append(target.gens[n])
-        else:
-            images.append(None)
-    if any(img is None for img in images):
-        used = {i for m in poly.monoms() for i, e in enumerate(m) if e}
-        missing = [source.names[i] for i, img in enumerate(images) if img is None and i in used]
-        if missing:
-            raise KeyError(f"no value for {missing}")
-        images = [img if img is not None else target.zero() for img in images]
-    if not source.names:
-        return target.zero()
-    return poly.compose(*images, ctx=target.ctx)
+
+    def __init__(self, source: Ring, values: Mapping[str, object], target: Ring):
+        self.source, self.target = source, target
+        images, self.dropped = [], []
+        for i, n in enumerate(source.names):
+            if n in values:
+                images.append(target.constant(values[n]))
+            elif n in target.gens:
+                images.append(target.gens[n])
+            else:
+                images.append(target.zero())
+                self.dropped.append(i)
+        self.images = images
+
+    def __call__(self, poly):
+        if self.dropped:
+            degrees = poly.degrees()
+            missing = [self.source.names[i] for i in self.dropped if degrees[i] > 0]
+            if missing:
+                raise KeyError(f"no value for {missing}")
+        if not self.source.names:
+            return self.target.zero()
+        return poly.compose(*self.images, ctx=self.target.ctx)
+
+
+def evaluate(poly, source: Ring, values: Mapping[str, object], target: Ring):
+    """Substitute ``values`` (rationals) for some variables and move the result to ``target``."""
+    return Substitution(source, values, target)(poly)
 
 
 def embed(poly, source: Ring, target: Ring, rename: Mapping[str, str] | None = None):
@@ -266,13 +274,23 @@ def iter_monomials_sorted(poly) -> Iterable[tuple]:
     return poly.monoms()
 
 
+class PointValue:
+    """Evaluate polynomials of ``ring`` at one rational point (arguments built once)."""
+
+    def __init__(self, ring: Ring, values: Mapping[str, object]):
+        zero = flint.fmpq(0)
+        self.args = [flint.fmpq(*_as_pair(values[n])) if n in values else zero
+                     for n in ring.names]
+
+    def __call__(self, poly) -> flint.fmpq:
+        if poly.is_constant():
+            return poly.leading_coefficient() if not poly.is_zero() else flint.fmpq(0)
+        return poly(*self.args)
+
+
 def value_at(poly, ring: Ring, values: Mapping[str, object]) -> flint.fmpq:
     """The rational value of ``poly`` when every variable it uses is given a value."""
-    if poly.is_constant():
-        return poly.leading_coefficient() if not poly.is_zero() else flint.fmpq(0)
-    zero = flint.fmpq(0)
-    args = [flint.fmpq(*_as_pair(values[n])) if n in values else zero for n in ring.names]
-    return poly(*args)
+    return PointValue(ring, values)(poly)
 
 
 def poly_text(poly) -> str:

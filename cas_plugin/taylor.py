@@ -114,41 +114,51 @@ class TaylorSeries:
         self.sensors = tuple(sensors)
         self.angles = frozenset(angles)
         self.canonical = [ring.zero()]  # cid 0 is the zero polynomial
-        self._cid: dict[str, int] = {"0": 0}
+        self._cid: dict[tuple, list[int]] = {}
         self._keys: dict[tuple[int, ...], tuple] = {(): tuple(self._intern(e) for e in self.equations)}
-        self._dcache: dict[tuple[int, int], tuple[int, int]] = {}
+        self._dcache: dict[tuple, tuple[int, int]] = {}
         self._orders: dict[int, list[Coefficient]] = {}
 
     def _intern(self, poly) -> tuple[int, int]:
         if poly.is_zero():
             return 0, 0
         sign, normal = sign_normalized(poly)
-        text = str(normal)
-        cid = self._cid.get(text)
-        if cid is None:
-            cid = self._cid[text] = len(self.canonical)
-            self.canonical.append(normal)
+        # flint polynomials are unhashable and printing them is slow: bucket by a cheap
+        # invariant, then compare exactly
+        bucket = self._cid.setdefault((len(normal), normal.degrees()), [])
+        for cid in bucket:
+            if self.canonical[cid] == normal:
+                return sign, cid
+        cid = len(self.canonical)
+        self.canonical.append(normal)
+        bucket.append(cid)
         return sign, cid
 
     def _derive(self, key: tuple[int, int], i: int) -> tuple[int, int]:
+        found = self._dcache.get((key, i))
+        if found is not None:
+            return found
         sign, cid = key
         if cid == 0:
             return 0, 0
-        if (cid, i) not in self._dcache:
+        base = self._dcache.get(((1, cid), i))
+        if base is None:
             var = self.sensors[i]
             poly = self.ring.reduce_trig(self.ring.derivation(self.canonical[cid], var,
                                                               var in self.angles))
-            self._dcache[(cid, i)] = self._intern(poly)
-        dsign, dcid = self._dcache[(cid, i)]
-        return sign * dsign, dcid
+            base = self._dcache[((1, cid), i)] = self._intern(poly)
+            self._dcache[((-1, cid), i)] = (-base[0], base[1])
+        return self._dcache[(key, i)]
 
     def keys(self, multi_index: tuple[int, ...]) -> tuple:
         """``(sign, canonical id)`` of the coefficient of each equation."""
         found = self._keys.get(multi_index)
         if found is None:
+            # graded enumeration computes prefixes first, so this recursion is one level deep
             prev = self.keys(multi_index[:-1])
             last = multi_index[-1]
-            found = self._keys[multi_index] = tuple(self._derive(k, last) for k in prev)
+            derive = self._derive
+            found = self._keys[multi_index] = tuple([derive(k, last) for k in prev])
         return found
 
     def derivative_polys(self, multi_index: tuple[int, ...]) -> tuple:
@@ -193,14 +203,32 @@ class Row:
     polys: tuple  # one polynomial per series
 
 
+def graded_rank(multi_index: Sequence[int], m: int) -> int:
+    """Position of a sorted multi-index among those of its order, in graded order.
+
+    >>> [graded_rank(t, 3) for t in graded_indices(3, 2)]
+    [0, 1, 2, 3, 4, 5]
+    """
+    rank, prev, k = 0, 0, len(multi_index)
+    for pos, x in enumerate(multi_index):
+        rest = k - pos - 1
+        for v in range(prev, x):
+            rank += comb(rest + (m - v) - 1, rest)
+        prev = x
+    return rank
+
+
 def coefficient_rows(series: Sequence[TaylorSeries], max_order: int,
                      assignment: Sequence[int] | None = None):
     """Distinct non-trivial coefficient rows, in graded order, up to closure or ``max_order``.
 
     A row is trivial when all its polynomials are zero and a duplicate when it equals an
-    earlier row up to a common sign.  When a whole order adds no new row, every higher
-    order is redundant too (derivatives of duplicates are duplicates), which is reported
-    as the closure order: the rows then carry *all* the information of the Taylor series.
+    earlier row up to a common sign.  Mixed partials commute, so the rows of order ``k + 1``
+    are the derivatives of the rows of order ``k``: when an order adds no new row, no higher
+    order can (closure), and the rows then carry *all* the information of the Taylor series.
+    Each row is labelled by its first multi-index in graded order; inserting the same index
+    into two sorted multi-indices keeps their order, so first appearances propagate from one
+    order to the next without enumerating all multi-indices.
 
     Returns
     -------
@@ -208,37 +236,53 @@ def coefficient_rows(series: Sequence[TaylorSeries], max_order: int,
     closure : int or None
         Highest order that contributed a row, when closure was proved; else None.
     reached : int
-        Highest order computed.
+        Highest order examined.
     """
     first = series[0]
     neq = len(first.equations)
     assignment = list(assignment) if assignment is not None else list(range(neq))
+    m = len(first.sensors)
+
+    def normalize(keys):
+        lead = next((sign for sign, _ in keys if sign), 0)
+        return tuple((sign * lead, cid) for sign, cid in keys) if lead else None
+
+    def derive(key, i):
+        return normalize([s._derive(k, i) for s, k in zip(series, key)])
+
+    level: dict = {}  # key -> first (multi-index, equation) of the current order
+    for e in range(neq):
+        per = [first.keys(())[e]]
+        for s in series[1:]:
+            own = s.keys(())
+            per.append(own[assignment[e]] if assignment[e] < len(own) else (0, 0))
+        key = normalize(per)
+        if key is not None and key not in level:
+            level[key] = ((), e)
     seen: set = set()
     rows: list[Row] = []
     last_informative = 0
-    m = len(first.sensors)
     for k in range(max_order + 1):
-        new = 0
-        start = n_coefficients(k - 1, m) if k > 0 else 0
-        for j, mi in enumerate(graded_indices(m, k)):
-            per = [s.keys(mi) for s in series]
-            for e in range(neq):
-                keys = [per[0][e]]
-                for other in per[1:]:
-                    idx = assignment[e]
-                    keys.append(other[idx] if idx < len(other) else (0, 0))
-                lead = next((sign for sign, _ in keys if sign), 0)
-                if not lead:
-                    continue
-                key = tuple((sign * lead, cid) for sign, cid in keys)
-                if key in seen:
-                    continue
-                seen.add(key)
-                polys = tuple(s.poly(kk) for s, kk in zip(series, keys))
-                rows.append(Row(start + j, k, derivative_name(mi, first.sensors), e, polys))
-                new += 1
-        if new:
-            last_informative = k
-        elif k > 0:
+        if k > 0:
+            nxt: dict = {}
+            for key, (mi, e) in level.items():
+                for i in range(m):
+                    d = derive(key, i)
+                    if d is None:
+                        continue
+                    cand = (tuple(sorted(mi + (i,))), e)
+                    if d not in nxt or cand < nxt[d]:
+                        nxt[d] = cand
+            level = nxt
+        new = sorted((where, key) for key, where in level.items() if key not in seen)
+        if not new and k > 0:
             return rows, last_informative, k
+        start = n_coefficients(k - 1, m) if k > 0 else 0
+        for (mi, e), key in new:
+            polys = tuple(s.poly(kk) for s, kk in zip(series, key))
+            rows.append(Row(start + graded_rank(mi, m), k, derivative_name(mi, first.sensors),
+                            e, polys))
+        seen |= level.keys()
+        if level:
+            last_informative = k
     return rows, None, max_order

@@ -15,7 +15,7 @@ from typing import Mapping, Sequence
 import flint
 
 from .ideal import Ideal
-from .polys import Ring, embed
+from .polys import Ring, embed, to_fmpz_primitive
 
 __all__ = ["find_signed_maps", "prove_map"]
 
@@ -46,11 +46,19 @@ def find_signed_maps(ideal: Ideal, targets: Sequence[str], source_values: Mappin
     found: list[dict[str, str]] = []
     calls = 0
 
+    exact = {src: _fmpq(v) for src, v in source_values.items()}
+    exact["1"] = flint.fmpq(1)
+
     def value(sign, src):
         if sign == 0:
             return flint.fmpq(0)
-        base = flint.fmpq(1) if src == "1" else _fmpq(source_values[src])
-        return base if sign > 0 else -base
+        return exact[src] if sign > 0 else -exact[src]
+
+    zctx = ring.zctx
+
+    def fixes(t, v):
+        # t - v as a primitive integer polynomial: q*t - p
+        return zctx.gen(ring.index[t]) * int(v.q) - int(v.p)
 
     def text(sign, src):
         if sign == 0:
@@ -66,14 +74,14 @@ def find_signed_maps(ideal: Ideal, targets: Sequence[str], source_values: Mappin
             return
         t = targets[i]
         tried = set()
+        values = root_values.get(t)
         for sign, src in _candidates(t, sources, preferred.get(t)):
             v = value(sign, src)
-            if v in tried:
+            if v in tried or (values is not None and values(v) != 0):
                 continue
             tried.add(v)
             calls += 1
-            nxt = Ideal(ring, list(current.basis) + [ring.gen(t) - ring.constant(v)],
-                        current.backend)
+            nxt = Ideal(ring, list(current.zbasis) + [fixes(t, v)], current.backend)
             if not nxt.is_unit:
                 chosen[t] = text(sign, src)
                 search(i + 1, nxt, chosen)
@@ -81,6 +89,10 @@ def find_signed_maps(ideal: Ideal, targets: Sequence[str], source_values: Mappin
                 if len(found) >= limit:
                     return
 
+    # on a finite solution set the possible values of each target are the roots of one
+    # polynomial: filter candidates by evaluation instead of one Gröbner basis each
+    root_values = ({t: ideal.value_polynomial(ring.gen(t)) for t in targets}
+                   if ideal.dimension == 0 else {})
     search(0, ideal, {})
     return found
 
@@ -115,23 +127,20 @@ def prove_map(source_ring: Ring, source_eqs: Sequence, hypotheses: Sequence,
     hyp = Ideal(source_ring, list(hypotheses) + trig, backend)
     reasons = []
 
+    # compose (in C): target parameters -> substitution, sensors -> same-named source variables
+    images = [substitution[n] if n in substitution else source_ring.gen(n)
+              for n in target_ring.names]
+
     def pull(poly):
-        # compose: target variables -> substitution, sensors -> same-named source variables
-        out = source_ring.zero()
-        for monom, coeff in poly.terms():
-            term = source_ring.constant(coeff)
-            for i, e in enumerate(monom):
-                if e:
-                    name = target_ring.names[i]
-                    base = substitution[name] if name in substitution else source_ring.gen(name)
-                    term = term * base ** e
-            out = out + term
-        return out
+        return poly.compose(*images, ctx=source_ring.ctx)
+
+    def vanishes(poly):
+        return poly.is_zero() or hyp.contains_z(to_fmpz_primitive(poly, source_ring))
 
     for i, (fs, ft) in enumerate(zip(source_eqs, target_eqs)):
-        if not hyp.contains(pull(ft) - fs):
+        if not vanishes(pull(ft) - fs):
             reasons.append(f"equation {i + 1} differs")
     for j, h in enumerate(target_constraints):
-        if not hyp.contains(pull(h)):
+        if not vanishes(pull(h)):
             reasons.append(f"constraint {j + 1} of the target is not implied")
     return not reasons, reasons

@@ -23,7 +23,9 @@ def register(sub, library):
     d.add_argument("model_a")
     d.add_argument("model_b")
     d.add_argument("--max-order", type=int, default=10)
-    d.add_argument("--given", default=None, help='known equal parameters, e.g. "p3=q3,p4=q4"')
+    d.add_argument("--given", default=None,
+                   help='known equal parameters, e.g. "p3=q3,p4=q4", or a condition file such as '
+                        "library/paper/ex4-known-angle.yaml (a mapping under 'given')")
     d.add_argument("--seed", type=int, default=0)
     d.add_argument("--backend", default="flint", choices=["flint", "sympy", "singular"])
     d.add_argument("--json", action="store_true")
@@ -60,7 +62,7 @@ def run_distinguish(args) -> int:
 
     _check_order(args.max_order, "--max-order")
     a, b = load_model(args.model_a), load_model(args.model_b)
-    result = distinguishability(a, b, max_order=args.max_order, given=args.given,
+    result = distinguishability(a, b, max_order=args.max_order, given=_given(args.given),
                                 seed=args.seed, backend=args.backend)
     emit(result.to_dict(), args.json, format_distinguishability(result))
     return 0
@@ -103,3 +105,26 @@ def format_distinguishability(r) -> str:
     lines.append(f"  nu = {r.nu} (uniform), generic {r.nu_generic}; bounds {r.bounds}")
     lines += [f"  note: {n}" for n in r.notes]
     return "\n".join(lines)
+
+
+def _given(value):
+    """``--given``: inline ``p3=q3,...`` or a YAML condition file with a ``given`` mapping."""
+    import os
+
+    import yaml
+
+    from ..errors import ModelError
+
+    if not value or not os.path.isfile(value):
+        return value
+    try:
+        with open(value, encoding="utf-8") as fh:
+            data = yaml.safe_load(fh)
+    except (OSError, yaml.YAMLError) as exc:
+        raise ModelError(f"cannot read condition file: {exc}", path=value) from None
+    given = data.get("given") if isinstance(data, dict) else None
+    if not isinstance(given, dict) or not all(isinstance(k, str) and isinstance(v, str)
+                                              for k, v in given.items()):
+        raise ModelError("a condition file needs a mapping 'given' of A parameter to B parameter",
+                         path=value, field="given", value=given, hint="given: {p3: q3, p4: q4}")
+    return given
