@@ -176,7 +176,13 @@ def exact_identifiability(model: ContactModel, *, order: int | None = None, seed
              "s0": ("symbolic: angles a_j via ((1-a^2)/(1+a^2), 2a/(1+a^2)), positions x_j"
                     if symbolic_s0 else s0),
              "on_manifold": None}
-    family = data.get("family") or generic.family
+    family = generic.family
+    if dim > 0 and backend == "singular":
+        by_name = dict(zip(model.unknowns, unknowns))
+        free = [by_name[p] for p in generic.free_parameters]
+        rename = {v: p for p, v in by_name.items()}
+        raw = _singular_family(field, unknowns, gens, free, budget)
+        family = [re.sub(r"\bv\d+\b", lambda m_: rename[m_.group(0)], f) for f in raw]
     return replace(generic, verdict=verdict, dimension=dim, solutions=solutions,
                    real_solutions=generic.real_solutions if solutions == generic.solutions else None,
                    parameters=params, family=family, mode="exact", backend=backend, point=point,
@@ -220,6 +226,18 @@ def _singular(field, unknowns, gens, hat, budget, distinct_lower=1):
             extra = _singular_radical_members(field, unknowns, gens, hat, pending, budget)
             data["members"].update(extra)
     return data
+
+
+def _singular_family(field, unknowns, gens, free, budget) -> list[str]:
+    """The solution family over Q(p_hat): a basis for a block order with the free variables last."""
+    deps = [v for v in unknowns if v not in free]
+    order = f"(dp({len(deps)}),dp({len(free)}))" if deps and free else "dp"
+    lines = ["option(redSB);", "short = 0;",
+             f"ring r = (0,{','.join(field)}), ({','.join(deps + list(free))}), {order};",
+             "ideal i = " + ",\n".join(gens) + ";", "ideal g = std(i);",
+             'int k; for (k = 1; k <= size(g); k++) { print("@" + string(g[k])); }']
+    out = run_singular("\n".join(lines), timeout=budget)
+    return [ln[1:] + " = 0" for ln in out.splitlines() if ln.startswith("@")]
 
 
 def _singular_radical_members(field, unknowns, gens, hat, pending, budget):
