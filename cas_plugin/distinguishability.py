@@ -241,10 +241,16 @@ def _overall(directions, strength) -> Distinguishability:
     return Distinguishability.INCONCLUSIVE
 
 
-def _label(row, neq_a, neq_b, assignment, src_tag):
-    ia = f"{row.index}" + (f".{row.equation + 1}" if neq_a > 1 else "")
-    jb = f"{row.index}" + (f".{assignment[row.equation] + 1}" if neq_b > 1 else "")
-    return f"a{ia}=b{jb}"
+def _side_label(letter, index, equation, n_equations):
+    """``a5`` (``a5.2`` for equation 2 of a multiple contact); ``0`` for a padded equation."""
+    if equation >= n_equations:
+        return "0"
+    return f"{letter}{index}" + (f".{equation + 1}" if n_equations > 1 else "")
+
+
+def _label(row, neq_a, neq_b, eq_a, eq_b):
+    """Label of a row comparing equation ``eq_a`` of A with ``eq_b`` of B, A on the left."""
+    return f"{_side_label('a', row.index, eq_a, neq_a)}={_side_label('b', row.index, eq_b, neq_b)}"
 
 
 def _equation_records(pair: _Pair) -> list[dict]:
@@ -252,7 +258,8 @@ def _equation_records(pair: _Pair) -> list[dict]:
     out = []
     na, nb = len(pair.a.equations), len(pair.b.equations)
     for row in rows:
-        out.append({"label": _label(row, na, nb, pair.assignments[0], "a"), "order": row.order,
+        out.append({"label": _label(row, na, nb, row.equation,
+                                    pair.assignments[0][row.equation]), "order": row.order,
                     "derivative": row.derivative,
                     "a": poly_text(row.polys[0]),
                     "b": poly_text(row.polys[1])})
@@ -295,12 +302,10 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
     a_first = src is pair.a
 
     def label(row):
-        if a_first:
-            return _label(row, na, nb, assign, "a")
         # keep A on the left of every label whatever the direction
-        ia = f"{row.index}" + (f".{assign[row.equation] + 1}" if na > 1 else "")
-        jb = f"{row.index}" + (f".{row.equation + 1}" if nb > 1 else "")
-        return f"a{ia}=b{jb}"
+        if a_first:
+            return _label(row, na, nb, row.equation, assign[row.equation])
+        return _label(row, na, nb, assign[row.equation], row.equation)
 
     sampler = Sampler(seed)
     src_point = sampler.parameters(src.ring, src.constraints, src.params)
@@ -318,7 +323,7 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
         unknown = Ring(src.params + dst.params)
         s0 = {k: v for k, v in s0.items()}
         lift_src = Substitution(src.ring, s0, unknown)
-    eqs, labels = [], []
+    eqs, labels, orders = [], [], []
     dst_at_s0 = Substitution(dst.ring, s0, unknown)
     for row in rows:
         poly = dst_at_s0(row.polys[1]) - lift_src(row.polys[0])
@@ -326,6 +331,7 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
             continue
         eqs.append(poly)
         labels.append(label(row))
+        orders.append(row.order)
     base, base_labels = [], []
     for j, h in enumerate(dst.constraints):
         base.append(evaluate(h, dst.ring, {}, unknown))
@@ -345,11 +351,12 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
     eqs = [to_fmpz_primitive(e, unknown) for e in eqs]
     full = Ideal(unknown, base + eqs, backend)
     if full.is_unit and light:
-        return DirectionResult(name, strength, DirectionVerdict.CONTRADICTION, rows[-1].order,
-                               None, [], [], False, None, False, assignment, notes)
+        return DirectionResult(name, strength, DirectionVerdict.CONTRADICTION,
+                               orders[-1] if orders else 0, None, [], [], False, None, False,
+                               assignment, notes)
     if full.is_unit:
         n = _shortest_contradiction(unknown, base, eqs, backend)
-        order = rows[_row_index(rows, eqs, n)].order if n else 0
+        order = orders[n - 1] if n else 0
         nu = n + beta
         prefix = labels[:n] + base_labels
         if light:
@@ -373,11 +380,6 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
                  f"{closure}) but no witness map was proved" + (f": {why}" if why else ""))
     return DirectionResult(name, strength, DirectionVerdict.CONSISTENT, closure, None,
                            labels + base_labels, [], False, witness, False, assignment, notes)
-
-
-def _row_index(rows, eqs, n):
-    # rows whose equation vanished were skipped; map prefix length back to the row list
-    return min(n, len(rows)) - 1
 
 
 def _shortest_contradiction(ring, base, eqs, backend) -> int:
@@ -424,15 +426,16 @@ def _witness(pair, src, dst, generic_ideal, src_point, assignment, a_first, back
     maps = find_signed_maps(generic_ideal, dst.params, src_vals, preferred, limit=4)
     if not maps:
         return None, False, "no map of the form q = +-p, 0, +-1 fits"
-    # map the source's equations onto the destination's matching equations
-    src_eqs = list(src.equations)
+    # map the source's equations onto the destination's matching equations; the shorter
+    # residual vector is padded with zeros, so an unmatched equation must vanish identically
+    n = len(assignment)
+    src_eqs = [src.equations[e] if e < len(src.equations) else src.ring.zero() for e in range(n)]
     if a_first:
-        dst_eqs = [dst.equations[assignment[e]] if assignment[e] < len(dst.equations)
-                   else dst.ring.zero() for e in range(len(src_eqs))]
+        match = {e: assignment[e] for e in range(n)}
     else:
-        inv = {j: i for i, j in enumerate(assignment)}
-        dst_eqs = [dst.equations[inv[e]] if e in inv and inv[e] < len(dst.equations)
-                   else dst.ring.zero() for e in range(len(src_eqs))]
+        match = {j: i for i, j in enumerate(assignment)}
+    dst_eqs = [dst.equations[match[e]] if match[e] < len(dst.equations) else dst.ring.zero()
+               for e in range(n)]
     last = ""
     for mapping in maps:
         given_ok = all((mapping.get(b) == a) if a_first else (mapping.get(a) == b)

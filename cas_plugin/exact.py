@@ -263,7 +263,7 @@ def _sympy_worker(field, unknowns, gens, hat, queue):
 
         syms = {n: sympy.Symbol(n) for n in field + unknowns}
         # the generators are our own text (not user input), but parse them with the whitelist anyway
-        exprs = [parse_expression(g.replace("^", "**"), syms, ()) for g in gens]
+        exprs = [parse_expression(g.replace("^", "**"), syms, (), rational=True) for g in gens]
         domain = sympy.QQ.frac_field(*[syms[f] for f in field])
         gb = sympy.groebner(exprs, *[syms[u] for u in unknowns], order="grevlex", domain=domain)
         lms = [g.monoms(order="grevlex")[0] for g in gb.polys]
@@ -271,7 +271,7 @@ def _sympy_worker(field, unknowns, gens, hat, queue):
         dim = _dimension_from_lms(lms, len(unknowns)) if not gb.exprs == [1] else -1
         members = {}
         for u in unknowns:
-            h = parse_expression(hat[u].replace("^", "**"), syms, ())
+            h = parse_expression(hat[u].replace("^", "**"), syms, (), rational=True)
             members[u] = gb.reduce(syms[u] - h)[1] == 0
         data = {"dim": dim, "members": members}
         if dim == 0:

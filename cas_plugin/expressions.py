@@ -10,6 +10,7 @@ with non-negative integer exponents, ``sin``/``cos`` of declared angles,
 from __future__ import annotations
 
 import ast
+import warnings
 from fractions import Fraction
 from typing import Mapping
 
@@ -22,6 +23,7 @@ __all__ = ["parse_expression"]
 MAX_LENGTH = 20_000
 MAX_EXPONENT = 64
 MAX_DEPTH = 200
+MAX_DECIMAL_EXPONENT = 400
 _FUNCTIONS = ("sin", "cos", "sqrt")
 _ALLOWED = (
     "numbers, declared symbols, + - * / ** (non-negative integer exponents), "
@@ -37,6 +39,7 @@ def parse_expression(
     *,
     path=None,
     field=None,
+    rational: bool = False,
 ) -> sympy.Expr:
     """Parse ``text`` into a SymPy expression using a whitelist grammar.
 
@@ -52,6 +55,9 @@ def parse_expression(
         Named sub-expressions that may be used like symbols.
     path, field : optional
         Where the text came from, for error messages.
+    rational : bool
+        Allow division by non-constant expressions (rational functions).  Only for text the
+        engine generated itself; model files are polynomial.
 
     Returns
     -------
@@ -82,16 +88,28 @@ def parse_expression(
         raise ExpressionError(f"expression longer than {MAX_LENGTH} characters",
                               value=text[:60] + "...", **where)
     try:
-        tree = ast.parse(text.strip(), mode="eval")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", SyntaxWarning)  # e.g. "1x": we report our own error
+            tree = ast.parse(text.strip(), mode="eval")
     except SyntaxError as exc:
-        raise ExpressionError(f"syntax error at column {exc.offset}", value=text,
+        column = f" at column {exc.offset}" if exc.offset else ""
+        raise ExpressionError(f"syntax error{column}", value=text,
                               hint=f"allowed: {_ALLOWED}", **where) from None
-    builder = _Builder(text, dict(symbols), frozenset(angles), dict(definitions or {}), where)
-    return builder.build(tree.body, 0)
+    except (RecursionError, MemoryError):
+        raise ExpressionError(f"expression nested deeper than {MAX_DEPTH} levels",
+                              value=text[:60] + "...", **where) from None
+    builder = _Builder(text, dict(symbols), frozenset(angles), dict(definitions or {}), where,
+                       rational)
+    try:
+        return builder.build(tree.body, 0)
+    except RecursionError:
+        raise ExpressionError(f"expression nested deeper than {MAX_DEPTH} levels",
+                              value=text[:60] + "...", **where) from None
 
 
 class _Builder:
-    def __init__(self, text, symbols, angles, definitions, where):
+    def __init__(self, text, symbols, angles, definitions, where, rational=False):
+        self.rational = rational
         self.text = text
         self.symbols = symbols
         self.angles = angles
@@ -119,6 +137,10 @@ class _Builder:
         if isinstance(value, float):
             # exact decimal value of the literal as written, never the binary float
             literal = ast.get_source_segment(self.text.strip(), node) or repr(value)
+            mantissa, _, exponent = literal.lower().partition("e")
+            if exponent and abs(int(exponent)) > MAX_DECIMAL_EXPONENT:
+                self.fail("number too large", node,
+                          hint=f"decimal exponents are limited to +-{MAX_DECIMAL_EXPONENT}")
             frac = Fraction(literal)
             return sympy.Rational(frac.numerator, frac.denominator)
         return sympy.Integer(value)
@@ -156,7 +178,7 @@ class _Builder:
         if isinstance(op, ast.Mult):
             return left * right
         if isinstance(op, ast.Div):
-            if not right.is_number:
+            if not right.is_number and not self.rational:
                 self.fail("division by a non-constant expression makes the model non-polynomial",
                           node, hint="multiply the equation through by the denominator")
             if right == 0:

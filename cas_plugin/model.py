@@ -244,6 +244,8 @@ def model_from_mapping(data, path=None) -> ContactModel:
         if k not in parameters:
             _fail("known parameter is not declared", path, f"known[{i}]", k,
                   hint=f"parameters: {', '.join(parameters)}")
+    for i, eq in enumerate(equations):
+        _check_angles_only_in_trig(eq, angles, symbols, path, f"equations[{i}]")
     used = set().union(*(e.free_symbols for e in equations))
     for i, eq in enumerate(equations):
         if not any(symbols[s] in eq.free_symbols for s in sensors):
@@ -261,6 +263,17 @@ def model_from_mapping(data, path=None) -> ContactModel:
                         equations=equations, constraints=constraints, quantities=quantities,
                         known=known, title=data.get("title", ""), source=data.get("source", ""),
                         description=data.get("description", ""), path=path)
+
+
+def _check_angles_only_in_trig(expr, angles, symbols, path, field_):
+    """An angle sensor may enter only through sin/cos (else it is not an angle)."""
+    for a in angles:
+        sym = symbols[a]
+        hidden = expr.xreplace({sympy.sin(sym): sympy.Dummy(), sympy.cos(sympy.Symbol(a)): sympy.Dummy()})
+        if hidden.has(sym):
+            _fail(f"angle {a!r} appears outside sin/cos in {expr}", path, field_, a,
+                  hint=f"an angle enters only as sin({a}) or cos({a}); if it enters polynomially, "
+                       "list it as a position sensor instead")
 
 
 def _definitions(data, path, symbols, angles):
@@ -297,6 +310,28 @@ def _quantities(data, path, psymbols, definitions):
     return tuple(out)
 
 
+class _DuplicateKey(Exception):
+    def __init__(self, key):
+        self.key = key
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """SafeLoader that refuses duplicate mapping keys (YAML silently keeps the last one)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise _DuplicateKey(str(key))
+            seen.add(key)
+        return super().construct_mapping(node, deep)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
+                                 lambda loader, node: loader.construct_mapping(node))
+
+
 def load_model(path) -> ContactModel:
     """Load and validate a model file (YAML).
 
@@ -314,7 +349,10 @@ def load_model(path) -> ContactModel:
     except OSError as exc:
         raise ModelError(f"cannot read model file: {exc.strerror}", path=path) from None
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_UniqueKeyLoader)
+    except _DuplicateKey as exc:
+        raise ModelError("duplicate key in the YAML mapping", path=path, field=exc.key,
+                         hint="each field appears once; merge the two entries") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""

@@ -239,7 +239,9 @@ def coefficient_rows(series: Sequence[TaylorSeries], max_order: int,
         Highest order examined.
     """
     first = series[0]
-    neq = len(first.equations)
+    neq = max(len(s.equations) for s in series)
+    # a model with fewer equations is compared through zero equations (its residual vector
+    # padded with 0): F_A = F_B then needs the extra equations of the other to vanish
     assignment = list(assignment) if assignment is not None else list(range(neq))
     m = len(first.sensors)
 
@@ -251,8 +253,9 @@ def coefficient_rows(series: Sequence[TaylorSeries], max_order: int,
         return normalize([s._derive(k, i) for s, k in zip(series, key)])
 
     level: dict = {}  # key -> first (multi-index, equation) of the current order
-    for e in range(neq):
-        per = [first.keys(())[e]]
+    for e in range(len(assignment)):
+        own0 = first.keys(())
+        per = [own0[e] if e < len(own0) else (0, 0)]
         for s in series[1:]:
             own = s.keys(())
             per.append(own[assignment[e]] if assignment[e] < len(own) else (0, 0))

@@ -11,6 +11,7 @@ import random
 import shutil
 from fractions import Fraction
 from functools import lru_cache
+from pathlib import Path
 
 import pytest
 
@@ -21,8 +22,10 @@ from cas_plugin.distinguishability import distinguishability
 from cas_plugin.errors import ComputationError
 from cas_plugin.identifiability import identifiability
 from cas_plugin.ideal import Ideal
+from cas_plugin.model import load_model
 from cas_plugin.polys import Ring
 
+PAPER_DIR = Path(__file__).resolve().parents[1] / "library" / "paper"
 HAVE_SINGULAR = shutil.which("Singular") is not None
 needs_singular = pytest.mark.skipif(not HAVE_SINGULAR,
                                     reason="Singular not on PATH (CI installs it)")
@@ -35,9 +38,15 @@ class RecordingBackend(FlintBackend):
     def __init__(self):
         self.systems = []
 
-    def groebner(self, polys, ring):
-        self.systems.append((list(polys), ring))
-        return super().groebner(polys, ring)
+    # the engine calls groebner_z (integer polynomials) where the backend has it
+    if hasattr(FlintBackend, "groebner_z"):
+        def groebner_z(self, zpolys, ring):
+            self.systems.append((list(zpolys), ring))
+            return super().groebner_z(zpolys, ring)
+    else:  # pragma: no cover - the rational-only interface
+        def groebner(self, polys, ring):
+            self.systems.append((list(polys), ring))
+            return super().groebner(polys, ring)
 
 
 def _distinct(systems):
@@ -53,13 +62,9 @@ def _distinct(systems):
 @lru_cache(maxsize=None)
 def paper_systems(case: str, limit: int = 10):
     """Distinct Gröbner inputs of one paper run: the largest ones (by length and variables)."""
-    from cas_plugin.model import load_model
-    from pathlib import Path
-
-    lib = Path(__file__).resolve().parents[1] / "library" / "paper"
     rec = RecordingBackend()
     names = case.split("/")
-    models = [load_model(lib / f"{n}.yaml") for n in names[0].split("-")]
+    models = [load_model(PAPER_DIR / f"{n}.yaml") for n in names[0].split("-")]
     if len(models) == 1:
         identifiability(models[0], backend=rec)
     else:
@@ -107,7 +112,8 @@ def test_paper_systems_are_not_trivial():
     # the comparison above must cover the large systems, not just units and linear ones
     sizes = {case: max(len(polys) for polys, _ in paper_systems(case)) for case in CASES}
     assert sizes["C"] >= 30 and sizes["Cprime-D"] >= 30
-    units = [Ideal(r, p).is_unit for p, r in paper_systems("A-B")]
+    flint_b = get_backend("flint")
+    units = [flint_b.groebner(p, r) == [r.one()] for p, r in paper_systems("A-B")]
     assert any(units) and not all(units)
 
 

@@ -86,6 +86,22 @@ def test_distinguish_json_with_given_and_witness(cli, paper_paths):
     assert g["verdict"] == "distinguishable" and g["order"] == 1
 
 
+def test_given_from_the_eq_28_condition_file(cli, paper_paths, paper_dir):
+    r = cli("distinguish", paper_paths["Cprime"], paper_paths["D"], "--given",
+            paper_dir / "ex4-known-angle.yaml", "--json")
+    assert r.returncode == 0, r.stderr
+    d = r.json()
+    assert d["verdict"] == "distinguishable" and d["given"] == {"p3": "q3", "p4": "q4"}
+
+
+def test_backend_option(cli, paper_paths, identify_A):
+    r = cli("identify", paper_paths["A"], "--backend", "sympy", "--json")
+    assert r.returncode == 0, r.stderr
+    d = r.json()
+    assert d["backend"] == "sympy" and d["verdict"] == identify_A.json()["verdict"]
+    assert d["nu"] == identify_A.json()["nu"]
+
+
 def test_text_output_is_not_json(cli, paper_paths):
     r = cli("identify", paper_paths["A"])
     assert r.returncode == 0
@@ -102,8 +118,6 @@ def test_seed_is_recorded_and_the_verdict_kept(cli, paper_paths, identify_A):
     assert d["point"] != identify_A.json()["point"]
 
 
-@pytest.mark.xfail(strict=True, reason="engine bug: --json includes the wall-clock 'seconds' "
-                   "field, so two identical runs print different JSON")
 def test_json_is_byte_stable(cli, paper_paths, identify_A):
     again = cli("identify", paper_paths["A"], "--json")
     assert again.stdout == identify_A.stdout

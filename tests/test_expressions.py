@@ -175,21 +175,18 @@ def test_length_and_depth_limits():
         parse(deep)
 
 
-@pytest.mark.xfail(strict=True, reason="engine bug: ast.parse raises RecursionError for deeply "
-                   "nested text below MAX_LENGTH; parse_expression lets it escape")
-@pytest.mark.parametrize("text", ["-" * 5000 + "x", "x+" * 5000 + "x"])
+@pytest.mark.parametrize("text", ["-" * 5000 + "x", "x+" * 5000 + "x"],
+                         ids=["unary-5000", "sum-5000"])
 def test_very_deep_nesting_is_an_expression_error(text):
     assert len(text) < MAX_LENGTH
     with pytest.raises(ExpressionError):
         parse(text)
 
 
-@pytest.mark.xfail(strict=True, reason="engine bug: a decimal exponent far beyond the text "
-                   "length limit is expanded exactly (1e99999999 hangs the loader)")
 def test_huge_decimal_exponent_is_rejected():
     # 1e30000 denotes a 30001-digit integer, more than MAX_LENGTH characters allow as an
     # integer literal; 1e99999999 (same grammar) never returns.  Checked fast with 1e30000.
-    assert len(str(10 ** 30000)) > MAX_LENGTH
+    assert 30000 + 1 > MAX_LENGTH  # digits of 10**30000
     with pytest.raises(ExpressionError):
         parse("1e30000*x")
 
@@ -324,6 +321,8 @@ TOKENS = ["x", "y", "p1", "theta", "sin", "cos", "sqrt", "exp", "__import__", "o
           "=", "==", "1e5", " ", "system", "_", "j", "if", "else", "not", "@", "%"]
 
 
+# ast.parse warns about text such as "1x" (invalid decimal literal) before failing on it
+@pytest.mark.filterwarnings("ignore::SyntaxWarning")
 @PROPERTY
 @given(st.one_of(st.text(max_size=40),
                  st.text(alphabet=string.printable, max_size=40),

@@ -22,8 +22,10 @@ from __future__ import annotations
 
 import math
 import random
+import shutil
 from fractions import Fraction
 from functools import lru_cache
+from itertools import zip_longest
 from pathlib import Path
 
 import pytest
@@ -203,7 +205,8 @@ def test_reported_witness_maps_one_model_onto_the_other(entry_key):
     a, b = _model(entry["model"]), _model(entry["model_b"])
     result = run(entry_key)
     phi = _map_to_sympy(result.witness, a.parameters)
-    for fa, fb in zip(a.equations, b.equations):
+    # an equation without a partner must vanish on its own (zip_longest, not zip)
+    for fa, fb in zip_longest(a.equations, b.equations, fillvalue=sympy.Integer(0)):
         assert vanishes_modulo(fb.xreplace(phi) - fa, a.constraints, a.angles)
     for hb in b.constraints:
         assert vanishes_modulo(hb.xreplace(phi), a.constraints, a.angles)
@@ -341,3 +344,36 @@ def test_eq_21_p3_is_not_fixed_in_model_C(paper_model):
                    - f([hat[n] for n in m.parameters], s)) < 1e-9
     # and the engine agrees: p3 is not identifiable in C
     assert run("paper:ex3-C").parameters["p3"].value == "unidentifiable"
+
+
+# ---------------------------------------------------------------- exact mode agrees
+
+needs_singular = pytest.mark.skipif(shutil.which("Singular") is None,
+                                    reason="Singular not on PATH (CI installs it)")
+
+
+def _agreement(exact, generic):
+    assert exact.mode == "exact"
+    assert (exact.verdict, exact.dimension, exact.solutions) == (
+        generic.verdict, generic.dimension, generic.solutions)
+    assert exact.parameters == generic.parameters
+    assert not [n for n in exact.notes if n.startswith("DISAGREEMENT")], exact.notes
+
+
+@needs_singular
+@pytest.mark.parametrize("name", ["A", "Cprime", "C"])
+def test_exact_mode_agrees_with_generic(paper_model, name):
+    from cas_plugin.exact import exact_identifiability
+
+    exact = exact_identifiability(paper_model(name), budget=120)
+    assert exact.backend == "singular"
+    _agreement(exact, identifiability(paper_model(name)))
+
+
+def test_exact_mode_without_singular_agrees(paper_model, monkeypatch):
+    from cas_plugin import exact as exact_module
+
+    monkeypatch.setattr(exact_module, "singular_path", lambda: None)
+    result = exact_module.exact_identifiability(paper_model("A"), budget=120)
+    assert result.backend == "sympy"
+    _agreement(result, identifiability(paper_model("A")))

@@ -30,7 +30,7 @@ EQ14 = [
     p2,
     -p1,
     -(p2 * p3 - p1 * p4) * c + (p1 * p3 + p2 * p4) * s,
-    0, 0, 0, 0, 0,
+    *[sympy.Integer(0)] * 5,
 ]
 # eq. (15), b0 ... b9
 _U = q1 * q4 - q2 * q3 + q2 * x - q1 * y
@@ -43,7 +43,7 @@ EQ15 = [
     -_U * c + _V * s,
     -q2 * s + q1 * c,
     q1 * s + q2 * c,
-    0, 0, 0,
+    *[sympy.Integer(0)] * 3,
 ]
 PAPER_DERIVATIVES = ["F", "F_theta", "F_x", "F_y", "F_theta_theta", "F_theta_x", "F_theta_y",
                      "F_x_x", "F_x_y", "F_y_y"]

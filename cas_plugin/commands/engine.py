@@ -52,7 +52,7 @@ def run_identify(args) -> int:
                                        budget=args.budget)
     else:
         result = identifiability(model, order=args.order, seed=args.seed, backend=args.backend)
-    emit(result.to_dict(), args.json, format_identifiability(result))
+    emit(_stable(result), args.json, format_identifiability(result))
     return 0
 
 
@@ -64,7 +64,7 @@ def run_distinguish(args) -> int:
     a, b = load_model(args.model_a), load_model(args.model_b)
     result = distinguishability(a, b, max_order=args.max_order, given=_given(args.given),
                                 seed=args.seed, backend=args.backend)
-    emit(result.to_dict(), args.json, format_distinguishability(result))
+    emit(_stable(result), args.json, format_distinguishability(result))
     return 0
 
 
@@ -128,3 +128,14 @@ def _given(value):
         raise ModelError("a condition file needs a mapping 'given' of A parameter to B parameter",
                          path=value, field="given", value=given, hint="given: {p3: q3, p4: q4}")
     return given
+
+
+def _stable(result) -> dict:
+    """The result without its wall-clock time (reported on stderr), so JSON output is stable."""
+    import sys
+
+    data = result.to_dict()
+    seconds = data.pop("seconds", None)
+    if seconds is not None:
+        print(f"cas-plugin: computed in {seconds:.3f} s", file=sys.stderr)
+    return data

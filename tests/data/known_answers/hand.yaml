@@ -263,3 +263,25 @@
     certificates: {a_to_b: {generic: [a1=b1]}, b_to_a: {generic: [a1=b1]}}
     bounds: {beta: 0, m: 4, k_star: 1, nu_max: 5}
     second_point_agrees: true
+
+# Planar: a point probe on the wall x = p1 (one contact) against the same probe in the corner of
+# that wall and the floor y = q2 (a double contact).  A's data leave y free, so no q makes
+# y - q2 vanish: direction (i) is contradictory (F_y of B's second equation is 1, A has nothing
+# to match it: 0 = 1); direction (ii) likewise (a2 = 0 against b2.2 = 1).  Distinguishable.
+- id: single-vs-double-contact
+  check: distinguish
+  model:
+    name: wall-only
+    sensors: [x, y]
+    parameters: [p1]
+    equations: ["x - p1"]
+  model_b:
+    name: wall-and-floor
+    sensors: [x, y]
+    parameters: [q1, q2]
+    equations: ["x - q1", "y - q2"]
+  expect:
+    verdict: distinguishable
+    directions: {a_to_b: {generic: contradiction}, b_to_a: {generic: contradiction}}
+    witness: null
+    certificates: {b_to_a: {generic: [0=b2.2]}}

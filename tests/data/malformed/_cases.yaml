@@ -78,9 +78,6 @@ bare_angle.yaml:
   field: equations[0]
   value: theta
   message: theta
-  xfail: >-
-    engine bug: an angle used outside sin/cos (p1*theta) is accepted by load_model; the
-    error appears only later, inside the computation, as "expression uses symbols outside the ring"
 missing_equations.yaml:
   field: equations
   message: missing required field
@@ -164,6 +161,3 @@ title_not_string.yaml:
 duplicate_key.yaml:
   field: equations
   message: duplicate
-  xfail: >-
-    engine bug: yaml.safe_load keeps the last of two 'equations' keys and silently drops the
-    first list; a duplicate mapping key should be a ModelError
