@@ -13,14 +13,17 @@ from __future__ import annotations
 import copy
 import os
 import tempfile
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Mapping
+from typing import TYPE_CHECKING, Callable
 
 import yaml
 
 from .errors import GeometryError, ModelError
-from .model import ContactModel, dump_model
+
+if TYPE_CHECKING:  # the model layer (SymPy) is imported only when models are built
+    from .model import ContactModel
 
 __all__ = [
     "BUILDERS",
@@ -40,24 +43,25 @@ _FAMILY_KEYS = ("contact", "title", "env", "obj", "variants")
 _VARIANT_KEYS = ("note", "known", "set", "tag", "paper")
 
 
-def _builders() -> dict[str, tuple[Callable, int, str]]:
-    from .geometry import contacts as c
+# spec key -> (builder in cas_plugin.geometry.contacts, dimension, slug in the model name)
+_CONTACTS = {
+    "vertex-edge": ("vertex_edge", 2, "vertex-edge"),
+    "edge-vertex": ("edge_vertex", 2, "edge-vertex"),
+    "vertex-face": ("vertex_face", 3, "vertex-face"),
+    "face-vertex": ("face_vertex", 3, "face-vertex"),
+    "edge-edge": ("edge_edge", 3, "edge-edge"),
+    "planar-edge-edge": ("planar_edge_edge", 2, "edge-edge"),
+    "edge-face": ("edge_face", 3, "edge-face"),
+    "face-edge": ("face_edge", 3, "face-edge"),
+    "face-face": ("face_face", 3, "face-face"),
+}
+BUILDERS = tuple(_CONTACTS)
 
-    return {  # spec key -> (builder, dimension, name slug)
-        "vertex-edge": (c.vertex_edge, 2, "vertex-edge"),
-        "edge-vertex": (c.edge_vertex, 2, "edge-vertex"),
-        "vertex-face": (c.vertex_face, 3, "vertex-face"),
-        "face-vertex": (c.face_vertex, 3, "face-vertex"),
-        "edge-edge": (c.edge_edge, 3, "edge-edge"),
-        "planar-edge-edge": (c.planar_edge_edge, 2, "edge-edge"),
-        "edge-face": (c.edge_face, 3, "edge-face"),
-        "face-edge": (c.face_edge, 3, "face-edge"),
-        "face-face": (c.face_face, 3, "face-face"),
-    }
 
+def _builder(contact: str) -> Callable:
+    from .geometry import contacts
 
-BUILDERS = ("vertex-edge", "edge-vertex", "vertex-face", "face-vertex", "edge-edge",
-            "planar-edge-edge", "edge-face", "face-edge", "face-face")
+    return getattr(contacts, _CONTACTS[contact][0])
 
 
 def library_dir() -> Path:
@@ -95,7 +99,7 @@ class CatalogueEntry:
         """Build the model with :mod:`cas_plugin.geometry`."""
         from .geometry import Side
 
-        builder = _builders()[self.contact][0]
+        builder = _builder(self.contact)
         with _located(spec_path, self.where):
             env = Side.from_data(self.env, "environment", self.dim, "env")
             obj = Side.from_data(self.obj, "object", self.dim, "obj")
@@ -104,21 +108,17 @@ class CatalogueEntry:
                            source=source)
 
 
-class _located:
-    """Re-raise a geometry error with the spec file and the variant's position."""
-
-    def __init__(self, path, where):
-        self.path, self.where = path, where
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, kind, exc, tb):
-        if isinstance(exc, ModelError) and exc.path is None:
-            field = f"{self.where}.{exc.field}" if exc.field else self.where
-            raise GeometryError(_message_of(exc), path=self.path, field=field, value=exc.value,
-                                hint=exc.hint) from exc
-        return False
+@contextmanager
+def _located(path, where):
+    """Re-raise a path-less model or geometry error with the spec file and the variant."""
+    try:
+        yield
+    except ModelError as exc:
+        if exc.path is not None:
+            raise
+        field = f"{where}.{exc.field}" if exc.field else where
+        raise type(exc)(_message_of(exc), path=path, field=field, value=exc.value,
+                        hint=exc.hint) from exc
 
 
 def _message_of(exc: ModelError) -> str:
@@ -221,7 +221,6 @@ def catalogue_entries(spec_path=None) -> list[CatalogueEntry]:
     """
     path = Path(spec_path) if spec_path is not None else default_spec_path()
     families = _read_spec(path)
-    builders = _builders()
     entries, seen = [], {}
     for i, fam in enumerate(families):
         where = f"families[{i}]"
@@ -232,10 +231,10 @@ def catalogue_entries(spec_path=None) -> list[CatalogueEntry]:
             _fail("unknown family field", path, f"{where}.{extra[0]}",
                   hint=f"fields: {', '.join(_FAMILY_KEYS)}")
         contact = fam.get("contact")
-        if contact not in builders:
+        if contact not in _CONTACTS:
             _fail("unknown contact", path, f"{where}.contact", contact,
                   hint=f"contacts: {', '.join(BUILDERS)}")
-        _, dim, slug = builders[contact]
+        _, dim, slug = _CONTACTS[contact]
         variants = fam.get("variants") or [{}]
         if not isinstance(variants, list):
             _fail("variants must be a list", path, f"{where}.variants", variants)
@@ -293,9 +292,17 @@ def catalogue_models(spec_path=None) -> list[ContactModel]:
 
     Examples
     --------
-    >>> models = catalogue_models()  # doctest: +SKIP
-    >>> models[0].name
-    '2d-vertex-edge-env1t-obj0t'
+    >>> import pathlib, tempfile
+    >>> spec = pathlib.Path(tempfile.mkdtemp()) / "spec.yaml"
+    >>> _ = spec.write_text('''families:
+    ... - contact: vertex-edge
+    ...   env: {rotation: {z: u}, features: [{kind: edge, direction: [1, 0], offset: u}]}
+    ...   obj: {features: [{kind: vertex, point: [u, u]}]}
+    ...   variants: [{}, {known: [obj]}]
+    ... ''')
+    >>> [(m.name, m.unknowns) for m in catalogue_models(spec)]
+    [('2d-vertex-edge-env1t-obj0t', ('ce', 'se', 'de', 'vm_x', 'vm_y')),
+     ('2d-vertex-edge-env1t-objk', ('ce', 'se', 'de'))]
     """
     path = Path(spec_path) if spec_path is not None else default_spec_path()
     return [e.build(path) for e in catalogue_entries(path)]
@@ -360,11 +367,18 @@ def generate_catalogue(out_dir=None, spec_path=None) -> list[Path]:
 
     Examples
     --------
-    >>> import tempfile
-    >>> out = generate_catalogue(tempfile.mkdtemp())  # doctest: +SKIP
-    >>> out[-1].name
-    'index.yaml'
+    >>> import pathlib, tempfile
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (folder / "spec.yaml").write_text('''families:
+    ... - contact: vertex-face
+    ...   env: {rotation: {z: u, y: u}, features: [{kind: face, normal: [0, 0, 1], offset: u}]}
+    ...   obj: {features: [{kind: vertex, point: [u, u, u]}]}
+    ... ''')
+    >>> [p.name for p in generate_catalogue(folder / "out", folder / "spec.yaml")]
+    ['3d-vertex-face-env2t-obj0t.yaml', 'index.yaml']
     """
+    from .model import dump_model
+
     out = Path(out_dir) if out_dir is not None else default_catalogue_dir()
     spec = Path(spec_path) if spec_path is not None else default_spec_path()
     entries = catalogue_entries(spec)

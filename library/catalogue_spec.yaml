@@ -105,13 +105,10 @@ families:
       - note: Only the face in the gripper is unknown; the environment vertex is known.
         set: {obj.rotation.x: 0}
         known: [env]
-      - note: Reduced orientation with the y angle of the object known.
-        set: {obj.rotation.x: 0}
-        known: [obj.rotation.y]
-        tag: known-ry
 
   - contact: edge-edge
     title: Edge of the manipulated polyhedron crossing an edge of the environment (spatial PC)
+    # Both edges unknown (12 unknowns) is left out: the engine needs more than 10 minutes.
     env:
       rotation: {z: u, y: u}
       features: [{kind: edge, direction: [1, 0, 0], point: [0, u, u]}]
@@ -119,14 +116,18 @@ families:
       rotation: {z: u, y: u}
       features: [{kind: edge, direction: [1, 0, 0], point: [0, u, u]}]
     variants:
-      - note: Both edges unknown, each by two angles and its two coordinates across the edge.
-      - note: Only the environment edge is unknown.
+      - note: Only the environment edge is unknown (two angles and its two coordinates across
+          the edge); the manipulated edge is known.
         known: [obj]
-      - note: Only the manipulated edge is unknown.
+      - note: Only the manipulated edge in the gripper is unknown; the environment edge is known.
         known: [env]
-      - note: The environment edge with a third angle (rotation about the edge, x); redundant
-          with its cross coordinates.
+      - note: The environment edge is unknown; of the manipulated edge only the direction in the
+          gripper is known, its position across the edge is unknown.
+        known: [obj.rotation]
+      - note: The environment edge with a third angle (rotation about the edge, x), redundant
+          with its cross coordinates; the manipulated edge is known.
         set: {env.rotation.x: u}
+        known: [obj]
 
   - contact: planar-edge-edge
     title: Edge of the manipulated polygon lying on an edge of the environment (planar formation)
@@ -138,9 +139,11 @@ families:
       translation: [u, u]
       features: [{kind: vertex, point: [0, 0]}, {kind: vertex, point: [k, 0]}]
     variants:
-      - note: Both end vertices of the manipulated edge (at 0 and at a known length along the
-          object's x axis) on one environment edge; the object pose in the gripper is shared.
-      - note: The object pose in the gripper is known; only the environment edge is unknown.
+      - note: Both end vertices of the manipulated edge (at the object origin and at a known
+          length along the object x axis) on one environment edge; the object pose in the
+          gripper and the environment edge are shared by the two vertex-edge contacts.
+      - note: As the shared-pose formation with the object pose in the gripper known; only the
+          environment edge is unknown.
         known: [obj]
 
   - contact: edge-face
@@ -153,9 +156,17 @@ families:
       translation: [u, u, u]
       features: [{kind: vertex, point: [0, 0, 0]}, {kind: vertex, point: [k, 0, 0]}]
     variants:
-      - note: Both end vertices of the manipulated edge (along the object x axis, of known length)
+      - note: Both end vertices of the manipulated edge (along the object x axis, known length)
           on one environment face; the object pose (two angles, the rotation about the edge is
           irrelevant) and the face are shared by the two vertex-face contacts.
+      - note: Edge on a face as above, the face's y angle known (as in eq. 28).
+        known: [env.rotation.y]
+        tag: known-ry
+      - note: Edge on a face, the object orientation in the gripper known and its position
+          unknown; the face unknown.
+        known: [obj.rotation]
+      - note: Edge on a known face; the object pose in the gripper is unknown.
+        known: [env]
 
   - contact: face-edge
     title: Face of the manipulated polyhedron on an edge of the environment (spatial formation)
@@ -167,12 +178,13 @@ families:
       rotation: {z: u, y: u}
       features: [{kind: face, normal: [0, 0, 1], offset: u}]
     variants:
-      - note: Both end vertices of an environment edge (along the environment x axis, of known
+      - note: Both end vertices of an environment edge (along the environment x axis, known
           length) on one face of the manipulated object; the environment pose and the face are
           shared by the two face-vertex contacts.
 
   - contact: face-face
     title: Face of the manipulated polyhedron on a face of the environment (spatial formation)
+    # Face and object pose both fully unknown (14 unknowns) is left out: 96 s in the engine.
     env:
       rotation: {z: u, y: u}
       features: [{kind: face, normal: [0, 0, 1], offset: u}]
@@ -184,6 +196,10 @@ families:
         - {kind: vertex, point: [k, 0, 0]}
         - {kind: vertex, point: [0, k, 0]}
     variants:
-      - note: Three vertices of a manipulated face (known positions in the object frame) on one
-          environment face; the object pose in the gripper and the face are shared by the three
-          vertex-face contacts.
+      - note: Three vertices of a manipulated face (known positions in the object frame) on a
+          known environment face; the object pose in the gripper (three angles and the origin)
+          is unknown and shared by the three vertex-face contacts.
+        known: [env]
+      - note: Three vertices of a manipulated face on an unknown environment face; the object
+          orientation in the gripper is known and its origin unknown.
+        known: [obj.rotation]

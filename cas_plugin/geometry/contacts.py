@@ -26,8 +26,8 @@ import sympy
 
 from ..errors import GeometryError
 from ..model import ContactModel, model_from_mapping
-from .features import Edge, Face, Feature, Vertex, feature_from_data
-from .frames import ParameterBook, PoseSpec, Slot, gripper_pose, reduce_circles
+from .features import Edge, Feature, Vertex, feature_from_data
+from .frames import ParameterBook, PoseSpec, gripper_pose, reduce_circles
 
 __all__ = [
     "CONVENTIONS",
@@ -63,7 +63,11 @@ CONVENTIONS = (
     "+n.c on the manipulated object (guessed: the only sign convention under which eqs. 12 "
     "and 13 both hold as printed)")
 _ROLES = {"environment": ("e", "world"), "object": ("m", "gripper")}
-_FEATURE_LETTER = {"vertex": "v", "edge": "l"}
+_KIND_NOTES = {  # conventions that only some contacts use
+    "edge-edge": "crossing-edge normal n = d_m x d_e, manipulated edge direction first (order "
+                 "guessed: the paper gives no edge-edge equation; the opposite order only "
+                 "flips the sign of F)",
+}
 
 
 @dataclass(frozen=True)
@@ -164,17 +168,19 @@ class _Scene:
         tag, frame = _ROLES[side.role]
         owner = "environment" if side.role == "environment" else "manipulated object"
         pose = side.pose.realise(self.book, tag, owner, frame)
-        counts = {}
-        for f in side.features:
-            group = "plane" if f.kind == "face" or getattr(f, "offset", None) is not None else f.kind
-            counts[group] = counts.get(group, 0) + 1
-        seen = {}
+        # feature slots live in the object's own frame; it is the reference frame only when
+        # the pose is the identity
+        identity = all(a.status == "fixed" and a.value == (1, 0) for _, a in side.pose.rotation) \
+            and all(t.status == "fixed" and t.value == 0 for t in side.pose.translation)
+        local = f"{frame} frame" if identity else f"{owner} frame"
+        # features that allocate the same parameter letters are numbered when there are several
+        groups = [_group(f) for f in side.features]
+        seen: dict[str, int] = {}
         out = []
-        for f in side.features:
-            group = "plane" if f.kind == "face" or getattr(f, "offset", None) is not None else f.kind
+        for f, group in zip(side.features, groups):
             seen[group] = seen.get(group, 0) + 1
-            index = str(seen[group]) if counts[group] > 1 else ""
-            out.append(self._place_feature(f, side.role, tag, frame, owner, pose, index))
+            index = f.name or (str(seen[group]) if groups.count(group) > 1 else "")
+            out.append(self._place_feature(f, side.role, tag, local, owner, pose, index))
         return out
 
     def _point(self, slots, prefix, what, pose):
@@ -182,14 +188,15 @@ class _Scene:
         local = self.book.scalars(names, slots, what)
         return pose.point(local)
 
-    def _place_feature(self, f: Feature, role, tag, frame, owner, pose, index) -> _Placed:
+    def _place_feature(self, f: Feature, role, tag, local, owner, pose, index) -> _Placed:
         sign = -1 if role == "environment" else 1  # the sign of this side's point in eps (eq. 2)
         label = f"{f.kind}{index}"
         placed = _Placed(f.kind, role, label=label)
         where = f"{owner} {f.kind}{(' ' + index) if index else ''}"
+        frame = _ROLES[role][1]
         if isinstance(f, Vertex):
             placed.point = self._point(f.point, f"v{tag}{index}", f"the {where} position in the "
-                                       f"{frame} frame", pose)
+                                       f"{local}", pose)
             placed.quantities.append((f"{label}_in_{frame}", list(placed.point)))
             return placed
         if isinstance(f, Edge):
@@ -204,12 +211,12 @@ class _Scene:
             placed.normal = pose.vector(list(f.normal))
         if getattr(f, "point", None) is not None:
             placed.point = self._point(f.point, f"l{tag}{index}",
-                                       f"a point of the {where} ({frame} frame)", pose)
+                                       f"a point of the {where} ({local})", pose)
         if placed.normal is not None:
             if f.offset is not None:
                 offset = self.book.scalar(f"d{tag}{index}", f.offset,
                                           f"the {where} offset (its term {'+' if sign > 0 else '-'}"
-                                          f"n.c in eps.n, {frame} frame)")
+                                          f"n.c in eps.n, {local})")
                 placed.term = offset + sign * _dot(placed.normal, pose.translation)
             else:
                 placed.term = sign * _dot(placed.normal, placed.point)
@@ -237,13 +244,7 @@ class _Scene:
                                 f"object and a {e.kind} of the environment in {self.dim}D",
                                 field="pairs", value=f"{m.kind}-{e.kind}",
                                 hint=f"principal contacts: {pcs}")
-        if kind == "edge-edge":
-            for p in (m, e):
-                if p.point is None:
-                    raise GeometryError("an edge in an edge-edge contact needs a point",
-                                        field=f"{p.side}.{p.label}", value="offset",
-                                        hint="give the edge a point (its offset along a single "
-                                             "normal is not defined for crossing edges)")
+        if kind == "edge-edge":  # spatial edges always have a point (checked when placed)
             n = self.world_vector(m.direction, "object").cross(e.direction)
             eps = self.world_point(m) - self.world_point(e)
             return kind, _dot(n, eps)
@@ -253,6 +254,11 @@ class _Scene:
         # the plane side's point enters eps.n only through its (constant) term
         plane_term = plane.term + (_dot(n, self.grip.translation) if plane.side == "object" else 0)
         return kind, vsign * _dot(n, self.world_point(vertex)) + plane_term
+
+
+def _group(f: Feature) -> str:
+    """The parameter family a feature allocates: vertex ``v``, edge point ``l``, offset ``d``."""
+    return "offset" if getattr(f, "offset", None) is not None else f.kind
 
 
 def _dot(a, b) -> sympy.Expr:
@@ -326,11 +332,17 @@ def contact_formation(dim: int, env: Side, obj: Side, *, name: str, pairs=None, 
     -ce*y + de + se*x + vm_x*(-ce*sin(theta) + se*cos(theta)) + vm_y*(-ce*cos(theta) - se*sin(theta))
     """
     scene = _Scene(dim, env, obj)
+    pairs = _pairs_of(pairs, env, obj)
+    if expect is not None and len(pairs) != len(expect):
+        raise GeometryError(f"this builder makes {len(expect)} point contact(s) "
+                            f"({', '.join(expect)}), the sides give {len(pairs)}",
+                            field="features", value=len(pairs),
+                            hint="check the number of features of each side")
     kinds, equations = [], []
-    for k, (i, j) in enumerate(_pairs_of(pairs, env, obj)):
+    for k, (i, j) in enumerate(pairs):
         kind, eq = scene.equation(scene.placed["object"][i], scene.placed["environment"][j])
-        if expect is not None and (k >= len(expect) or kind != expect[k]):
-            raise GeometryError(f"this builder makes {', '.join(expect)} contacts, not {kind}",
+        if expect is not None and kind != expect[k]:
+            raise GeometryError(f"this builder makes {expect[k]} contacts, not {kind}",
                                 field="features", value=kind,
                                 hint="check the feature kinds of the object and the environment")
         kinds.append(kind)
@@ -369,15 +381,11 @@ def _model(scene: _Scene, equations, kinds, name, title, description, source) ->
         "equations": [str(e) for e in eqs],
         "constraints": [str(h) for h in book.constraints],
         "quantities": {q: [str(c) for c in comps] for q, comps in quantities.items()},
-        "source": (source.strip() + ". " if source else "") + CONVENTIONS + ".",
+        "source": (source.strip() + ". " if source else "") + CONVENTIONS + "".join(
+            f"; {_KIND_NOTES[k]}" for k in dict.fromkeys(kinds) if k in _KIND_NOTES) + ".",
     }
     if book.known:
         data["known"] = list(book.known)
-    for i, e in enumerate(eqs):
-        if e == 0:
-            raise GeometryError("the contact equation vanishes identically", field=f"pairs[{i}]",
-                                value=kinds[i], hint="the features are degenerate (e.g. "
-                                                     "parallel edges in an edge-edge contact)")
     return model_from_mapping(data)
 
 

@@ -79,7 +79,7 @@ class Edge:
     >>> Edge.from_data({"kind": "edge", "direction": [0, 0, 0], "point": [0, 0, 0]}, dim=3)
     Traceback (most recent call last):
     ...
-    cas_plugin.errors.GeometryError: field feature.direction: zero-length edge direction (value: [0, 0, 0]). an edge needs a non-zero direction vector
+    cas_plugin.errors.GeometryError: field feature.direction: zero-length edge direction ...
     """
 
     direction: tuple[Fraction, ...]
@@ -121,7 +121,8 @@ class Face:
     >>> Face.from_data({"kind": "face", "normal": [0, 0, 2], "offset": "u"}, dim=3)
     Traceback (most recent call last):
     ...
-    cas_plugin.errors.GeometryError: field feature.normal: a known face normal must be a unit vector (value: [0, 0, 2]). its squared length is 4; use e.g. [0, 0, 1] or [3/5, 4/5, 0]
+    cas_plugin.errors.GeometryError: field feature.normal: a known face normal must be a unit
+    vector (value: [0, 0, 2]). its squared length is 4; use e.g. [0, 0, 1] or [3/5, 4/5, 0]
     """
 
     normal: tuple[Fraction, ...]
@@ -221,7 +222,8 @@ def feature_from_data(data, dim: int, where: str = "feature") -> Feature:
     >>> feature_from_data({"kind": "cylinder"}, dim=3)
     Traceback (most recent call last):
     ...
-    cas_plugin.errors.GeometryError: field feature.kind: unknown feature kind (value: 'cylinder'). kinds: vertex, edge, face
+    cas_plugin.errors.GeometryError: field feature.kind: unknown feature kind (value: 'cylinder').
+    kinds: vertex, edge, face
     """
     if not isinstance(data, Mapping):
         raise GeometryError("a feature must be a mapping", field=where, value=data,

@@ -66,6 +66,10 @@ def _number(raw, where: str) -> Fraction:
                         hint="write an integer, a decimal or a fraction such as '3/5'")
 
 
+def _rational(value: Fraction) -> sympy.Rational:
+    return sympy.Rational(value.numerator, value.denominator)
+
+
 @dataclass(frozen=True)
 class Slot:
     """How one scalar enters a model: ``unknown``, ``known`` or ``fixed`` to ``value``.
@@ -185,7 +189,7 @@ class ParameterBook:
         if name in self.parameters:
             raise GeometryError("two parts of the geometry claim the same parameter name",
                                 field="parameters", value=name,
-                                hint="give the features distinct names")
+                                hint="give the features distinct names (field 'name')")
         self.parameters.append(name)
         if status == "known":
             self.known.append(name)
@@ -193,11 +197,7 @@ class ParameterBook:
 
     def scalar(self, name: str, slot: Slot, what: str) -> sympy.Expr:
         """The expression of one scalar: a new symbol (unknown/known) or the fixed number."""
-        if slot.status == "fixed":
-            self.meaning.append(("fixed", (), f"{what} = {slot.to_data()}"))
-            return sympy.Rational(slot.value.numerator, slot.value.denominator)
-        self.meaning.append((slot.status, (name,), what))
-        return self._declare(name, slot.status)
+        return self.scalars([name], [slot], what)[0]
 
     def scalars(self, names: Sequence[str], slots: Sequence[Slot], what: str) -> list[sympy.Expr]:
         """Several scalars described together (a point): one line of meaning per status."""
@@ -205,7 +205,7 @@ class ParameterBook:
         groups: dict[str, list] = {}
         for name, slot in zip(names, slots):
             if slot.status == "fixed":
-                values.append(sympy.Rational(slot.value.numerator, slot.value.denominator))
+                values.append(_rational(slot.value))
                 groups.setdefault("fixed", []).append(f"{name.rsplit('_', 1)[-1]} = "
                                                       f"{slot.to_data()}")
             else:
@@ -222,11 +222,9 @@ class ParameterBook:
         """``(cos, sin)`` of an angle; unknown/known angles get the parameters ``c<name>``,
         ``s<name>`` (``name`` without its leading ``c``) and a circle constraint."""
         if slot.status == "fixed":
-            c, s = slot.value
-            self.meaning.append(("fixed", (), f"{what} fixed (cos, sin = {Slot('fixed', c).to_data()}, "
-                                 f"{Slot('fixed', s).to_data()})"))
-            return sympy.Rational(c.numerator, c.denominator), sympy.Rational(s.numerator,
-                                                                              s.denominator)
+            self.meaning.append(("fixed", (), f"{what} fixed at {slot.to_data()} (degrees or "
+                                              "[cos, sin])"))
+            return _rational(slot.value[0]), _rational(slot.value[1])
         cname, sname = name, "s" + name[1:]
         cs = self._declare(cname, slot.status), self._declare(sname, slot.status)
         self.constraints.append(cs[0] ** 2 + cs[1] ** 2 - 1)
@@ -425,38 +423,36 @@ def gripper_pose(dim: int) -> tuple[Pose, tuple[str, ...], tuple[str, ...]]:
 def reduce_circles(expr, pairs: Sequence[tuple[sympy.Expr, sympy.Expr]]) -> sympy.Expr:
     """Expand ``expr`` and reduce it modulo ``c**2 + s**2 = 1`` for each (cos, sin) pair.
 
-    Every ``s**k`` with ``k >= 2`` is rewritten through ``s**2 = 1 - c**2``; the result is
-    the unique normal form with each sine of degree at most 1, so two expressions equal on
-    the circles give the same text.  Pairs may be symbols or ``cos(a), sin(a)``.
+    The engine's normal form (:meth:`cas_plugin.polys.Ring.reduce_trig`): every ``c**k``
+    with ``k >= 2`` is rewritten through ``c**2 = 1 - s**2``, so each cosine has degree at
+    most 1 and two expressions equal on the circles give the same text.  Pairs are
+    parameter symbols or ``(cos(a), sin(a))`` of a symbol ``a``.
 
     Examples
     --------
     >>> c, s = sympy.symbols("c s")
-    >>> reduce_circles(c*s**2 + s**3, [(c, s)])
-    -c**3 - c**2*s + c + s
+    >>> reduce_circles(c**2*s + c**3, [(c, s)])
+    -c*s**2 + c - s**3 + s
     >>> t = sympy.Symbol("t")
     >>> reduce_circles(sympy.cos(t)**2 + sympy.sin(t)**2, [(sympy.cos(t), sympy.sin(t))])
     1
     """
-    expr = sympy.expand(expr)
-    if not pairs:
-        return expr
-    # trig functions become plain symbols so Poly sees them as generators
-    dummies, back = {}, {}
-    for k, (c, s) in enumerate(pairs):
-        for which, item in (("c", c), ("s", s)):
-            if not isinstance(item, sympy.Symbol):
-                d = sympy.Dummy(f"{which}{k}")
-                dummies[item], back[d] = d, item
-    plain = expr.xreplace(dummies) if dummies else expr
-    sines = [dummies.get(s, s) for _, s in pairs]
-    cosines = [dummies.get(c, c) for c, _ in pairs]
-    for c, s in zip(cosines, sines):
-        if not plain.has(s):
-            continue
-        poly = sympy.Poly(plain, s)
-        out = sympy.Integer(0)
-        for (k,), coeff in poly.terms():
-            out += coeff * s ** (k % 2) * (1 - c ** 2) ** (k // 2)
-        plain = sympy.expand(out)
-    return plain.xreplace(back) if back else plain
+    from ..polys import Ring, cos_name, sin_name
+
+    expr = sympy.sympify(expr) if not isinstance(expr, sympy.Basic) else expr
+    if not expr.free_symbols:
+        return sympy.expand(expr)
+    names, ring_pairs, back = [], [], {}
+    for c, s in pairs:
+        if isinstance(c, sympy.cos):
+            angle = c.args[0]
+            cn, sn = cos_name(angle.name), sin_name(angle.name)
+            back[sympy.Symbol(cn)], back[sympy.Symbol(sn)] = c, s
+        else:
+            cn, sn = c.name, s.name
+        names += [cn, sn]
+        ring_pairs.append((cn, sn))
+    trig_args = {f.args[0] for f in expr.atoms(sympy.sin, sympy.cos)}
+    names += sorted(str(x) for x in expr.free_symbols - trig_args if str(x) not in names)
+    ring = Ring(names, ring_pairs)
+    return ring.to_sympy(ring.from_sympy(expr)).xreplace(back)
