@@ -44,6 +44,7 @@ __all__ = ["distinguishability", "parse_given"]
 
 DEFAULT_MAX_ORDER = 10
 EXHAUSTIVE_LIMIT = 3000
+UNIFORM_MAX_UNKNOWNS = 16  # larger symbolic-p systems are left to the generic strength
 
 
 def parse_given(text: str | None, model_a: ContactModel, model_b: ContactModel) -> dict[str, str]:
@@ -313,18 +314,32 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
                                            src_point)
     s0 = {k: v for k, v in s0.items() if k not in src_point}
     notes = []
+    # the destination's known parameters (ContactModel.known) are constants: fixed at a generic
+    # point of its constraint set, unless a given condition ties them to the source
+    tied = set(pair.given.values()) if a_first else set(pair.given.keys())
+    known_names = [dst.rename[k] for k in dst.model.known if dst.rename[k] not in tied]
+    known_vals = {}
+    if known_names:
+        dst_point = Sampler(seed + 7).parameters(dst.ring, dst.constraints, dst.params)
+        known_vals = {k: dst_point[k] for k in known_names}
+    dst_unknowns = [p for p in dst.params if p not in known_vals]
+    if strength == "uniform" and len(src.params) + len(dst_unknowns) > UNIFORM_MAX_UNKNOWNS:
+        notes.append(f"uniform strength not attempted: {len(src.params) + len(dst_unknowns)} "
+                     f"unknowns exceed {UNIFORM_MAX_UNKNOWNS} (Gröbner bases of such systems can "
+                     "run for hours); the generic strength decides")
+        return DirectionResult(name, strength, DirectionVerdict.OPEN, 0, None, [], [], False,
+                               None, False, assignment, notes)
     if strength == "generic":
-        unknown = Ring(dst.params)
+        unknown = Ring(dst_unknowns)
         src_value = PointValue(src.ring, {**src_point, **s0})
         lift_src = lambda poly: unknown.constant(src_value(poly))
         if not on_manifold:
             notes.append("s0 is not on the source's contact manifold (no rational solution)")
     else:
-        unknown = Ring(src.params + dst.params)
-        s0 = {k: v for k, v in s0.items()}
+        unknown = Ring(src.params + dst_unknowns)
         lift_src = Substitution(src.ring, s0, unknown)
     eqs, labels, orders = [], [], []
-    dst_at_s0 = Substitution(dst.ring, s0, unknown)
+    dst_at_s0 = Substitution(dst.ring, {**s0, **known_vals}, unknown)
     for row in rows:
         poly = dst_at_s0(row.polys[1]) - lift_src(row.polys[0])
         if poly.is_zero():
@@ -334,8 +349,10 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
         orders.append(row.order)
     base, base_labels = [], []
     for j, h in enumerate(dst.constraints):
-        base.append(evaluate(h, dst.ring, {}, unknown))
-        base_labels.append(f"H_{dst.tag}{j + 1}")
+        fixed = evaluate(h, dst.ring, known_vals, unknown)
+        if not fixed.is_zero():
+            base.append(fixed)
+            base_labels.append(f"H_{dst.tag}{j + 1}")
     if strength == "uniform":
         for j, h in enumerate(src.constraints):
             base.append(evaluate(h, src.ring, {}, unknown))
@@ -370,6 +387,12 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
     if closure is None:
         notes.append(f"no contradiction up to order {reached} and the coefficients did not close")
         return DirectionResult(name, strength, DirectionVerdict.OPEN, reached, None,
+                               labels + base_labels, [], False, None, False, assignment, notes)
+    if known_vals:
+        notes.append("solutions exist with all coefficients (closure at order "
+                     f"{closure}); no witness is searched because {', '.join(known_names)} of "
+                     f"{dst.model.name} are known constants")
+        return DirectionResult(name, strength, DirectionVerdict.CONSISTENT, closure, None,
                                labels + base_labels, [], False, None, False, assignment, notes)
     witness, proved, why = _witness(pair, src, dst, full if strength == "generic" else None,
                                     src_point, assignment, a_first, backend, seed)

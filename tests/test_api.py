@@ -86,9 +86,6 @@ def test_import_is_lazy():
     assert _fresh_python("import sys, cas_plugin, cas_plugin.errors\n" + _HEAVY) == "[]"
 
 
-@pytest.mark.xfail(strict=True, reason="bug: cas_plugin/commands/task.py imports "
-                   "cas_plugin.task.verdicts while registering its parser (_common), and the "
-                   "cas_plugin.task package imports analysis/compose, hence SymPy and flint")
 def test_building_the_cli_parser_is_lazy():
     # every command module imports heavy modules inside its functions only
     code = "import sys\nfrom cas_plugin.cli import build_parser\nbuild_parser()\n" + _HEAVY

@@ -1,0 +1,174 @@
+"""``cas-plugin task analyse`` and ``cas-plugin task export``."""
+
+from __future__ import annotations
+
+from ..cli import emit
+
+
+def register(sub, library):
+    p = sub.add_parser("task", help="task contact graphs: can a contact-state estimator work?")
+    actions = p.add_subparsers(dest="task_command", metavar="ACTION")
+    p.set_defaults(func=lambda args: _usage(p))
+
+    a = actions.add_parser("analyse", aliases=["analyze"],
+                           help="identifiability of every state, distinguishability of the "
+                                "pairs, classes, feasibility and remedies")
+    _common(a)
+    a.add_argument("--json", action="store_true", help="stable JSON on stdout")
+    a.add_argument("--no-remedies", action="store_true", help="do not search remedies")
+    a.set_defaults(func=run_analyse)
+
+    e = actions.add_parser("export", help="the state graph as GraphML, DOT or JSON")
+    _common(e)
+    e.add_argument("--format", required=True, choices=["graphml", "dot", "json"])
+    e.add_argument("-o", "--output", default=None, help="output file (default: stdout)")
+    e.set_defaults(func=run_export)
+
+
+def _common(p):
+    from ..task.verdicts import DEFAULT_BUDGET
+
+    p.add_argument("task", help="task file (YAML), e.g. library/tasks/fig3-vertex-two-faces.yaml")
+    p.add_argument("--pairs", default="all", choices=["all", "adjacent"],
+                   help="test every pair of states (default) or only the transition edges")
+    p.add_argument("--budget", type=float, default=DEFAULT_BUDGET,
+                   help=f"seconds per missing verdict, computed in a killable worker "
+                        f"(default {DEFAULT_BUDGET:g}; 0: in this process, no limit)")
+    p.add_argument("--count-observed", action="store_true",
+                   help="assume the number of active point contacts is observed (e.g. by "
+                        "force sensing): states with different numbers are distinguishable")
+    p.add_argument("--base", default=None,
+                   help="user theorem base that stores computed verdicts (default: "
+                        "$CAS_PLUGIN_USER_BASE or the platform's user data folder)")
+
+
+def _usage(parser) -> int:
+    import sys
+
+    parser.print_help(sys.stderr)
+    return 2
+
+
+def _analyse(args, remedies=True):
+    from ..errors import ModelError
+    from ..task import VerdictSource, analyse_task, load_task, open_base
+
+    if args.budget < 0:
+        raise ModelError("the budget must be >= 0 seconds", field="--budget", value=args.budget)
+    task = load_task(args.task)
+    source = VerdictSource(open_base(args.base), budget=args.budget or None)
+    return analyse_task(task, pairs=args.pairs, source=source, remedies=remedies,
+                        count_observed=args.count_observed)
+
+
+def run_analyse(args) -> int:
+    result = _analyse(args, remedies=not args.no_remedies)
+    emit(result.to_dict(), args.json, format_analysis(result))
+    return 0
+
+
+def run_export(args) -> int:
+    from ..task import export_text, write_export
+
+    text = export_text(_analyse(args, remedies=False), args.format)
+    if args.output:
+        write_export(text, args.output)
+    else:
+        import sys
+
+        sys.stdout.write(text)
+    return 0
+
+
+def _table(headers, rows) -> list[str]:
+    widths = [max(len(str(x)) for x in col) for col in zip(headers, *rows)]
+    line = lambda cells: "  ".join(str(c).ljust(w) for c, w in zip(cells, widths)).rstrip()
+    return [line(headers), line("-" * w for w in widths)] + [line(r) for r in rows]
+
+
+_SHORT = {"globally_identifiable": "global", "locally_identifiable": "local",
+          "unidentifiable": "UNIDENT", "distinguishable": "yes", "indistinguishable": "NO",
+          "inconclusive": "?", "not_checked": "."}
+
+
+def _why(pair) -> str:
+    if pair.reason:
+        return pair.reason
+    witness = pair.evidence.get("witness")
+    if isinstance(witness, dict):
+        return "witness " + ", ".join(f"{k}={v}" for k, v in witness.items())
+    return witness or ""
+
+
+def _contacts(state) -> str:
+    """Contact models of a state, runs of one model written once with a count."""
+    runs = []
+    for c in state.contacts:
+        if runs and runs[-1][0] == c.model:
+            runs[-1][1] += 1
+        else:
+            runs.append([c.model, 1])
+    return " + ".join(m if n == 1 else f"{n} x {m}" for m, n in runs)
+
+
+def _bullets(lines, limit=12) -> list[str]:
+    shown = [f"  - {x}" for x in lines[:limit]]
+    if len(lines) > limit:
+        shown.append(f"  ... and {len(lines) - limit} more (see --json)")
+    return shown
+
+
+def format_analysis(r) -> str:
+    """The analysis as a readable report: states, pair matrix, classes, feasibility, remedies."""
+    out = [f"task {r.task}: {r.title}".rstrip(": "),
+           f"  dimension {r.dimension}; sensors {', '.join(r.sensors)}"
+           + (f"; held fixed: {', '.join(r.held_sensors)}" if r.held_sensors else "")
+           + (f"; known: {', '.join(r.known)}" if r.known else ""), ""]
+    rows = []
+    for s in r.states:
+        verdict = s.verdict.value if s.verdict else s.status
+        extra = s.reason or ""
+        if s.evidence.get("free_parameters"):
+            extra = "free: " + ", ".join(s.evidence["free_parameters"])
+        elif s.evidence.get("solutions") is not None:
+            extra = f"{s.evidence['solutions']} solution(s)"
+        rows.append((s.name, _contacts(s), len(s.unknowns), verdict, extra))
+    out += _table(("state", "contacts", "unknowns", "identifiability", "evidence"), rows)
+    names = [s.name for s in r.states]
+    out += ["", f"distinguishability ({r.pairs_scope.value} pairs; yes = distinguishable, "
+                "NO = indistinguishable, ? = inconclusive, . = not checked):"]
+    index = {n: str(i + 1) for i, n in enumerate(names)}
+    out += _table(["", *index.values()],
+                  [[f"{index[a]} {a}", *("-" if a == b else _SHORT.get(r.matrix[a][b],
+                                                                       r.matrix[a][b])
+                                         for b in names)] for a in names])
+    failing = [p for p in r.pairs if not p.distinguishable]
+    nested = [p for p in failing if p.evidence.get("nested")]
+    if nested:
+        out.append("  nested (every contact of the first is a contact of the second): "
+                   + ", ".join(f"{p.evidence['smaller']} < {p.evidence['larger']}"
+                               for p in nested))
+    out += [f"  {p.a} | {p.b}: {p.verdict.value}" + (f" ({_why(p)})" if _why(p) else "")
+            for p in failing if not p.evidence.get("nested")]
+    out += ["", "indistinguishability classes: "
+            + "  ".join("{" + ", ".join(c) + "}" for c in r.classes),
+            f"feasibility: {r.feasibility.value.upper()}"]
+    out += _bullets(r.reasons)
+    shown = [f for f in r.failures if f.remedies or f.searched]
+    silent = len(r.failures) - len(shown)
+    for f in shown:
+        out.append(f"remedies for {f.target} ({f.verdict}; {f.tried} candidate(s) re-checked):")
+        for rem in f.remedies:
+            checks = "; ".join(f"{c.test} of {' | '.join(c.states)}: {c.verdict}"
+                               for c in rem.checks)
+            same = f" (= {rem.equivalent_model})" if rem.equivalent_model else ""
+            out.append(f"  * [{rem.kind.value}] {rem.description}{same} -> re-checked: {checks}")
+        out += [f"  note: {n}" for n in f.notes]
+    if silent:
+        out.append(f"no remedy search for {silent} failure(s) (nested contacts or no verdict; "
+                   "see --json)")
+    out += [f"note: {n}" for n in r.notes]
+    out.append(f"{r.lookups} verdict look-up(s), {r.computed} computed now "
+               f"({r.engine_calls} engine call(s)); {r.seconds:.2f} s; base: "
+               f"{', '.join(r.base) or 'none'}")
+    return "\n".join(out)
