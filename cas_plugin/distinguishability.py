@@ -192,7 +192,9 @@ def distinguishability(model_a: ContactModel, model_b: ContactModel, *,
         other = {name: _direction(pair, src, dst, name, "generic", max_order, seed + 1, backend,
                                   light=True)
                  for name, src, dst in (("a_to_b", pair.a, pair.b), ("b_to_a", pair.b, pair.a))}
-        agrees = all(other[d].verdict == directions[d]["generic"].verdict for d in other)
+        # the second point decides contradiction or not; it does not search witnesses again
+        contradicts = lambda r: r.verdict is DirectionVerdict.CONTRADICTION
+        agrees = all(contradicts(other[d]) == contradicts(directions[d]["generic"]) for d in other)
         second = {"seed": seed + 1, "agrees": agrees,
                   "directions": {d: other[d].verdict.value for d in other}}
         if not agrees:

@@ -25,7 +25,7 @@ import re
 import shutil
 import subprocess
 import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 from itertools import count
 from pathlib import Path
@@ -41,10 +41,15 @@ __all__ = [
     "Notation",
     "ReportError",
     "TexSafe",
+    "compile_pdf",
+    "convert_html",
     "default_job",
+    "default_task_path",
+    "graph_layout",
     "html_environment",
     "latex_environment",
     "paper_report",
+    "parse_formats",
     "render",
     "task_report",
     "tex_escape",
@@ -191,7 +196,7 @@ def html_environment():
     return env
 
 
-def _html_ref(number) -> "markupsafe.Markup":  # noqa: F821
+def _html_ref(number) -> str:
     import markupsafe
 
     n = int(number)
@@ -390,7 +395,14 @@ def _number_tex(value) -> str:
 
 
 def terms_from_sympy(expr) -> Terms:
-    """Sparse terms of a polynomial SymPy expression."""
+    """Sparse terms of a polynomial SymPy expression.
+
+    Examples
+    --------
+    >>> import sympy
+    >>> terms_from_sympy(sympy.Symbol("p") ** 2 / 2 - 1)
+    {(('p', 2),): Fraction(1, 2), (): Fraction(-1, 1)}
+    """
     import sympy
     from fractions import Fraction
 
@@ -406,7 +418,15 @@ def terms_from_sympy(expr) -> Terms:
 
 
 def terms_from_poly(poly, ring) -> Terms:
-    """Sparse terms of an engine polynomial (``fmpq_mpoly`` in ``ring``)."""
+    """Sparse terms of an engine polynomial (``fmpq_mpoly`` in ``ring``).
+
+    Examples
+    --------
+    >>> from cas_plugin.polys import Ring
+    >>> R = Ring(["p", "x"])
+    >>> terms_from_poly(R.gen("p") * R.gen("x") - 3, R)
+    {(('p', 1), ('x', 1)): Fraction(1, 1), (): Fraction(-3, 1)}
+    """
     from fractions import Fraction
 
     out = {}
@@ -417,7 +437,14 @@ def terms_from_poly(poly, ring) -> Terms:
 
 
 def accented(terms: Terms, names: Iterable[str], accent: str = "hat") -> Terms:
-    """``terms`` with each parameter ``p`` of ``names`` replaced by ``p__<accent>`` (eq. 11)."""
+    """``terms`` with each parameter ``p`` of ``names`` replaced by ``p__<accent>`` (eq. 11).
+
+    Examples
+    --------
+    >>> n = Notation().parameters(["p1"]).parameters(["p1"], accent="hat")
+    >>> print(n.inline(accented(n.parse("2*p1"), ["p1"])))
+    2 \\hat{p}_{1}
+    """
     names = set(names)
     return {tuple(sorted(((f"{n}__{accent}" if n in names else n), e) for n, e in m)): c
             for m, c in terms.items()}
@@ -538,38 +565,91 @@ def typeset(terms: Terms, notation: Notation, budget: int = LINE_BUDGET) -> tupl
     return tuple(lines)
 
 
-def _mathml(obj) -> "markupsafe.Markup":  # noqa: F821 - markupsafe is imported lazily
-    """MathML of a :class:`Math` or :class:`Display` (latex2mathml), with the TeX annotation.
+def _mathml(obj) -> str:
+    """MathML of a :class:`Math`, or of a :class:`Display` as an aligned table of MathML cells.
 
-    A display becomes one ``mtable`` whose cells are converted one by one (small
-    inputs keep latex2mathml fast); the TeX source is kept as an annotation so a
-    reader can copy it.
+    Chromium's MathML Core ignores ``columnalign``, so a display is an HTML
+    table (right-aligned left sides, left-aligned right sides) whose cells are
+    ``<math displaystyle="true">`` elements; latex2mathml converts each cell
+    separately, which also keeps it fast.  Every ``<math>`` keeps its TeX
+    source as an annotation.
     """
     import markupsafe
 
     if obj is None:
         return markupsafe.Markup("\u2014")
-    if isinstance(obj, Display):
-        rows = []
-        for r in obj.rows:
-            cells = [(r.lhs, f"{r.rel} {r.lines[0]}".strip())]
-            cells += [("", f"\\quad {line}") for line in r.lines[1:]]
-            for left, right in cells:
-                rows.append(f'<mtr><mtd columnalign="right">{_inner_mathml(left)}</mtd>'
-                            f'<mtd columnalign="left">{_inner_mathml(right)}</mtd></mtr>')
-        body, tex, display = "<mtable>" + "".join(rows) + "</mtable>", obj.array, True
-    else:
-        body, tex, display = _inner_mathml(obj.tex), obj.tex, obj.display
-    return markupsafe.Markup(
-        f'<math xmlns="http://www.w3.org/1998/Math/MathML" display="'
-        f'{"block" if display else "inline"}"><semantics><mrow>{body}</mrow>'
-        f'<annotation encoding="application/x-tex">{html.escape(tex, quote=False)}'
-        "</annotation></semantics></math>")
+    if not isinstance(obj, Display):
+        return markupsafe.Markup(_math_element(obj.tex, obj.display))
+    rows = []
+    for r in obj.rows:
+        cells = [(r.lhs, f"{r.rel} {r.lines[0]}".strip())]
+        cells += [("", f"\\quad {line}") for line in r.lines[1:]]
+        for left, right in cells:
+            rows.append(f'<tr><td class="lhs">{_math_element(left, True) if left else ""}</td>'
+                        f'<td class="rhs">{_math_element(right, True)}</td></tr>')
+    return markupsafe.Markup('<table class="eqs">' + "".join(rows) + "</table>")
+
+
+@lru_cache(maxsize=8192)
+def _math_element(tex: str, display: bool) -> str:
+    style = ' displaystyle="true"' if display else ""
+    return (f'<math xmlns="http://www.w3.org/1998/Math/MathML"{style}><semantics><mrow>'
+            f"{_inner_mathml(tex)}</mrow><annotation encoding=\"application/x-tex\">"
+            f"{html.escape(tex, quote=False)}</annotation></semantics></math>")
+
+
+def _tokens(tex: str) -> list[str]:
+    """``tex`` split at the spaces outside groups and ``\\left( ... \\right)`` pairs."""
+    out, depth, start, i = [], 0, 0, 0
+    while i < len(tex):
+        ch = tex[i]
+        if ch == "\\":
+            if tex.startswith("\\left", i):
+                depth += 1
+            elif tex.startswith("\\right", i):
+                depth -= 1
+            i += 2  # an escaped character (\{, \ , \,) or a command's first letter
+            continue
+        if ch == "{":
+            depth += 1
+        elif ch == "}":
+            depth -= 1
+        elif ch == " " and depth == 0:
+            if i > start:
+                out.append(tex[start:i])
+            start = i + 1
+        i += 1
+    if start < len(tex):
+        out.append(tex[start:])
+    return out
+
+
+_FENCE = '<mo stretchy="true" fence="true" form="{}">{}</mo>'
 
 
 @lru_cache(maxsize=8192)
 def _inner_mathml(tex: str) -> str:
-    """The content of the ``<math>`` element latex2mathml makes of ``tex``."""
+    """MathML content (inside ``<math>``) of ``tex``, converted token by token.
+
+    latex2mathml costs about a millisecond per call whatever the input, and the
+    same few tokens (``p_{1}``, ``\\cos {\\theta_{0}}``, ``+`` ...) make up every
+    coefficient: converting each top-level token once (cached) and concatenating
+    the results is equivalent and an order of magnitude faster.  A
+    ``\\left( ... \\right)`` token becomes a stretchy fenced row around its
+    converted content.
+    """
+    out = []
+    for token in _tokens(tex):
+        if token.startswith("\\left(") and token.endswith("\\right)"):
+            out.append("<mrow>" + _FENCE.format("prefix", "(") + _inner_mathml(token[6:-7])
+                       + _FENCE.format("postfix", ")") + "</mrow>")
+        else:
+            out.append(_convert_piece(token))
+    return "".join(out) or "<mrow></mrow>"
+
+
+@lru_cache(maxsize=16384)
+def _convert_piece(tex: str) -> str:
     if not tex.strip():
         return "<mrow></mrow>"
     try:
@@ -614,6 +694,8 @@ def _list_lines(pieces: Sequence[str], budget: int = LINE_BUDGET) -> tuple[str, 
 
 def _label_tex(label: str) -> str:
     """Engine labels as math: ``a12`` -> ``a_{12}``, ``a3.2`` -> ``a_{3.2}``, ``H_b1`` -> ``H^{b}_{1}``."""
+    if label == "0":
+        return "0"
     m = re.match(r"^H_?([ab]?)(\d+)$", label)
     if m:
         return f"H^{{{m.group(1)}}}_{{{m.group(2)}}}" if m.group(1) else f"H_{{{m.group(2)}}}"
@@ -658,6 +740,8 @@ class _Listing:
         if not m:
             raise KeyError(label)
         index, e = int(m.group(1)), int(m.group(2) or 1) - 1
+        if e >= len(self.model.equations):
+            return {}  # a pair row matching an equation the other model lacks: zero here
         k = 0
         while True:
             for coeff in self.series.order(k):
@@ -687,10 +771,12 @@ def _listing(model, letter: str, body_order: int = 2) -> _Listing:
     terms, listed, keys = {}, [], {}
     for r in rows:
         lab = label(r.index, r.equation)
-        terms[lab] = terms_from_poly(r.polys[0], ring)
+        # the derivative itself (engine rows are normalised up to sign)
+        poly = series.derivative_polys(by_multi[r.index].multi_index)[r.equation]
+        terms[lab] = terms_from_poly(poly, ring)
         listed.append((lab, r.order, _derivative_tex(by_multi[r.index], sensors_tex,
                                                      r.equation, neq)))
-        sign, normal = sign_normalized(r.polys[0])
+        sign, normal = sign_normalized(poly)
         keys[str(normal)] = (lab, sign)
     zeros, duplicates, counted = [], [], 0
     listed_labels = set(terms)
@@ -738,7 +824,19 @@ def _model_notation(model, at_zero: bool = True, accent=None) -> Notation:
 
 
 def model_block(b: _Builder, model, letter: str = "a", role: str = "") -> dict:
-    """The model partial: equations (as eqs. 12-13) and Taylor coefficients (as eqs. 14-15)."""
+    """The model partial: equations (as eqs. 12-13) and Taylor coefficients (as eqs. 14-15).
+
+    Examples
+    --------
+    >>> from cas_plugin.model import model_from_mapping
+    >>> m = model_from_mapping({"name": "line", "sensors": ["x", "y"], "parameters": ["a", "b"],
+    ...                         "equations": ["a*x + b*y - 1"]})
+    >>> block = model_block(_Builder(), m)
+    >>> print(block["coefficient_display"].tex)
+    a_{0} = F(p, s_0) &= - 1 + a x_{0} + b y_{0} \\\\
+    a_{1} = F_{x}(p, s_0) &= a \\\\
+    a_{2} = F_{y}(p, s_0) &= b \\tag{2}
+    """
     key = f"{model.name}/{letter}"
     if key in b.shown:
         return {"kind": "model_ref", "name": model.name, "title": model.title, "role": role,
@@ -808,6 +906,8 @@ def _constraint_terms(model, ring, j) -> Terms:
 def _equation_row(left: Terms, right: Terms, notation: Notation, tag: str,
                   fallback: tuple[str, str]) -> Row:
     """``left = right`` written out when short (with the coefficient's name), else by name."""
+    if len(left) + len(right) > 12:  # too many terms to fit on one line: skip typesetting
+        return Row(fallback[0], (fallback[1],))
     lt, rt = notation.inline(left), notation.inline(right)
     if _width(lt) + _width(rt) <= INLINE_LIMIT:
         return Row(lt, (f"{rt} \\qquad ({tag})",))
@@ -851,7 +951,18 @@ def _evidence(what: str, result, origin: str, notation: Notation, extra=()) -> d
 
 def identifiability_block(b: _Builder, model, result, origin: str = "engine",
                           letter: str = "a") -> dict:
-    """System (11), its solutions and the identifiability verdict of one model."""
+    """System (11), its solutions and the identifiability verdict of one model.
+
+    Examples
+    --------
+    >>> from cas_plugin.identifiability import identifiability
+    >>> from cas_plugin.model import model_from_mapping
+    >>> m = model_from_mapping({"name": "sq", "sensors": ["x"], "parameters": ["a"],
+    ...                         "equations": ["a**2*x - 1"]})
+    >>> block = identifiability_block(_Builder(), m, identifiability(m))
+    >>> block["verdict"], block["solutions"], block["system"].rows[0].lhs
+    ('locally_identifiable', 2, '- 1 + a^{2} x_{0}')
+    """
     listing = b.listing(model, letter)
     notation = _model_notation(model)
     unknowns = list(model.unknowns)
@@ -946,19 +1057,16 @@ class _Pair:
         """Both sides of ``aI=bJ``: from the models' own series, else from the result records."""
         left, _, right = label.partition("=")
         if self.same_sensors:
-            ta = self.la.terms_of(left)
-            tb = {tuple(sorted((self.b_name(n), e) for n, e in m)): c
-                  for m, c in self.lb.terms_of(right).items()}
+            # "0" stands for an equation the model lacks (states with fewer contacts)
+            ta = {} if left == "0" else self.la.terms_of(left)
+            tb = {} if right == "0" else {tuple(sorted((self.b_name(n), e) for n, e in m)): c
+                                          for m, c in self.lb.terms_of(right).items()}
             return ta, tb
         rec = self.records.get(label)
         if rec is None:
             return None
-        ring_names = Notation().sensors(self.notation_sensors(), [])
         return (self._from_ring(self._parse_ring(rec["a"]), "a"),
                 self._from_ring(self._parse_ring(rec["b"]), "b"))
-
-    def notation_sensors(self):
-        return [n for n, k in self.notation.kind.items() if k in ("pos", "trig")]
 
     def _parse_ring(self, text: str) -> Terms:
         n = Notation()
@@ -980,6 +1088,10 @@ class _Pair:
         return _label_tex(label)
 
 
+def _side_tex(label: str, arg: str) -> str:
+    return "0" if label == "0" else f"{_label_tex(label)}({arg}, s_0)"
+
+
 def _coefficient_sort_key(label: str):
     nums = [int(x) for x in re.findall(r"\d+", label)]
     kind = 2 if label.startswith("given ") else (1 if label.startswith("H") else 0)
@@ -988,7 +1100,20 @@ def _coefficient_sort_key(label: str):
 
 def distinguishability_block(b: _Builder, model_a, model_b, result,
                              origin: str = "engine") -> dict:
-    """System (10), the verdict of each direction, certificates and witnesses (eqs. 25-27)."""
+    """System (10), the verdict of each direction, certificates and witnesses (eqs. 25-27).
+
+    Examples
+    --------
+    >>> from cas_plugin.distinguishability import distinguishability
+    >>> from cas_plugin.model import model_from_mapping
+    >>> a = model_from_mapping({"name": "a", "sensors": ["x"], "parameters": ["p"],
+    ...                         "equations": ["x - p"]})
+    >>> b = model_from_mapping({"name": "b", "sensors": ["x"], "parameters": ["q"],
+    ...                         "equations": ["x**2 - q"]})
+    >>> block = distinguishability_block(_Builder(), a, b, distinguishability(a, b))
+    >>> block["verdict"], [r.lhs for r in block["system"].rows][:2]
+    ('distinguishable', ['- p + x_{0}', '1'])
+    """
     if result.model_a == model_b.name and result.model_b == model_a.name != model_b.name:
         model_a, model_b = model_b, model_a  # the base returns a pair in its stored order
     pair = _Pair(b, model_a, model_b, result)
@@ -1000,7 +1125,7 @@ def distinguishability_block(b: _Builder, model_a, model_b, result,
         if "=" in lab and not lab.startswith("given "):
             sides = pair.sides(lab)
             left, _, right = lab.partition("=")
-            fallback = (f"{_label_tex(left)}(p, s_0)", f"{_label_tex(right)}(q, s_0)")
+            fallback = (_side_tex(left, "p"), _side_tex(right, "q"))
             if sides is None:
                 rows.append(Row(*fallback[:1], (fallback[1],)))
             else:
@@ -1088,7 +1213,14 @@ _T2_COLUMNS = (("beta", r"\beta"), ("nu_min", r"\nu_{\min}"), ("nu_max", r"\nu_{
 
 def bounds_block(caption: str, columns, rows: Mapping[str, Mapping]) -> dict:
     """A bound table: ``rows`` maps a row name to ``{"ours": {...}, "paper": {...} or None,
-    "differences": {column: why}}`` (the shape of :func:`cas_plugin.paper.paper_results`)."""
+    "differences": {column: why}}`` (the shape of :func:`cas_plugin.paper.paper_results`).
+
+    Examples
+    --------
+    >>> t = bounds_block("Table", [("nu", r"\\nu")], {"Ex": {"ours": {"nu": 6}, "paper": {"nu": 5}}})
+    >>> t["rows"][0]["cells"]
+    [{'ours': 6, 'paper': 5, 'same': False}]
+    """
     out = []
     for name, row in rows.items():
         paper = row.get("paper") or {}
@@ -1123,6 +1255,26 @@ def _dist_sentence(a: str, b: str, r) -> str:
     return text + "."
 
 
+def _paper_data(seed: int) -> tuple[dict, str]:
+    """:func:`cas_plugin.paper.paper_results`, from the theorem base when it can read one.
+
+    The theorem base holds results of seed 0; ``paper_results`` takes it as ``base``
+    when its signature offers that parameter, else it runs the engine.
+    """
+    import inspect
+
+    from .paper import paper_results
+
+    if seed == 0 and "base" in inspect.signature(paper_results).parameters:
+        try:
+            from .theorem_base import TheoremBase
+
+            return paper_results(seed=seed, base=TheoremBase.open()), "theorem base"
+        except (ImportError, OSError):
+            pass  # no usable base: compute
+    return paper_results(seed=seed), "engine (cas_plugin.paper.paper_results)"
+
+
 def _results_from_paper(data: dict):
     from .results import DistinguishabilityResult, IdentifiabilityResult
 
@@ -1145,18 +1297,19 @@ def paper_report(seed: int = 0, data: dict | None = None) -> dict:
 
     Examples
     --------
-    >>> view = paper_report()  # doctest: +SKIP
-    >>> [s["title"] for s in view["sections"]][0]  # doctest: +SKIP
-    'Example 1: distinguishability of polygonal vertex-edge contact models'
+    >>> view = paper_report()
+    >>> [s["id"] for s in view["sections"]]
+    ['example-1', 'example-2', 'example-3', 'example-4', 'tables']
     """
     from .model import load_model
-    from .paper import paper_dir, paper_results
+    from .paper import paper_dir
 
-    data = paper_results(seed=seed) if data is None else data
+    origin = "given data"
+    if data is None:
+        data, origin = _paper_data(seed)
     res = _results_from_paper(data)
     models = {k: load_model(paper_dir() / f"{k}.yaml") for k in ("A", "B", "C", "Cprime", "D")}
     b = _Builder()
-    origin = "engine (cas_plugin.paper.paper_results)"
     ex1, ex2, ex3, ex3r = res["ex1"], res["ex2"], res["ex3"], res["ex3_reduced"]
     ex4, ex4k = res["ex4"], res["ex4_eq28"]
     checks = data["checks"]
@@ -1280,12 +1433,19 @@ def render(view: dict, fmt: str) -> str:
 
 # --------------------------------------------------------------------------- outputs
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def _atomic_write(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` through a temporary file in the same folder and ``os.replace``."""
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as handle:
             handle.write(data)
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; a report is for sharing
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -1294,7 +1454,13 @@ def _atomic_write(path: Path, data: bytes) -> None:
 
 
 def latex_engine() -> list[str] | None:
-    """The LaTeX command on PATH (``latexmk -pdf`` preferred, else ``pdflatex``), or ``None``."""
+    """The LaTeX command on PATH (``latexmk -pdf`` preferred, else ``pdflatex``), or ``None``.
+
+    Examples
+    --------
+    >>> latex_engine()[0] in ("latexmk", "pdflatex")  # CI installs TeX Live
+    True
+    """
     if shutil.which("latexmk") and shutil.which("pdflatex"):
         return ["latexmk", "-pdf", "-interaction=nonstopmode", "-halt-on-error", "-quiet"]
     if shutil.which("pdflatex"):
@@ -1312,6 +1478,11 @@ def compile_pdf(tex: str, timeout: float = 600.0) -> bytes:
     ------
     ReportError
         No LaTeX engine on PATH, or the compilation failed (with the log's errors).
+
+    Examples
+    --------
+    >>> compile_pdf(r"\\documentclass{article}\\begin{document}x\\end{document}")[:5]
+    b'%PDF-'
     """
     command = latex_engine()
     if command is None:
@@ -1342,7 +1513,13 @@ def compile_pdf(tex: str, timeout: float = 600.0) -> bytes:
 
 
 def pandoc_path() -> str | None:
-    """The pandoc binary: the one shipped by ``pypandoc-binary``, else ``pandoc`` on PATH."""
+    """The pandoc binary: the one shipped by ``pypandoc-binary``, else ``pandoc`` on PATH.
+
+    Examples
+    --------
+    >>> os.path.basename(pandoc_path()).startswith("pandoc")
+    True
+    """
     try:
         import pypandoc
 
@@ -1361,6 +1538,13 @@ def convert_html(html_text: str, fmt: str, timeout: float = 300.0) -> bytes:
     ------
     ReportError
         pandoc is not available or failed.
+
+    Examples
+    --------
+    >>> print(convert_html("<h1>T</h1><p><em>x</em> = 1</p>", "md").decode().strip())
+    # T
+    <BLANKLINE>
+    *x* = 1
     """
     pandoc = pandoc_path()
     if pandoc is None:
@@ -1422,6 +1606,15 @@ def write_report(view: dict, directory, stem: str, formats: Sequence[str] = DEFA
     -------
     dict
         Format -> path written (a skipped PDF is absent).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> view = {"title": "T", "subtitle": "s", "abstract": [], "sections": [], "appendix": [],
+    ...         "evidence": [], "graph": None, "meta_lines": []}
+    >>> out = write_report(view, tempfile.mkdtemp(), "t", ["html", "tex"])
+    >>> sorted(out), out["tex"].name
+    (['html', 'tex'], 't.tex')
     """
     if not re.match(r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$", stem):
         raise ModelError("not a valid report name", field="name", value=stem,
@@ -1454,12 +1647,24 @@ def write_report(view: dict, directory, stem: str, formats: Sequence[str] = DEFA
 # --------------------------------------------------------------------------- the main job
 
 def library_dir() -> Path:
-    """The shipped model library (``library/`` beside the package)."""
+    """The shipped model library (``library/`` beside the package).
+
+    Examples
+    --------
+    >>> (library_dir() / "paper" / "A.yaml").is_file()
+    True
+    """
     return Path(__file__).resolve().parent.parent / "library"
 
 
 def default_task_path() -> Path:
-    """The embedded default task of the main job: the planar peg-in-hole."""
+    """The embedded default task of the main job: the planar peg-in-hole.
+
+    Examples
+    --------
+    >>> default_task_path().name
+    'planar-peg-in-hole.yaml'
+    """
     tasks = library_dir() / "tasks"
     for name in ("planar-peg-in-hole.yaml", "planar_peg_in_hole.yaml", "peg-in-hole.yaml"):
         if (tasks / name).exists():
@@ -1484,6 +1689,13 @@ def default_job(tasks: Sequence = (), paper: bool = False, directory="reports",
         Report name -> {format: path}.
     skipped : list of str
         Reports whose PDF was skipped for lack of a LaTeX engine (``pdf_optional``).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> written, skipped = default_job(paper=True, directory=tempfile.mkdtemp(), formats=["tex"])
+    >>> list(written), written["paper"]["tex"].name, skipped
+    (['paper'], 'paper.tex', [])
     """
     tasks = list(tasks)
     if not tasks and not paper:
@@ -1498,3 +1710,407 @@ def default_job(tasks: Sequence = (), paper: bool = False, directory="reports",
         if "pdf" in formats and "pdf" not in files:
             skipped.append(view["stem"])
     return written, skipped
+
+
+# --------------------------------------------------------------------------- the task graph
+
+_NODE_H, _DX, _DY, _CHAR, _ARC = 34, 60, 26, 7.2, 40  # px: node height, gaps, character, arcs
+MAX_ARCS = 12  # more pairs not proved distinguishable are left to the matrix
+
+
+def graph_layout(states: Sequence[str], transitions: Sequence[Sequence[str]]) -> dict:
+    """Deterministic layered layout of the task graph (no numpy, no graphviz).
+
+    States are placed in breadth-first layers from the first state (networkx
+    ``bfs_layers`` on the undirected graph; states not reached start new
+    layers); each layer is a column, its states stacked in task order.
+
+    Returns ``{"nodes": {name: (x, y, width)}, "width": W, "height": H}`` in px,
+    ``(x, y)`` being a node's centre.
+
+    Examples
+    --------
+    >>> g = graph_layout(["a", "b", "c"], [["a", "b"], ["a", "c"]])
+    >>> g["nodes"]["b"][0] > g["nodes"]["a"][0], g["nodes"]["b"][1] < g["nodes"]["c"][1]
+    (True, True)
+    """
+    import networkx as nx
+
+    graph = nx.Graph()
+    graph.add_nodes_from(states)
+    graph.add_edges_from((a, b) for a, b in transitions)
+    order = {s: i for i, s in enumerate(states)}
+    layers, seen = [], set()
+    for start in states:
+        if start in seen:
+            continue
+        for layer in nx.bfs_layers(graph, [start]):
+            layers.append(sorted(layer, key=order.get))
+            seen.update(layer)
+    widths = {s: max(70.0, _CHAR * len(_short(s)) + 24) for s in states}
+    col_w = [max(widths[s] for s in layer) for layer in layers]
+    # room above the nodes for the arcs joining states that cannot be told apart
+    height = max(len(layer) for layer in layers) * (_NODE_H + _DY) + _DY + _ARC
+    nodes, x = {}, _DX / 2
+    for layer, w in zip(layers, col_w):
+        top = _ARC + (height - _ARC - len(layer) * (_NODE_H + _DY) + _DY) / 2
+        for i, s in enumerate(layer):
+            nodes[s] = (round(x + w / 2, 1), round(top + i * (_NODE_H + _DY) + _NODE_H / 2, 1),
+                        round(widths[s], 1))
+        x += w + _DX
+    return {"nodes": nodes, "width": round(x - _DX / 2, 1), "height": round(height, 1)}
+
+
+def _short(name: str, limit: int = 30) -> str:
+    return name if len(name) <= limit else name[: limit - 1] + "\u2026"
+
+
+_FILL = {True: "#e3f4df", False: "#f9dede", None: "#f6ecd2"}
+_STROKE = {True: "#2d7a1f", False: "#a12a2a", None: "#8a6a10"}
+_TIKZ = {True: "green!12", False: "red!12", None: "yellow!15"}
+
+
+def graph_block(states: Sequence[dict], transitions, confusable) -> dict:
+    """The task graph: transitions as arrows, states coloured by identifiability and
+    joined by dashed arcs when their pair is not proved distinguishable.
+
+    ``states``: ``{"name", "identifiable"}`` mappings, in task order; ``confusable``:
+    the pairs ``(a, b)`` not proved distinguishable.
+
+    Examples
+    --------
+    >>> g = graph_block([{"name": "a", "identifiable": True}, {"name": "b"}], [["a", "b"]],
+    ...                 [("a", "b")])
+    >>> g["svg"].count("<rect"), "marker-end" in g["svg"], g["tikz"].count(r"\\node")
+    (2, True, 2)
+    >>> g["svg"].count("stroke-dasharray")
+    1
+    """
+    names = [s["name"] for s in states]
+    layout = graph_layout(names, transitions)
+    confusable = [tuple(pair) for pair in confusable]
+    drawn = confusable if len(confusable) <= MAX_ARCS else []  # beyond, the matrix says it
+    return {"kind": "graph", "layout": layout, "states": list(states),
+            "transitions": [list(t) for t in transitions], "confusable": confusable,
+            "arcs": len(drawn), "svg": _svg(layout, states, transitions, drawn),
+            "tikz": _tikz(layout, states, transitions, drawn)}
+
+
+def _arrows(transitions) -> list[tuple[str, str, bool]]:
+    """Transitions as arrows; a transition and its reverse make one double arrow."""
+    pairs = {(a, b) for a, b in transitions}
+    out, seen = [], set()
+    for a, b in transitions:
+        if (a, b) in seen:
+            continue
+        both = (b, a) in pairs and a != b
+        seen.update({(a, b), (b, a)} if both else {(a, b)})
+        out.append((a, b, both))
+    return out
+
+
+def _edge_points(a, b, nodes):
+    """Endpoints of a segment between two node boxes, clipped at their borders."""
+    (x1, y1, w1), (x2, y2, w2) = nodes[a], nodes[b]
+    dx, dy = x2 - x1, y2 - y1
+
+    def clip(w, sign):
+        hx, hy = w / 2, _NODE_H / 2
+        t = min(hx / abs(dx) if dx else 1e9, hy / abs(dy) if dy else 1e9)
+        return sign * dx * t, sign * dy * t
+
+    ax, ay = clip(w1, 1)
+    bx, by = clip(w2, -1)
+    return (round(x1 + ax, 1), round(y1 + ay, 1), round(x2 + bx, 1), round(y2 + by, 1))
+
+
+def _svg(layout, states, transitions, confusable) -> str:
+    import markupsafe
+
+    esc = markupsafe.escape
+    nodes = layout["nodes"]
+    parts = [f'<svg xmlns="http://www.w3.org/2000/svg" role="img" width="{layout["width"]}" '
+             f'height="{layout["height"]}" viewBox="0 0 {layout["width"]} {layout["height"]}" '
+             'font-family="DejaVu Sans, sans-serif" font-size="13">',
+             "<title>Task graph: states and transitions</title>",
+             '<defs><marker id="arrow" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="7" '
+             'markerHeight="7" orient="auto-start-reverse"><path d="M 0 0 L 10 5 L 0 10 z" '
+             'fill="#333"/></marker></defs>']
+    for a, b in confusable:
+        # an arc, so that it does not run through the states between the two
+        (x1, y1, _), (x2, y2, _) = nodes[a], nodes[b]
+        cx, cy = round((x1 + x2) / 2 + (y1 - y2) * 0.3, 1), round((y1 + y2) / 2 - abs(x2 - x1) * 0.3
+                                                            - _NODE_H, 1)
+        parts.append(f'<path d="M {x1} {round(y1 - _NODE_H / 2, 1)} Q {cx} {cy} {x2} '
+                     f'{round(y2 - _NODE_H / 2, 1)}" fill="none" stroke="#a12a2a" '
+                     'stroke-width="2" stroke-dasharray="6 4"><title>'
+                     f'{esc(a)} and {esc(b)} cannot be told apart</title></path>')
+    for a, b, both in _arrows(transitions):
+        x1, y1, x2, y2 = _edge_points(a, b, nodes)
+        start = ' marker-start="url(#arrow)"' if both else ""
+        arrow = "\u2194" if both else "\u2192"
+        parts.append(f'<line x1="{x1}" y1="{y1}" x2="{x2}" y2="{y2}" stroke="#333" '
+                     f'stroke-width="1.5" marker-end="url(#arrow)"{start}><title>{esc(a)} '
+                     f'{arrow} {esc(b)}</title></line>')
+    for s in states:
+        x, y, w = nodes[s["name"]]
+        ok = s.get("identifiable")
+        parts.append(f'<g><title>{esc(s["name"])}: {esc(s.get("verdict") or "no verdict")}'
+                     f'</title><rect x="{round(x - w / 2, 1)}" y="{round(y - _NODE_H / 2, 1)}" '
+                     f'width="{w}" height="{_NODE_H}" rx="8" fill="{_FILL[ok]}" '
+                     f'stroke="{_STROKE[ok]}" stroke-width="1.5"/><text x="{x}" y="{y + 4.5}" '
+                     f'text-anchor="middle">{esc(_short(s["name"]))}</text></g>')
+    parts.append("</svg>")
+    return markupsafe.Markup("".join(parts))
+
+
+def _tikz(layout, states, transitions, confusable) -> TexSafe:
+    # same coordinates as the SVG, scaled to fit the text width (y grows downwards there)
+    scale = min(1.0, 430.0 / max(layout["width"], 1))  # 430 pt of text width
+    nodes = layout["nodes"]
+
+    def pt(x, y):
+        return f"({x * scale:.1f}pt,{-y * scale:.1f}pt)"
+
+    font = next(f for limit, f in ((0.75, "small"), (0.6, "footnotesize"), (0.5, "scriptsize"),
+                                   (0.0, "tiny")) if scale >= limit)
+    lines = [f"\\begin{{tikzpicture}}[font=\\{font}]"]
+    for i, s in enumerate(states):
+        x, y, w = nodes[s["name"]]
+        ok = s.get("identifiable")
+        lines.append(f"\\node[draw, rounded corners, fill={_TIKZ[ok]}, minimum height="
+                     f"{_NODE_H * scale:.1f}pt, minimum width={w * scale:.1f}pt, inner sep=2pt] "
+                     f"(n{i}) at {pt(x, y)} {{{tex_escape(_short(s['name']))}}};")
+    index = {s["name"]: i for i, s in enumerate(states)}
+    for a, b in confusable:
+        lines.append(f"\\draw[red!70!black, dashed, thick] (n{index[a]}.north) to[bend left=25] "
+                     f"(n{index[b]}.north);")
+    for a, b, both in _arrows(transitions):
+        lines.append(f"\\draw[{'<->' if both else '->'}, >=stealth, thick] (n{index[a]}) -- "
+                     f"(n{index[b]});")
+    lines.append(r"\end{tikzpicture}")
+    return TexSafe("\n".join(lines))
+
+
+# --------------------------------------------------------------------------- the task report
+
+FULL_PAIR_LIMIT = 10  # with more tested pairs, only failing and transition pairs get derivations
+
+_SYMBOL = {"distinguishable": "D", "indistinguishable": "I", "inconclusive": "?",
+           "not_checked": "\u00b7"}
+
+
+def _contact_text(c) -> str:
+    features = ", ".join(f"{k} {v}" for k, v in c.features.items())
+    shared = ", ".join(f"{k} = {v}" for k, v in c.shared.items())
+    extra = "; ".join(x for x in (features, f"shared {shared}" if shared else "",
+                                  f"known {', '.join(c.known)}" if c.known else "",
+                                  "fixed " + ", ".join(f"{k} = {v}" for k, v in c.fixed.items())
+                                  if c.fixed else "") if x)
+    return c.model + (f" ({extra})" if extra else "")
+
+
+def _state_detail(s) -> str:
+    e = s.evidence or {}
+    if s.status != "ok":
+        return s.reason or s.status
+    if e.get("dimension"):
+        return f"dimension {e['dimension']}, free {', '.join(e.get('free_parameters') or [])}"
+    text = f"{e.get('solutions')} solution{'s' if e.get('solutions') != 1 else ''}"
+    return text + (f"; {s.reason}" if s.reason else "")
+
+
+def _matrix_block(analysis) -> dict:
+    names = [s.name for s in analysis.states]
+    rows = []
+    for a in names:
+        cells = []
+        for b in names:
+            value = "self" if a == b else analysis.matrix[a][b]
+            cells.append({"value": value, "symbol": "\u2014" if a == b else _SYMBOL.get(value, "?"),
+                          "title": f"{a} / {b}: {value.replace('_', ' ')}"})
+        rows.append({"name": a, "short": _short(a, 24), "cells": cells})
+    legend = ("D: distinguishable, I: indistinguishable, ?: inconclusive, \u00b7: not tested"
+              + (" (only transitions are tested)" if analysis.pairs_scope.value == "adjacent"
+                 else "") + ". States: " + ", ".join(f"{i} {n}" for i, n in
+                                                    enumerate(names, 1)) + ".")
+    return {"kind": "matrix", "states": names, "rows": rows, "legend": legend}
+
+
+def _feasibility_block(analysis) -> dict:
+    failures = []
+    for f in analysis.failures:
+        remedies = []
+        for r in f.remedies:
+            checks = [{"test": c.test, "what": " / ".join(c.states) or ", ".join(c.models),
+                       "verdict": c.verdict, "passed": c.passed} for c in r.checks]
+            remedies.append({"kind": r.kind.value, "description": r.description,
+                             "verified": r.verified, "checks": checks})
+        failures.append({"target": f.target, "verdict": f.verdict, "remedies": remedies,
+                         "tried": f.tried, "searched": list(f.searched), "notes": list(f.notes)})
+    classes = [c for c in analysis.classes if len(c) > 1]
+    return {"kind": "feasibility", "verdict": analysis.feasibility.value,
+            "reasons": list(analysis.reasons), "classes": classes, "failures": failures}
+
+
+def _pair_row(p, result, pair: "_Pair | None") -> dict:
+    order = nu = certificate = witness = None
+    if result is not None:
+        order, nu = result.order, result.nu if result.nu is not None else result.nu_generic
+        d = result.directions.get("a_to_b", {}).get("generic")
+        if d is not None and d.certificate and pair is not None:
+            certificate = _m(_set_tex(pair.item_tex(x) for x in d.certificate))
+        if result.witness and pair is not None:
+            items = sorted(result.witness.items(), key=lambda kv: _natural(kv[0]))
+            witness = _m(r",\ ".join(f"{pair.b_tex(k)} = {v.replace('-', '- ')}"
+                                     if v.lstrip('-') not in pair.a.parameters else
+                                     f"{pair.b_tex(k)} = {'-' if v.startswith('-') else ''}"
+                                     f"{_symbol_tex(v.lstrip('-'))}" for k, v in items))
+    return {"a": p.a, "b": p.b, "adjacent": p.adjacent, "verdict": p.verdict.value,
+            "order": order, "nu": nu, "certificate": certificate, "witness": witness,
+            "reason": p.reason or ("same model: the identity map is a witness"
+                                   if (p.evidence or {}).get("identical_models") else None)}
+
+
+def _outcome_result(outcome, cls):
+    """The result object of a task-verdict outcome (``None`` unless its status is ``ok``)."""
+    if outcome.status != "ok":
+        return None
+    result = getattr(outcome, "result", None)
+    if result is None and getattr(outcome, "data", None) is not None:
+        result = cls.from_dict(outcome.data)
+    return result
+
+
+def task_report(task, seed: int = 0, *, source=None, pairs: str = "all") -> dict:
+    """The view of a task report: graph, states, pairwise matrix, feasibility and remedies,
+    with the derivations of every state (and of the pairs) as in the paper's Section 4.
+
+    Parameters
+    ----------
+    task : str, Path or Task
+        A task file or a loaded :class:`cas_plugin.task.spec.Task`.
+    seed : int
+        Recorded for the evidence (verdicts come from the theorem base, seed 0).
+    source : VerdictSource, optional
+        Where verdicts come from (default: shipped + user theorem base).
+    pairs : {"all", "adjacent"}
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from cas_plugin.task.spec import task_from_mapping
+    >>> from cas_plugin.task.verdicts import VerdictSource, open_base
+    >>> t = task_from_mapping({"name": "ex1", "dimension": 2, "states": [
+    ...     {"name": "vertex-edge", "contacts": [{"model": "paper-A"}]},
+    ...     {"name": "edge-vertex", "contacts": [{"model": "paper-B"}]}]})
+    >>> src = VerdictSource(open_base(os.path.join(tempfile.mkdtemp(), "u.sqlite")), budget=None)
+    >>> view = task_report(t, source=src)
+    >>> view["stem"], [s["id"] for s in view["sections"]]
+    ('ex1', ['overview', 'states', 'pairs'])
+    """
+    from .results import DistinguishabilityResult, IdentifiabilityResult
+    from .task.analysis import analyse_task, pair_given
+    from .task.compose import compose_task
+    from .task.spec import Task, load_task
+    from .task.verdicts import VerdictSource
+
+    if not isinstance(task, Task):
+        task = load_task(task)
+    source = VerdictSource() if source is None else source
+    analysis = analyse_task(task, pairs=pairs, source=source)
+    composed = {cs.name: cs for cs in compose_task(task)}
+    # one wording whether a verdict was read or computed now, so that reports are deterministic
+    origin = lambda computed: ("theorem base (results the base lacked are computed by the engine "
+                               "and stored in the user base)")
+    b = _Builder()
+    names = [s.name for s in analysis.states]
+
+    overview = [_text(task.description or "", " " if task.description else "",
+                      f"Dimension {task.dimension}; sensors ", _m(", ".join(
+                          _symbol_tex(s) for s in task.sensors)),
+                      (f"; held at known values: {', '.join(task.held_sensors)}"
+                       if task.held_sensors else ""),
+                      (f"; known task parameters: {', '.join(task.known)}" if task.known else ""),
+                      f". {len(names)} states, {len(task.transitions)} transitions; "
+                      f"{'every pair' if analysis.pairs_scope.value == 'all' else 'the transitions'}"
+                      f" tested for distinguishability ({len(analysis.pairs)} "
+                      f"pair{'s' if len(analysis.pairs) != 1 else ''})."
+                      + (f" Source: {task.source}." if task.source else "")),
+                graph_block([{"name": s.name, "identifiable": s.identifiable,
+                              "verdict": s.verdict.value if s.verdict else s.status}
+                             for s in analysis.states], analysis.transitions,
+                            [(p.a, p.b) for p in analysis.pairs if not p.distinguishable]),
+                _feasibility_block(analysis)]
+    overview += [_text("Note: ", n) for n in analysis.notes]
+    sections = [{"id": "overview", "title": "Task, graph and feasibility", "blocks": overview}]
+
+    state_blocks = [{"kind": "states", "rows": [
+        {"name": s.name, "contacts": [_contact_text(c) for c in s.contacts],
+         "verdict": s.verdict.value if s.verdict else s.status, "detail": _state_detail(s)}
+        for s in analysis.states]}]
+    bound_rows = {}
+    for s in analysis.states:
+        cs = composed[s.name]
+        state_blocks.append({"kind": "heading", "title": f"State {s.name}"
+                             + (f": {s.title}" if s.title else "")})
+        state_blocks.append(_text("Contacts: ", "; ".join(_contact_text(c) for c in s.contacts),
+                                  "."))
+        state_blocks.append(model_block(b, cs.ident_model, "a", "Model"))
+        outcome = source.identifiability(cs.ident_model)
+        result = _outcome_result(outcome, IdentifiabilityResult)
+        if result is not None:
+            state_blocks.append(identifiability_block(b, cs.ident_model, result,
+                                                      origin(outcome.computed)))
+            bound_rows[s.name] = {"ours": {**result.bounds, "nu": result.nu,
+                                           "nu_certificate": result.nu_certificate}}
+        else:
+            state_blocks.append(_text(f"No identifiability verdict: {outcome.reason}."))
+    if bound_rows:
+        state_blocks.append(bounds_block("Bounds of the number of equations for identifiability "
+                                         "(as Table 1)", _T1_COLUMNS, bound_rows))
+    sections.append({"id": "states", "title": "States and their identifiability",
+                     "blocks": state_blocks})
+
+    failing = {(p.a, p.b) for p in analysis.pairs if not p.distinguishable}
+    full = len(analysis.pairs) <= FULL_PAIR_LIMIT
+    pair_rows, pair_blocks, dist_rows = [], [], {}
+    for p in analysis.pairs:
+        ca, cb = composed[p.a], composed[p.b]
+        result = pair = None
+        if not (p.evidence or {}).get("identical_models"):
+            outcome = source.distinguishability(ca.model, cb.model, pair_given(ca, cb) or None)
+            result = _outcome_result(outcome, DistinguishabilityResult)
+            if result is not None:
+                ma, mb = ((ca.model, cb.model) if result.model_a == ca.model.name or
+                          result.model_a != cb.model.name else (cb.model, ca.model))
+                pair = _Pair(b, ma, mb, result)
+                if full or (p.a, p.b) in failing or p.adjacent:
+                    pair_blocks.append({"kind": "heading", "title": f"States {p.a} and {p.b}"})
+                    pair_blocks.append(distinguishability_block(b, ma, mb, result,
+                                                                origin(outcome.computed)))
+                dist_rows[f"{p.a} / {p.b}"] = {"ours": {**result.bounds, "nu": result.nu,
+                                                         "nu_certificate": result.nu_certificate}}
+        pair_rows.append(_pair_row(p, result, pair))
+    pair_section = [_matrix_block(analysis), {"kind": "pairs", "rows": pair_rows}]
+    if not full:
+        pair_section.append(_text("Derivations follow for the pairs joined by a transition and "
+                                  "for every pair not proved distinguishable."))
+    pair_section += pair_blocks
+    if dist_rows:
+        pair_section.append(bounds_block("Bounds of the number of equations for "
+                                         "distinguishability (as Table 2)", _T2_COLUMNS,
+                                         dist_rows))
+    sections.append({"id": "pairs", "title": "Distinguishability of the states",
+                     "blocks": pair_section})
+    abstract = [_text(f"Design report for the task {task.name}: can a contact-state estimator "
+                      "work with these contact models and sensors? Each state's model is tested "
+                      "for identifiability (the paper's Definition 4) and the states for "
+                      "distinguishability (Definition 3); numbers in parentheses are equation "
+                      "numbers of this report.")]
+    title = task.title or f"Task {task.name}"
+    view = _finish(b, title, abstract, sections, seed, graph=True, kind="task", stem=task.name)
+    view["meta_lines"].append("Verdicts: the shipped theorem base, then the user base; a result "
+                              "missing from both is computed by the engine (same seed, same "
+                              "result) and stored in the user base.")
+    return view
