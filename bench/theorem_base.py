@@ -52,9 +52,10 @@ def cli(*args) -> tuple[float, subprocess.CompletedProcess]:
     return elapsed, proc
 
 
-def timed_build(base, models, jobs) -> tuple[float, dict]:
+def timed_build(base, models, jobs, budget=None) -> tuple[float, dict]:
+    extra = [] if budget is None else ["--budget", budget]
     elapsed, proc = cli("library", "build", "--base", base, "--models", *models, "--jobs", jobs,
-                        "--no-progress", "--json")
+                        "--no-progress", "--json", *extra)
     return elapsed, json.loads(proc.stdout)
 
 
@@ -71,7 +72,7 @@ def per_call(fn, repeat: int) -> float:
 
 
 def line(label, value, unit, target, ok):
-    print(f"{label:<52} {value:>10.4g} {unit:<3} target {target:<10} "
+    print(f"{label:<64} {value:>10.4g} {unit:<3} target {target:<10} "
           f"{'PASS' if ok else 'MISS'}")
 
 
@@ -80,6 +81,8 @@ def main(argv=None) -> int:
     parser.add_argument("--models", nargs="+", default=None,
                         help="model directories (default: the library's)")
     parser.add_argument("--repeat", type=int, default=2000, help="query repetitions")
+    parser.add_argument("--budget", type=float, default=None,
+                        help="per-test budget of the builds (default: the build's, 30 s)")
     args = parser.parse_args(argv)
 
     from cas_plugin.build import default_model_paths
@@ -93,18 +96,21 @@ def main(argv=None) -> int:
             shutil.copytree(src, dst)
             models.append(dst)
 
-        t2, s2 = timed_build(work / "jobs2.sqlite", models, 2)
-        t1, s1 = timed_build(work / "jobs1.sqlite", models, 1)
+        load0 = os.getloadavg()[0]
+        t2, s2 = timed_build(work / "jobs2.sqlite", models, 2, args.budget)
+        t1, s1 = timed_build(work / "jobs1.sqlite", models, 1, args.budget)
         print(f"catalogue: {s2['models']} models, {s2['conditions']} given conditions, "
               f"{s2['computed']} tests computed, {s2['skipped_pairs']} pairs on different "
-              f"sensor sets skipped; errors {s2['errors']}, inconclusive {s2['inconclusive']}")
-        print(f"cpu count {os.cpu_count()}, load average {os.getloadavg()[0]:.2f} at start of "
-              "the query phase")
+              f"sensor sets skipped; budget {s2['budget']:g} s per test; errors "
+              f"{s2['errors']}, inconclusive (budget) {s2['inconclusive']} with --jobs 2, "
+              f"{s1['inconclusive']} with --jobs 1")
+        print(f"cpu count {os.cpu_count()}; load average (1 min) {load0:.2f} before the builds, "
+              f"{os.getloadavg()[0]:.2f} after them (other processes share the machine)")
 
         new_dir = work / "new"
         new_dir.mkdir()
         (new_dir / "new.yaml").write_text(NEW_MODEL)
-        t_add, s_add = timed_build(work / "jobs2.sqlite", models + [new_dir], 2)
+        t_add, s_add = timed_build(work / "jobs2.sqlite", models + [new_dir], 2, args.budget)
 
         from cas_plugin.distinguishability import distinguishability
         from cas_plugin.identifiability import identifiability
@@ -116,11 +122,21 @@ def main(argv=None) -> int:
 
         a, b = (model_from_mapping(yaml.safe_load(tb.model_info(n)["text"]))
                 for n in ("paper-A", "paper-B"))
-        q_ident = per_call(lambda: tb.identifiability("paper-A"), args.repeat)
-        q_pair = per_call(lambda: tb.distinguishability("paper-A", "paper-B"), args.repeat)
+        queries = {
+            "verdict(paper-A)": lambda: tb.verdict("paper-A"),
+            "verdict(paper-A, paper-B)": lambda: tb.verdict("paper-A", "paper-B"),
+            "identifiability(paper-A) (full result)": lambda: tb.identifiability("paper-A"),
+            "distinguishability(paper-A, paper-B) (full result)":
+                lambda: tb.distinguishability("paper-A", "paper-B"),
+        }
+        q = {label: per_call(fn, args.repeat) for label, fn in queries.items()}
         r_ident = per_call(lambda: identifiability(a), 5)
         r_pair = per_call(lambda: distinguishability(a, b), 5)
-        assert tb.identifiability("paper-A").verdict == identifiability(a).verdict
+        assert tb.verdict("paper-A") == identifiability(a).verdict.value
+        entries = [tb.entry(n) for n in tb.names()]
+        entries += [tb.entry(x, y) for i, x in enumerate(tb.names()) for y in tb.names()[i + 1:]]
+        stored = [e.seconds for e in entries if e is not None and e.status == "ok"]
+        mean_test = statistics.mean(stored)
         tb.close()
 
         whole = [cli("library", "query", "paper-A", "paper-B", "--base",
@@ -137,16 +153,23 @@ def main(argv=None) -> int:
         line("speed-up --jobs 2 over --jobs 1", t1 / t2, "x", ">= 1.7x", t1 / t2 >= 1.7)
         line(f"add one model ({s_add['computed']} tests), --jobs 2", t_add, "s", "<= 5 s",
              t_add <= 5)
-        line("in-process query: identifiability(paper-A)", q_ident * 1e3, "ms", "<= 1 ms",
-             q_ident <= 1e-3)
-        line("in-process query: distinguishability(A, B)", q_pair * 1e3, "ms", "<= 1 ms",
-             q_pair <= 1e-3)
+        for label, seconds in q.items():
+            line(f"in-process query: {label}", seconds * 1e3, "ms", "<= 1 ms", seconds <= 1e-3)
         line("recompute identifiability(paper-A)", r_ident, "s", "(ref)", True)
-        line("recompute distinguishability(A, B)", r_pair, "s", "(ref)", True)
-        line("ratio recompute/query, identifiability", r_ident / q_ident, "x", ">= 1000x",
-             r_ident / q_ident >= 1000)
-        line("ratio recompute/query, distinguishability", r_pair / q_pair, "x", ">= 1000x",
-             r_pair / q_pair >= 1000)
+        line("recompute distinguishability(paper-A, paper-B)", r_pair, "s", "(ref)", True)
+        line(f"mean engine time of the {len(stored)} stored tests", mean_test, "s", "(ref)", True)
+        for label, recompute, query in (
+                ("identifiability(paper-A), verdict", r_ident, q["verdict(paper-A)"]),
+                ("identifiability(paper-A), full result", r_ident,
+                 q["identifiability(paper-A) (full result)"]),
+                ("distinguishability(A, B), verdict", r_pair, q["verdict(paper-A, paper-B)"]),
+                ("distinguishability(A, B), full result", r_pair,
+                 q["distinguishability(paper-A, paper-B) (full result)"]),
+                ("mean stored test, pair verdict", mean_test, q["verdict(paper-A, paper-B)"]),
+                ("mean stored test, full pair result", mean_test,
+                 q["distinguishability(paper-A, paper-B) (full result)"])):
+            line(f"ratio recompute/query: {label}", recompute / query, "x", ">= 1000x",
+                 recompute / query >= 1000)
         med = statistics.median(whole)
         line("whole process `cas-plugin library query A B`", med, "s", "<= 0.3 s", med <= 0.3)
         line("  bare `python -c pass` (same machine, same run)", statistics.median(bare), "s",

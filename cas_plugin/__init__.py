@@ -28,6 +28,7 @@ _EXPORTS = {
     "IdentifiabilityResult": "results",
     "ModelError": "errors",
     "TaskAnalysis": "task",
+    "TheoremBase": "theorem_base",
     "TheoremBaseError": "errors",
     "analyse_task": "task",
     "apply_remedy": "task",

@@ -43,7 +43,7 @@ from pathlib import Path
 from typing import Iterable, Iterator
 
 from .errors import BudgetExceededError, CasPluginError, ModelError, TheoremBaseError
-from .theorem_base import (BACKEND, ENGINE_VERSION, MAX_ORDER, SEED, Store, canonical_given,
+from .theorem_base import (BACKEND, MAX_ORDER, SEED, SETTINGS, Store, canonical_given,
                            reverse_given, shipped_base_path)
 
 __all__ = [
@@ -62,8 +62,14 @@ __all__ = [
     "run_payload",
 ]
 
-DEFAULT_BUDGET = 120.0
-"""Seconds one test may take before its worker is killed (``--budget``)."""
+DEFAULT_BUDGET = 30.0
+"""Seconds one test may take before its worker is killed (``--budget``).
+
+Most tests of the catalogue take well under 3 s; a test still running after 30 s
+is, with the current engine, one of the multi-contact spatial pairs that do not
+finish within minutes either.  Its row says so, and a later build with a larger
+``--budget`` retries exactly those rows.
+"""
 
 STARTUP_TIMEOUT = 120.0  # seconds a fresh worker may take to import the engine
 _ROOT = Path(__file__).resolve().parent.parent
@@ -84,7 +90,7 @@ def default_model_paths() -> list[Path]:
 # -- hashing and records ---------------------------------------------------------------
 
 def model_hash(model) -> str:
-    """SHA-256 of the model's canonical text and :data:`ENGINE_VERSION`.
+    """SHA-256 of the model's canonical text and :data:`~cas_plugin.theorem_base.SETTINGS`.
 
     Names, titles and file paths do not enter, so renaming changes nothing;
     the expanded equations, constraints, sensor roles, parameters, known
@@ -101,7 +107,8 @@ def model_hash(model) -> str:
     >>> h == model_hash(model_from_mapping({**m, "equations": ["p*x - 2"]}))
     False
     """
-    text = f"cas-plugin model\nengine_version={ENGINE_VERSION}\n{model.canonical_text()}"
+    # the settings every stored result is computed with are part of the key too
+    text = f"cas-plugin model\n{SETTINGS}\n{model.canonical_text()}"
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
@@ -362,12 +369,31 @@ def compute_outcome(model_a, model_b=None, given: str = "", budget: float | None
         child.close()
 
 
-def _serve() -> int:
+def _die_with_parent(parent: int) -> None:
+    """Have Linux kill this worker when the thread that started it exits.
+
+    The watchdog thread of :func:`_serve` cannot run while the engine sits in a
+    long C call holding the GIL, so after a ``kill -9`` of the coordinator the
+    kernel must do it.
+    """
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, 9)  # PR_SET_PDEATHSIG, SIGKILL
+    except (OSError, AttributeError):  # not Linux: the watchdog alone
+        return
+    if os.getppid() != parent:  # the parent died before prctl took effect
+        os._exit(1)
+
+
+def _serve(argv=()) -> int:
     """Worker loop: JSON lines in on stdin, JSON lines out on the original stdout."""
     channel = os.fdopen(os.dup(1), "wb")
     # anything the engine prints must not corrupt the protocol
     os.dup2(os.open(os.devnull, os.O_WRONLY), 1)
     parent = os.getppid()
+    if "--die-with-parent" in argv:
+        _die_with_parent(parent)
 
     def watchdog():  # exit when the coordinator dies (kill -9) instead of lingering
         while os.getppid() == parent:
@@ -395,7 +421,12 @@ class _Child:
         env = dict(os.environ, PYTHONHASHSEED="0")
         env["PYTHONPATH"] = os.pathsep.join(
             [str(_ROOT)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
-        self.proc = subprocess.Popen([sys.executable, "-m", "cas_plugin.build", "--serve"],
+        command = [sys.executable, "-m", "cas_plugin.build", "--serve"]
+        if threading.current_thread() is threading.main_thread():
+            # the kernel's parent-death signal follows the spawning thread: only the main
+            # thread lives as long as the coordinator (Dask runs tasks in pool threads)
+            command.append("--die-with-parent")
+        self.proc = subprocess.Popen(command,
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                      stderr=subprocess.DEVNULL, env=env, cwd=str(_ROOT))
         self.fd = self.proc.stdout.fileno()
@@ -549,8 +580,10 @@ class ProcessExecutor:
                     if lines is None:
                         retire(child)
                         if child.task is None:
-                            raise TheoremBaseError("a worker process failed to start "
-                                                   f"(exit code {child.proc.wait()})")
+                            raise TheoremBaseError(
+                                "a worker process exited unexpectedly (exit code "
+                                f"{child.proc.wait()}); try `python -m cas_plugin.build --serve`"
+                                " to see why")
                         yield child.task[0], child.died()
                         child.kill()
                         if pending:
@@ -581,20 +614,23 @@ class ProcessExecutor:
             sel.close()
 
 
-_DASK_CHILD = None
-_DASK_LOCK = threading.Lock()
+_DASK_LOCAL = threading.local()  # one engine process per Dask worker thread
 
 
 def dask_task(payload: dict, budget: float | None) -> dict:
-    """Run one payload inside a Dask worker, through a persistent killable worker process."""
-    global _DASK_CHILD
-    with _DASK_LOCK:
-        if _DASK_CHILD is None or _DASK_CHILD.proc.poll() is not None:
-            _DASK_CHILD = _Child()
-        outcome = _DASK_CHILD.run(payload, budget)
-        if _DASK_CHILD.proc.poll() is not None or outcome.get("status") == "inconclusive":
-            _DASK_CHILD = None  # killed for the budget (or died): start a fresh one next time
-        return outcome
+    """Run one payload inside a Dask worker, through a persistent killable worker process.
+
+    Each worker thread keeps its own engine process, so workers with several
+    threads run several tests at once; an overrun kills that process and the
+    next test starts a fresh one.
+    """
+    child = getattr(_DASK_LOCAL, "child", None)
+    if child is None or child.proc.poll() is not None:
+        child = _DASK_LOCAL.child = _Child()
+    outcome = child.run(payload, budget)
+    if child.proc.poll() is not None or outcome.get("status") == "inconclusive":
+        _DASK_LOCAL.child = None
+    return outcome
 
 
 class DaskExecutor:
@@ -830,14 +866,42 @@ def _verdict(outcome: dict) -> str:
     return json.loads(outcome["result"])["verdict"]
 
 
-def _progress(enabled: bool):
-    from rich.console import Console
-    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
-                               TimeElapsedColumn, TimeRemainingColumn)
+class _Progress:
+    """A rich progress bar on a terminal; on a pipe (CI logs) one plain line per finished test."""
 
-    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                    TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
-                    console=Console(stderr=True), disable=not enabled, transient=False)
+    def __init__(self, enabled: bool, total: int):
+        from rich.console import Console
+
+        self.console = Console(stderr=True)
+        self.total, self.done = total, 0
+        self.live = enabled and self.console.is_terminal
+        self.plain = enabled and not self.live
+        self.bar = None
+
+    def __enter__(self):
+        if self.live:
+            from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                                       TimeElapsedColumn, TimeRemainingColumn)
+
+            self.bar = Progress(TextColumn("{task.description}"), BarColumn(),
+                                MofNCompleteColumn(), TimeElapsedColumn(), TextColumn("ETA"),
+                                TimeRemainingColumn(), console=self.console)
+            self.bar.__enter__()
+            self.job = self.bar.add_task("theorem base", total=self.total)
+        return self
+
+    def advance(self, label: str, verdict: str, seconds) -> None:
+        self.done += 1
+        if self.bar is not None:
+            self.bar.update(self.job, advance=1, description=f"{label}: {verdict}")
+        elif self.plain:
+            took = "" if seconds is None else f" ({seconds:.1f} s)"
+            print(f"[{self.done}/{self.total}] {label}: {verdict}{took}", file=sys.stderr,
+                  flush=True)
+
+    def __exit__(self, *exc):
+        if self.bar is not None:
+            self.bar.__exit__(*exc)
 
 
 def build(paths=None, base=None, *, jobs: int = 1, budget: float | None = DEFAULT_BUDGET,
@@ -882,6 +946,7 @@ def build(paths=None, base=None, *, jobs: int = 1, budget: float | None = DEFAUL
         target = base.with_name(base.name + ".rebuild") if rebuild else base
         store = _open_target(target) if rebuild else Store(target, writable=True)
         try:
+            store.put_meta()
             catalogue = discover(paths, store.known_texts(), before_parsing=runner.prestart)
             for m in catalogue.models:
                 info = store.model_info(m.name)
@@ -905,8 +970,7 @@ def build(paths=None, base=None, *, jobs: int = 1, budget: float | None = DEFAUL
             verdicts: dict[str, int] = {}
             failures = []
             by_key = {t.key: t for t in tasks}
-            with _progress(progress) as bar:
-                job = bar.add_task("theorem base", total=len(tasks))
+            with _Progress(progress, len(tasks)) as bar:
                 for key, outcome in runner.run([(t.key, t.payload) for t in tasks], budget):
                     task = by_key[key]
                     _record(store, task, outcome, budget)
@@ -915,7 +979,7 @@ def build(paths=None, base=None, *, jobs: int = 1, budget: float | None = DEFAUL
                     verdicts[verdict] = verdicts.get(verdict, 0) + 1
                     if outcome["status"] != "ok":
                         failures.append(f"{task.label}: {outcome['reason'].splitlines()[0]}")
-                    bar.update(job, advance=1, description=f"{task.label}: {verdict}")
+                    bar.advance(task.label, verdict, outcome.get("seconds"))
         finally:
             runner.discard()
             store.close()
@@ -981,7 +1045,7 @@ def main(argv=None) -> int:
     """``python -m cas_plugin.build``: ``--serve`` runs a worker, anything else is ``library build``."""
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["--serve"]:
-        return _serve()
+        return _serve(argv[1:])
     from .cli import main as cli_main
 
     return cli_main(["library", "build", *argv])

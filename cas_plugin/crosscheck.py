@@ -18,7 +18,11 @@ Every difference becomes a :class:`Finding`:
   zero sets;
 * ``real-vs-complex`` -- the symbolic count includes complex solutions,
   which a real fit cannot find;
-* ``unverified`` -- no numeric evidence (e.g. no real sensor path exists);
+* ``unverified`` -- no numeric evidence (e.g. no real sensor path exists), or
+  no symbolic verdict (the theorem base records a budget overrun);
+* ``stale`` -- a stored symbolic result that the current engine cannot have
+  produced (a witness assigning a parameter the target declares known): the
+  theorem base needs a rebuild with a new ``ENGINE_VERSION``;
 * ``baseline`` -- the paper's ref. [5] rule (condition number < 100) misjudges
   the model; shown because it is what a robotics user would otherwise run.
 """
@@ -26,11 +30,11 @@ Every difference becomes a :class:`Finding`:
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from fractions import Fraction
 from itertools import combinations
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any, Iterable, Optional, Sequence
 
 import numpy as np
 
@@ -60,6 +64,7 @@ __all__ = [
 RETRY_FACTOR = 4  # a possibly incomplete multistart is repeated once with this many more starts
 DISAGREEMENT, LIMIT, REAL, BASELINE = "disagreement", "limit", "real-vs-complex", "baseline"
 UNVERIFIED = "unverified"  # no numeric evidence could be produced (the reason is given)
+STALE = "stale"  # the stored symbolic result contradicts the current engine's rules
 
 
 @dataclass(frozen=True)
@@ -81,29 +86,32 @@ class Finding(_Record):
 
 @dataclass(frozen=True)
 class IdentifiabilityCheck(_Record):
-    """Symbolic identifiability of one model beside its numeric evidence."""
+    """Symbolic identifiability of one model beside its numeric evidence.
+
+    ``agrees`` is None when one side is missing (see the ``unverified`` findings).
+    """
 
     model: str
     source: str
     symbolic: dict[str, Any]
-    numeric: NumericIdentifiability | None
-    agrees: bool
+    numeric: Optional[NumericIdentifiability]  # Optional: results._revive reads typing.Union
+    agrees: bool | None
     findings: list[Finding]
     notes: list[str] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
 class DistinguishabilityCheck(_Record):
-    """Symbolic distinguishability of a pair beside its numeric evidence."""
+    """Symbolic distinguishability of a pair beside its numeric evidence (``agrees`` as above)."""
 
     model_a: str
     model_b: str
     given: dict[str, str]
     source: str
     symbolic: dict[str, Any]
-    numeric: NumericDistinguishability | None
+    numeric: Optional[NumericDistinguishability]
     witness_check: dict[str, Any] | None
-    agrees: bool
+    agrees: bool | None
     findings: list[Finding]
     notes: list[str] = field(default_factory=list)
 
@@ -119,6 +127,7 @@ class CrosscheckReport(_Record):
     distinguishability: list[DistinguishabilityCheck]
     disagreements: int
     unverified: int = 0
+    stale: int = 0
     seconds: float = 0.0
 
     @property
@@ -128,13 +137,15 @@ class CrosscheckReport(_Record):
 
 # -- symbolic sources ---------------------------------------------------------------------------
 
-def _open_base():
-    """The theorem base (shipped + user), or None when it is not available."""
+def _open_base(path=None):
+    """The theorem base (shipped + user, or the file ``path``), or None when unavailable."""
     try:
         from .theorem_base import TheoremBase
 
-        return TheoremBase.open()
+        return TheoremBase.open(path) if path is not None else TheoremBase.open()
     except (ImportError, TheoremBaseError, OSError):
+        if path is not None:
+            raise
         return None
 
 
@@ -148,42 +159,70 @@ def _stored_hash_matches(tb, model: ContactModel) -> bool:
         return False
 
 
+def _stored(tb, seed, models, *names_and_given):
+    """``(result, source)`` from the base, ``(None, reason)`` for a stored non-result, else None."""
+    if tb is None or seed != _base_seed() or not all(_stored_hash_matches(tb, m) for m in models):
+        return None
+    try:
+        entry = tb.entry(*names_and_given)
+    except (KeyError, TheoremBaseError):
+        return None
+    if entry is None or entry.status == "skipped":
+        return None
+    if entry.status != "ok":
+        # the builder already spent its budget on this: do not re-run the engine unbidden
+        return None, f"theorem-base ({entry.status}: {entry.reason})"
+    return entry.result(), "theorem-base"
+
+
 def symbolic_identifiability(model: ContactModel, *, seed: int = 0, use_base: bool = True,
-                             base=None) -> tuple[IdentifiabilityResult, str]:
+                             base=None) -> tuple[IdentifiabilityResult | None, str]:
     """The symbolic identifiability of ``model`` and where it came from.
 
-    Returns ``(result, "theorem-base")`` when the base holds the same model
-    (content hash) and ``seed`` is the base's seed, else ``(result, "engine")``.
+    ``(result, "theorem-base")`` when the base holds the same model (content
+    hash) at the base's seed; ``(None, "theorem-base (inconclusive: ...)")``
+    when the base records that the engine ran out of budget or failed on it;
+    otherwise the engine's ``(result, "engine")`` (``(None, "engine (failed:
+    ...)")`` if it raises a computation error).
+
+    Examples
+    --------
+    >>> from cas_plugin.model import model_from_mapping
+    >>> m = model_from_mapping({"name": "sq", "sensors": ["x"], "parameters": ["a"],
+    ...                         "equations": ["a**2*x - 1"]})
+    >>> result, source = symbolic_identifiability(m, use_base=False)
+    >>> result.solutions, source
+    (2, 'engine')
     """
     tb = (base or _open_base()) if use_base else None
-    if tb is not None and seed == _base_seed() and _stored_hash_matches(tb, model):
-        result = tb.identifiability(model.name)
-        if result is not None:
-            return result, "theorem-base"
+    stored = _stored(tb, seed, [model], model.name)
+    if stored is not None:
+        return stored
     from .identifiability import identifiability
 
-    return identifiability(model, seed=seed), "engine"
+    try:
+        return identifiability(model, seed=seed), "engine"
+    except ComputationError as exc:
+        return None, f"engine (failed: {exc})"
 
 
 def symbolic_distinguishability(model_a: ContactModel, model_b: ContactModel, *, given=None,
                                 seed: int = 0, use_base: bool = True, base=None
-                                ) -> tuple[DistinguishabilityResult, str]:
-    """The symbolic distinguishability of a pair and where it came from.
+                                ) -> tuple[DistinguishabilityResult | None, str]:
+    """The symbolic distinguishability of a pair and where it came from (as above).
 
     A pair stored in the base as ``(b, a)`` is returned as stored: check ``model_a``.
     """
     tb = (base or _open_base()) if use_base else None
-    if (tb is not None and seed == _base_seed() and _stored_hash_matches(tb, model_a)
-            and _stored_hash_matches(tb, model_b)):
-        try:
-            result = tb.distinguishability(model_a.name, model_b.name, given or None)
-        except (KeyError, TheoremBaseError):
-            result = None
-        if result is not None:
-            return result, "theorem-base"
+    stored = _stored(tb, seed, [model_a, model_b], model_a.name, model_b.name, given or None)
+    if stored is not None:
+        return stored
     from .distinguishability import distinguishability
 
-    return distinguishability(model_a, model_b, given=given, seed=seed), "engine"
+    try:
+        return distinguishability(model_a, model_b, given=given, seed=seed), "engine"
+    except ComputationError as exc:
+        return None, f"engine (failed: {exc})"
 
 
 def _base_seed() -> int:
@@ -232,8 +271,10 @@ def check_identifiability(model: ContactModel, *, seed: int = 0,
     >>> c.symbolic["verdict"], c.numeric.coefficient_verdict.value, c.agrees
     ('unidentifiable', 'unidentifiable', True)
     """
-    if symbolic is None:
+    if symbolic is None and source is None:
         symbolic, source = symbolic_identifiability(model, seed=seed, use_base=use_base)
+    if symbolic is None:
+        return _numeric_only_identifiability(model, source, seed, path_length, starts)
     notes = []
     try:
         point = _path_point(model, _symbolic_point(model, symbolic), seed, notes)
@@ -251,8 +292,26 @@ def check_identifiability(model: ContactModel, *, seed: int = 0,
         numeric, findings = None, [_unverified(model.name, symbolic.verdict.value, exc)]
     return IdentifiabilityCheck(
         model=model.name, source=source or "given", symbolic=_symbolic_summary(symbolic),
-        numeric=numeric, agrees=not any(f.kind == DISAGREEMENT for f in findings),
-        findings=findings, notes=notes)
+        numeric=numeric, agrees=_agrees(numeric, findings), findings=findings, notes=notes)
+
+
+def _numeric_only_identifiability(model, source, seed, path_length, starts):
+    """No symbolic verdict (budget or failure): the numeric evidence alone, flagged unverified."""
+    finding = Finding(model.name, "symbolic verdict", UNVERIFIED, "unavailable", "see numeric",
+                      f"no symbolic verdict to compare with: {source}")
+    try:
+        numeric = identifiability_evidence(model, seed=seed, path_length=path_length,
+                                           starts=starts)
+        findings = [finding]
+    except ComputationError as exc:
+        numeric, findings = None, [finding, _unverified(model.name, "unavailable", exc)]
+    return IdentifiabilityCheck(model=model.name, source=source,
+                                symbolic={"verdict": "unavailable", "reason": source},
+                                numeric=numeric, agrees=None, findings=findings)
+
+
+def _agrees(numeric, findings) -> bool | None:
+    return None if numeric is None else not any(f.kind == DISAGREEMENT for f in findings)
 
 
 def _unverified(subject, verdict, exc) -> Finding:
@@ -292,8 +351,8 @@ def _identifiability_findings(name, sym: IdentifiabilityResult,
     out = []
     coef, data = num.coefficients, num.data
 
-    def add(aspect, kind, s, n, why, **numbers):
-        out.append(Finding(name, aspect, kind, str(s), str(n), why, numbers))
+    def add(aspect, kind, sym_text, num_text, why, **numbers):
+        out.append(Finding(name, aspect, kind, str(sym_text), str(num_text), why, numbers))
 
     if sym.dimension != coef.dimension:
         add("dimension", DISAGREEMENT, sym.dimension, coef.dimension,
@@ -361,10 +420,11 @@ def _limit_reason(num: NumericIdentifiability) -> str:
         shown = "; ".join(f"{t['kind']} by {t['matrix']} at "
                           + ", ".join(f"{k}={v:.4g}" for k, v in t["solution"].items())
                           for t in scaled[:2])
-        parts.append(f"{len(scaled)} other solution(s) give a residual that is a constant "
-                     f"multiple of F(p_hat, s) ({shown}): same zero set, so an estimator cannot "
-                     "tell them from p_hat, but different Taylor coefficients, so Definition 4 "
-                     "does not count them")
+        parts.append(f"{len(scaled)} other solution(s) give a residual M F(p_hat, s) with a "
+                     "constant matrix M (a multiple of F for one equation, a combination of the "
+                     f"equations of a multiple contact) ({shown}): same zero set, so an "
+                     "estimator cannot tell them from p_hat, but different Taylor "
+                     "coefficients, so Definition 4 does not count them")
     ex = num.excess
     if ex.get("rescaling"):
         parts.append("one direction of the data-level continuum multiplies F by a constant: the "
@@ -418,9 +478,11 @@ def check_distinguishability(model_a: ContactModel, model_b: ContactModel, *, gi
     """
     from .distinguishability import parse_given
 
-    if symbolic is None:
+    if symbolic is None and source is None:
         symbolic, source = symbolic_distinguishability(model_a, model_b, given=given, seed=seed,
                                                        use_base=use_base)
+    if symbolic is None:
+        return _numeric_only_pair(model_a, model_b, given, source, seed, path_length, starts)
     if symbolic.model_a == model_b.name and symbolic.model_b == model_a.name \
             and model_a.name != model_b.name:
         model_a, model_b = model_b, model_a
@@ -431,7 +493,10 @@ def check_distinguishability(model_a: ContactModel, model_b: ContactModel, *, gi
                                path_length=path_length, starts=starts)
         witness = _witness_check(model_a, model_b, symbolic, numeric)
         findings = _pair_findings(symbolic, numeric, witness)
-        if any(f.kind == DISAGREEMENT and f.numbers.get("retry") for f in findings):
+        findings += _stale_witness(symbolic, model_a, model_b, source)
+        # a stale symbolic result explains a misfit; more starts would not
+        if any(f.kind == DISAGREEMENT and f.numbers.get("retry") for f in findings) \
+                and not any(f.kind == STALE for f in findings):
             more = starts * RETRY_FACTOR
             notes.append(f"retried with {more} real and complex starts after: "
                          + "; ".join(f.line() for f in findings if f.numbers.get("retry")))
@@ -439,14 +504,34 @@ def check_distinguishability(model_a: ContactModel, model_b: ContactModel, *, gi
                                    path_length=path_length, starts=more, complex_starts=more)
             witness = _witness_check(model_a, model_b, symbolic, numeric)
             findings = _pair_findings(symbolic, numeric, witness)
+            findings += _stale_witness(symbolic, model_a, model_b, source)
     except ComputationError as exc:
         numeric, witness = None, None
         findings = [_unverified(f"{model_a.name} vs {model_b.name}", symbolic.verdict.value, exc)]
     return DistinguishabilityCheck(
         model_a=model_a.name, model_b=model_b.name, given=given_map, source=source or "given",
         symbolic=_pair_summary(symbolic), numeric=numeric, witness_check=witness,
-        agrees=not any(f.kind == DISAGREEMENT for f in findings), findings=findings,
-        notes=notes)
+        agrees=_agrees(numeric, findings), findings=findings, notes=notes)
+
+
+def _numeric_only_pair(model_a, model_b, given, source, seed, path_length, starts):
+    from .distinguishability import parse_given
+
+    subject = f"{model_a.name} vs {model_b.name}"
+    finding = Finding(subject, "symbolic verdict", UNVERIFIED, "unavailable", "see numeric",
+                      f"no symbolic verdict to compare with: {source}")
+    given_map = parse_given(given, model_a, model_b)
+    try:
+        numeric = fit_evidence(model_a, model_b, given=given_map, seed=seed,
+                               path_length=path_length, starts=starts)
+        findings = [finding]
+    except ComputationError as exc:
+        numeric, findings = None, [finding, _unverified(subject, "unavailable", exc)]
+    return DistinguishabilityCheck(model_a=model_a.name, model_b=model_b.name, given=given_map,
+                                   source=source, symbolic={"verdict": "unavailable",
+                                                            "reason": source},
+                                   numeric=numeric, witness_check=None, agrees=None,
+                                   findings=findings)
 
 
 def _pair_findings(sym: DistinguishabilityResult, num: NumericDistinguishability,
@@ -506,6 +591,26 @@ def _pair_findings(sym: DistinguishabilityResult, num: NumericDistinguishability
     return out
 
 
+def _stale_witness(sym: DistinguishabilityResult, model_a, model_b, source) -> list[Finding]:
+    """A witness that assigns a known parameter of its target: the current engine holds known
+    parameters at constants and never searches a witness then, so the result is older."""
+    out = []
+    targets = {"a_to_b": model_b, "b_to_a": model_a}
+    tied = set(sym.given.values()) | set(sym.given.keys())
+    for d, strengths in sym.directions.items():
+        res = strengths["generic"]
+        bad = sorted(set(res.witness or {}) & (set(targets[d].known) - tied))
+        if res.verdict is DirectionVerdict.WITNESS and bad:
+            out.append(Finding(
+                f"{sym.model_a} vs {sym.model_b}", f"symbolic direction {d}", STALE,
+                res.verdict.value, "n/a",
+                f"the {source} result's witness assigns {', '.join(bad)}, which "
+                f"{targets[d].name} declares known (constants): the current engine never does "
+                "this, so the stored result predates its known-parameter rule; rebuild the "
+                "theorem base with a new ENGINE_VERSION", {"witness": res.witness}))
+    return out
+
+
 def _witness_check(model_a, model_b, sym: DistinguishabilityResult,
                    num: NumericDistinguishability) -> dict | None:
     """Evaluate each proved witness ``target = phi(source)`` at the numeric source point."""
@@ -521,7 +626,9 @@ def _witness_check(model_a, model_b, sym: DistinguishabilityResult,
         src, dst = models[d]
         values = num.directions[d].source_parameters
         try:
-            q = {t: _witness_value(expr, values) for t, expr in res.witness.items()}
+            # parameters the witness does not map (held constants) keep the fit's values
+            q = {**num.directions[d].fitted,
+                 **{t: _witness_value(expr, values) for t, expr in res.witness.items()}}
         except ValueError as exc:
             out[d] = {"map": res.witness, "kind": "unparsed", "mismatch": None, "error": str(exc)}
             continue
@@ -557,7 +664,14 @@ def library_targets(names: Sequence[str] = (), *, all_models: bool = False, pair
     With ``all_models`` every model of the library (paper + catalogue) and every
     given condition is included.  Pairs (unless ``pairs`` is false): every two
     models on the same sensor set (the theorem base's rule), the given conditions
-    and, for exactly two models, the pair under ``given``.
+    and, for exactly two models, the pair under ``given``.  A named given
+    condition is checked as a pair even with ``pairs`` false.
+
+    Examples
+    --------
+    >>> models, pairs = library_targets(["A", "paper-B"])
+    >>> [m.name for m in models], [(a.name, b.name, g) for a, b, g in pairs]
+    (['paper-A', 'paper-B'], [('paper-A', 'paper-B', None)])
     """
     from .build import discover
 
@@ -650,7 +764,7 @@ def _resolve(path) -> Path:
 
 def crosscheck(models: Iterable[ContactModel] = (), pairs: Iterable = (), *, seed: int = 0,
                path_length: int = DEFAULT_PATH_LENGTH, starts: int = DEFAULT_STARTS,
-               use_base: bool = True, progress=None) -> CrosscheckReport:
+               use_base: bool = True, base_path=None, progress=None) -> CrosscheckReport:
     """Check every model's identifiability and every pair's distinguishability.
 
     Parameters
@@ -660,11 +774,22 @@ def crosscheck(models: Iterable[ContactModel] = (), pairs: Iterable = (), *, see
     seed, path_length, starts : int
     use_base : bool
         Take symbolic verdicts from the theorem base when it has them.
+    base_path : path, optional
+        That theorem-base file instead of the shipped + user base.
     progress : callable, optional
         Called with a short text before each check.
+
+    Examples
+    --------
+    >>> from cas_plugin.model import model_from_mapping
+    >>> m = model_from_mapping({"name": "sum", "sensors": ["x", "y"], "parameters": ["a", "b"],
+    ...                         "equations": ["(a + b)*x + y - 1"]})
+    >>> r = crosscheck([m], path_length=6, starts=4, use_base=False)
+    >>> r.identifiability[0].numeric.coefficient_verdict.value, r.disagreements
+    ('unidentifiable', 0)
     """
     start = time.perf_counter()
-    tb = _open_base() if use_base else None
+    tb = _open_base(base_path) if use_base else None
     idents, dists = [], []
     for m in models:
         if progress:
@@ -685,7 +810,7 @@ def crosscheck(models: Iterable[ContactModel] = (), pairs: Iterable = (), *, see
     return CrosscheckReport(seed=seed, path_length=path_length, starts=starts,
                             identifiability=idents, distinguishability=dists,
                             disagreements=kinds.count(DISAGREEMENT),
-                            unverified=kinds.count(UNVERIFIED),
+                            unverified=kinds.count(UNVERIFIED), stale=kinds.count(STALE),
                             seconds=round(time.perf_counter() - start, 3))
 
 
@@ -697,7 +822,17 @@ def evidence_dict(check: IdentifiabilityCheck | DistinguishabilityCheck) -> dict
     Keys: ``kind`` (``identifiability`` / ``distinguishability``), ``subject``,
     ``source`` of the symbolic verdict, ``symbolic``, ``numeric``, ``baseline``
     (identifiability only: the ref. [5] condition-number rule), ``agrees``,
-    ``findings`` (list of dicts), ``settings`` and a one-line ``summary``.
+    ``findings`` (list of dicts), ``settings`` and a one-line ``summary``;
+    ``numeric`` is None when no numeric evidence could be produced.
+
+    Examples
+    --------
+    >>> from cas_plugin.model import model_from_mapping
+    >>> m = model_from_mapping({"name": "lin", "sensors": ["x", "y"], "parameters": ["a"],
+    ...                         "equations": ["a*x + y - 1"]})
+    >>> e = evidence_dict(check_identifiability(m, path_length=5, starts=3, use_base=False))
+    >>> e["summary"].split(";")[0]
+    'lin: symbolic globally_identifiable (engine)'
     """
     if check.numeric is None:
         return _unverified_dict(check)

@@ -43,8 +43,8 @@ from .witness import find_signed_maps, prove_map
 __all__ = ["distinguishability", "parse_given"]
 
 DEFAULT_MAX_ORDER = 10
-EXHAUSTIVE_LIMIT = 3000
-UNIFORM_MAX_UNKNOWNS = 16  # larger symbolic-p systems are left to the generic strength
+EXHAUSTIVE_LIMIT = 200
+UNIFORM_MAX_UNKNOWNS = 12  # larger symbolic-p systems are left to the generic strength
 
 
 def parse_given(text: str | None, model_a: ContactModel, model_b: ContactModel) -> dict[str, str]:

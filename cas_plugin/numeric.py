@@ -13,6 +13,16 @@ from many random starts:
   smallest residual, as a distance in sensor space relative to the path's
   spread, separates "fits exactly" from "cannot fit".
 
+Sensor data only see zero sets, while the paper's Taylor-coefficient test
+compares functions: ``F`` and ``-F`` (or, for a multiple contact, any constant
+combination ``M F`` of its equations) fit the same paths but have different
+coefficients.  Every result therefore has two levels: what the data show, and
+the *same-function* level -- solutions whose residual equals ``F(p_hat, s)`` at
+random sensor points off the manifold -- which is what Definitions 3 and 4
+decide and what :mod:`cas_plugin.crosscheck` compares with the symbolic
+verdicts.  The coefficient test also works over the complex numbers; when no
+real parameters fit, a complex fit can be searched (``complex_starts``).
+
 The robotics baseline of the paper's introduction -- singular values and the
 condition number of the parameter Jacobian at ``p_hat``, "identifiable when the
 condition number is below 100" (its ref. [5]) -- is reported beside, labelled as
@@ -73,6 +83,7 @@ FIT_EXACT = 1e-8  # relative sensor-space distance below which a model fits a pa
 FIT_NONE = 1e-5  # ... and above which it cannot fit (between: ambiguous)
 RELATION_TOL = 1e-7  # relative misfit below which residuals are related by a constant matrix
 OFF_POINTS = 24  # random off-manifold points at which two residual functions are compared
+SPARE_POINTS = 5  # a path has at least (fitted parameters + SPARE_POINTS) points
 
 
 def _vector_fn(exprs: Sequence[sympy.Expr], args: Sequence[sympy.Symbol]):
@@ -219,7 +230,16 @@ def _compiled_cached(model, sensors, angles, free) -> CompiledModel:
 
 
 def compile_model(model: ContactModel, sensors=None, angles=None, free=None) -> CompiledModel:
-    """A cached :class:`CompiledModel` (differentiating and lambdifying is the slow part)."""
+    """A cached :class:`CompiledModel` (differentiating and lambdifying is the slow part).
+
+    Examples
+    --------
+    >>> from cas_plugin.model import model_from_mapping
+    >>> m = model_from_mapping({"name": "l", "sensors": ["x"], "parameters": ["a"],
+    ...                         "equations": ["a*x - 1"]})
+    >>> compile_model(m) is compile_model(m)
+    True
+    """
     key = lambda v: None if v is None else tuple(v)
     return _compiled_cached(model, key(sensors), key(angles), key(free))
 
@@ -260,7 +280,8 @@ def sample_parameters(model: ContactModel, seed: int = 0) -> dict[str, Fraction]
 
 def _angles_ok(s, angle_index) -> bool:
     a = s[angle_index]
-    return bool(np.all(np.abs(np.cos(a)) >= ANGLE_MARGIN) and np.all(np.abs(np.sin(a)) >= ANGLE_MARGIN))
+    return bool(np.all(np.abs(np.cos(a)) >= ANGLE_MARGIN)
+                and np.all(np.abs(np.sin(a)) >= ANGLE_MARGIN))
 
 
 def _draw(cm: CompiledModel, rng) -> np.ndarray:
@@ -322,8 +343,8 @@ def _place(cm: CompiledModel, p, s, plans, rng):
                 if i in cm.angle_index:
                     trial[i] = np.angle(np.exp(1j * trial[i]))
         if _regular(cm, p, trial):
-            return trial
-    return None
+            return trial, (combo, affine)
+    return None, None
 
 
 def simulate_path(model: ContactModel, p_hat: Mapping[str, float], length: int, *, seed: int = 0,
@@ -359,10 +380,12 @@ def simulate_path(model: ContactModel, p_hat: Mapping[str, float], length: int, 
                 f"{model.name}: {rejected} points rejected",
                 detail="the manifold may be empty or singular at these parameter values")
         s = _draw(cm, rng)
-        point = _place(cm, p, s, plans, rng)
+        point, plan = _place(cm, p, s, plans, rng)
         if point is None:
             rejected += 1
             continue
+        if plan != plans[0]:  # try the plan that worked first next time (multiple contacts)
+            plans = [plan] + [q for q in plans if q != plan]
         points.append(point)
         solved.update(cm.sensors[i] for i in np.flatnonzero(point != s))
     solved_names = tuple(n for n in cm.sensors if n in solved)
@@ -546,7 +569,7 @@ class NumericIdentifiability(_Record):
     solved_sensors: list[str]
     starts: int
     seed: int
-    best_residual: float
+    best_residual: float | None
     notes: list[str] = field(default_factory=list)
     seconds: float = 0.0
 
@@ -565,6 +588,8 @@ def identifiability_evidence(model: ContactModel, *, p_hat: Mapping[str, Any] | 
     seed : int
         Seeds ``p_hat``, the path and the starts.
     path_length, starts : int
+        Points per path (raised to the fitted parameters + ``SPARE_POINTS``) and
+        random starts.
 
     Examples
     --------
@@ -582,6 +607,7 @@ def identifiability_evidence(model: ContactModel, *, p_hat: Mapping[str, Any] | 
         raise ModelError("the model has no unknown parameter", path=model.path, field="known")
     values = _point_values(model, p_hat, seed)
     p = cm.vector(values)
+    requested, path_length = path_length, _length(path_length, cm)
     path = simulate_path(model, values, path_length, seed=seed, compiled=cm)
     rng = np.random.default_rng([seed, 11])
     S_off = _off_manifold(cm, rng)
@@ -589,18 +615,23 @@ def identifiability_evidence(model: ContactModel, *, p_hat: Mapping[str, Any] | 
     data = _Fit(cm, p, path.points, _weights(cm, p, path.points))
     func = _Fit(cm, p, S_off, np.ones(len(S_off)), target=f_hat)
     u_hat = p[cm.free_index]
-    runs = _multistart(data, data.jac, _starts(rng, starts, 2.0 * np.maximum(1.0, np.abs(u_hat))))
+    scales = 2.0 * np.maximum(1.0, np.abs(u_hat))
+    runs = _multistart(data, data.jac, _starts(rng, starts, scales))
     accepted = [x for x, r in runs if r < RESIDUAL_TOL]
-    kinds = [relation(f_hat, cm.f(cm.with_free(p, x), S_off)) for x in accepted]
-    same = [x for x, k in zip(accepted, kinds) if k["kind"] == "identical"]
+    kinds = [relation(f_hat, cm.f(cm.with_free(p, x), S_off))["kind"] for x in accepted]
+    same = [x for x, k in zip(accepted, kinds) if k == "identical"]
+    if _rank(_sv(data, u_hat)) < _rank(_sv(func, u_hat)):
+        # the data solutions fill a continuum on which the same-function solutions are isolated
+        # points no random start hits: search those directly, as the coefficient test does
+        same += [x for x, r in _multistart(func, func.jac, _starts(rng, starts, scales))
+                 if r < RESIDUAL_TOL]
     data_level, data_null = _level(cm, p, data, u_hat, accepted)
     coef_level, _ = _level(cm, p, func, u_hat, same)
     excess = _excess(cm, p, S_off, f_hat, data_null, data_level.dimension - coef_level.dimension)
-    twins = []
-    for x in _cluster([x for x, k in zip(accepted, kinds) if k["kind"] != "identical"]):
-        rel = relation(f_hat, cm.f(cm.with_free(p, x), S_off))
-        twins.append({"solution": dict(zip(cm.free, map(float, x))), **rel})
-    notes = []
+    others = _cluster([x for x, k in zip(accepted, kinds) if k != "identical"])
+    twins = [{"solution": dict(zip(cm.free, map(float, x))),
+              **relation(f_hat, cm.f(cm.with_free(p, x), S_off))} for x in others[:20]]
+    notes = [] if path_length == requested else [_length_note(requested, path_length, cm)]
     if cm.n_sensors <= cm.n_eq:
         notes.append(f"{cm.n_eq} equation(s) in {cm.n_sensors} sensor(s): the contact manifold "
                      "is a finite set of sensor points, so the path repeats them")
@@ -609,13 +640,27 @@ def identifiability_evidence(model: ContactModel, *, p_hat: Mapping[str, Any] | 
         notes.append("no random start converged to p_hat itself")
     return NumericIdentifiability(
         model=model.name, verdict=data_level.verdict, coefficient_verdict=coef_level.verdict,
-        n_parameters=cm.n_free, data=data_level, coefficients=coef_level, twins=twins[:20],
-        excess=excess,
-        converged=len(accepted), found_true=found_true, baseline=_baseline(cm, p, path.points),
+        n_parameters=cm.n_free, data=data_level, coefficients=coef_level, twins=twins,
+        excess=excess, converged=len(accepted), found_true=found_true,
+        baseline=_baseline(cm, p, path.points),
         p_hat=values, path_length=path_length, rejected_points=path.rejected,
         solved_sensors=list(path.solved), starts=starts, seed=seed,
-        best_residual=min([r for _, r in runs], default=float("inf")), notes=notes,
+        best_residual=min([r for _, r in runs], default=None), notes=notes,
         seconds=round(time.perf_counter() - start, 4))
+
+
+def _sv(fit: _Fit, x) -> np.ndarray:
+    return np.linalg.svd(fit.jac(x), compute_uv=False)
+
+
+def _length(requested: int, cm: CompiledModel) -> int:
+    """The paper's "sensor path of sufficient length": at least the fitted parameters + spare."""
+    return max(requested, cm.n_free + SPARE_POINTS)
+
+
+def _length_note(requested, used, cm) -> str:
+    return (f"path length raised from {requested} to {used}: {cm.n_free} parameters need at "
+            f"least {cm.n_free + SPARE_POINTS} points to be excited and cross-validated")
 
 
 def _check_sizes(path_length, starts):
@@ -751,7 +796,9 @@ class NumericDirection(_Record):
     what sensor data shows) is ``fits`` (both below ``FIT_EXACT``),
     ``cannot_fit`` (both above ``FIT_NONE``), ``ambiguous`` otherwise, or
     ``degenerate`` when the fitted target equation has a vanishing sensor
-    gradient.  ``coefficient_fit``: some fit has the *same function* as the
+    gradient.  The target's declared known parameters are held at a generic
+    point of its own constraint set (known constants, as in the engine).
+    ``coefficient_fit``: some fit has the *same function* as the
     source (same equations, possibly reordered) -- what equal Taylor
     coefficients require; ``relation`` says how the chosen fit's residual
     relates to the source's (see :func:`relation`).  ``complex_fit`` (searched only
@@ -769,6 +816,7 @@ class NumericDirection(_Record):
     validation_distance: float
     residual: float
     path_scale: float
+    points: int
     converged: int
     fitted: dict[str, float]
     source_parameters: dict[str, float]
@@ -877,15 +925,19 @@ def _distance(cm: CompiledModel, q, S, scale) -> tuple[float, bool]:
 def _direction_fit(name, src, dst, gmap, sensors, angles, seed, length, starts, point, permute,
                    complex_starts=0):
     cs = compile_model(src, sensors, angles, free=src.parameters)
-    # a given parameter is held at the source's value: it is not fitted at all
-    held = set(gmap.values())
+    # held, not fitted: a given parameter at the source's value; the target's declared known
+    # parameters (ContactModel.known) at a generic point of its own -- known constants, as in the
+    # engine, not the source's values
+    constants = {k: float(v) for k, v in sample_parameters(dst, seed + 7).items()
+                 if k in dst.known and k not in set(gmap.values())}
+    held = set(gmap.values()) | set(constants)
     cd = compile_model(dst, sensors, angles, free=[q for q in dst.parameters if q not in held])
     tag = 1 if name == "a_to_b" else 2
-    values, path, fresh = _source_paths(src, cs, point, seed, tag, length)
+    values, path, fresh = _source_paths(src, cs, point, seed, tag, _length(length, cd))
     p = cs.vector(values)
     zero = np.zeros(len(cd.parameters))
-    for s_name, d_name in gmap.items():
-        zero[cd.parameters.index(d_name)] = values[s_name]
+    for k, v in {**constants, **{d: values[s_] for s_, d in gmap.items()}}.items():
+        zero[cd.parameters.index(k)] = v
     fit = _Fit(cd, zero, path.points, _weights(cs, p, path.points))
     rng = np.random.default_rng([seed, 13, tag])
     scales = [2.0 * max(1.0, float(np.max(np.abs(p))))] * cd.n_free
@@ -894,11 +946,9 @@ def _direction_fit(name, src, dst, gmap, sensors, angles, seed, length, starts, 
         raise ComputationError(f"every least-squares fit of {dst.name} to {src.name} failed")
     S_off = _off_manifold(cs, rng)
     f_src = cs.f(p, S_off)
-    good = {"identical", "permuted"} if permute else {"identical"}
-    fitting = _cluster([x for x, r in runs if r < RESIDUAL_TOL])
-    rels = [relation(f_src, cd.f(cd.with_free(zero, x), S_off)) for x in fitting]
-    chosen = next((x for x, r in zip(fitting, rels) if r["kind"] in good), None)
     notes = []
+    fitting = _cluster([x for x, r in runs if r < RESIDUAL_TOL])
+    chosen = _same_function(cd, zero, fitting, S_off, f_src, permute)
     if chosen is None and fitting and cs.n_eq == cd.n_eq:
         # zero sets agree but no start found the same function: ask for it directly
         chosen = _function_fit(cd, zero, S_off, f_src, rng, starts, scales, permute)
@@ -906,7 +956,9 @@ def _direction_fit(name, src, dst, gmap, sensors, angles, seed, length, starts, 
             notes.append(f"{len(fitting)} zero-set fit(s), none with the same residual function "
                          "(also searched directly at points off the manifold)")
     coefficient_fit = chosen is not None
-    x = chosen if chosen is not None else (fitting[0] if fitting else min(runs, key=lambda r: r[1])[0])
+    if chosen is None:
+        chosen = fitting[0] if fitting else min(runs, key=lambda r: r[1])[0]
+    x = chosen
     q = cd.with_free(zero, x)
     rel = relation(f_src, cd.f(q, S_off)) if fitting else None
     dist, deg1 = _distance(cd, q, path.points, path.scale)
@@ -915,8 +967,10 @@ def _direction_fit(name, src, dst, gmap, sensors, angles, seed, length, starts, 
     if verdict == "degenerate":
         notes.append(f"the fitted {dst.name} equation has a vanishing sensor gradient on the "
                      "path: it holds trivially there rather than defining a contact")
+    if _length(length, cd) != length:
+        notes.append(_length_note(length, _length(length, cd), cd))
     if dist < FIT_EXACT <= vdist:
-        notes.append("fits the path but not a fresh one: the path is too short to excite "
+        notes.append("fits the path but not a fresh one: the path does not excite "
                      f"all {cd.n_free} parameters")
     found_complex = None
     if verdict == "cannot_fit" and complex_starts > 0:
@@ -925,9 +979,19 @@ def _direction_fit(name, src, dst, gmap, sensors, angles, seed, length, starts, 
         direction=name, source=src.name, target=dst.name, verdict=verdict,
         coefficient_fit=coefficient_fit, relation=rel, distance=dist, validation_distance=vdist,
         residual=float(np.sqrt(np.mean(fit(x) ** 2))), path_scale=path.scale,
+        points=len(path.points),
         converged=sum(1 for _, r in runs if r < RESIDUAL_TOL),
         fitted=dict(zip(cd.parameters, map(float, q))), source_parameters=values,
         complex_fit=found_complex, notes=notes)
+
+
+def _same_function(cd, zero, fitting, S_off, f_src, permute):
+    """The first zero-set fit whose residual is the source's function (maybe reordered)."""
+    good = {"identical", "permuted"} if permute else {"identical"}
+    for x in fitting:
+        if relation(f_src, cd.f(cd.with_free(zero, x), S_off))["kind"] in good:
+            return x
+    return None
 
 
 def _source_paths(src, cs, point, seed, tag, length):

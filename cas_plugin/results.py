@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import enum
 import json
 import typing
@@ -55,7 +56,7 @@ class _Record:
 
     @classmethod
     def from_dict(cls, data: dict):
-        hints = typing.get_type_hints(cls)
+        hints = _type_hints(cls)
         kwargs = {}
         for f in dataclasses.fields(cls):
             if f.name in data:
@@ -65,6 +66,12 @@ class _Record:
     @classmethod
     def from_json(cls, text: str):
         return cls.from_dict(json.loads(text))
+
+
+@functools.lru_cache(maxsize=None)
+def _type_hints(cls) -> dict:
+    # get_type_hints re-evaluates every annotation string on each call; results are queried often
+    return typing.get_type_hints(cls)
 
 
 def _plain(value):

@@ -58,6 +58,7 @@ __all__ = [
     "APPLICATION_ID",
     "ENGINE_VERSION",
     "SCHEMA_VERSION",
+    "SETTINGS",
     "Entry",
     "Store",
     "TheoremBase",
@@ -68,7 +69,7 @@ __all__ = [
     "user_base_path",
 ]
 
-ENGINE_VERSION = 1
+ENGINE_VERSION = 2
 """Integer version of the engine's results; bump it when a change alters any result."""
 
 SCHEMA_VERSION = 1
@@ -82,6 +83,8 @@ _SQLITE_MAGIC = b"SQLite format 3\x00"
 SEED = 0
 BACKEND = "flint"
 MAX_ORDER = 10
+SETTINGS = f"engine_version={ENGINE_VERSION}\nseed={SEED}\nbackend={BACKEND}\nmax_order={MAX_ORDER}"
+"""What, besides the model, decides a result; part of every content hash."""
 
 _SCHEMA = """
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -95,7 +98,7 @@ CREATE TABLE models (
     parameters TEXT NOT NULL,
     text TEXT NOT NULL,
     origin TEXT NOT NULL,
-    engine_version INTEGER NOT NULL
+    settings TEXT NOT NULL
 );
 CREATE INDEX models_hash ON models (hash);
 CREATE TABLE conditions (
@@ -336,8 +339,8 @@ class Store:
     >>> import tempfile, os
     >>> with tempfile.TemporaryDirectory() as d:
     ...     s = Store(os.path.join(d, "tb.sqlite"), writable=True)
-    ...     s.names(), s.meta()["engine_version"]
-    ([], '1')
+    ...     s.names(), s.meta()["engine_version"] == str(ENGINE_VERSION)
+    ([], True)
     """
 
     def __init__(self, path, writable: bool = False):
@@ -388,9 +391,7 @@ class Store:
             for statement in _SCHEMA.split(";"):
                 if statement.strip():
                     conn.execute(statement)  # not executescript: it would COMMIT first
-            conn.executemany("INSERT INTO meta VALUES (?, ?)", sorted({
-                "format": "cas-plugin theorem base", "engine_version": str(ENGINE_VERSION),
-                "seed": str(SEED), "backend": BACKEND, "max_order": str(MAX_ORDER)}.items()))
+            conn.executemany("INSERT INTO meta VALUES (?, ?)", _meta_rows())
             conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
             conn.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
             conn.execute("COMMIT")
@@ -454,12 +455,12 @@ class Store:
         return _model_row(rows[0]) if rows else None
 
     def known_texts(self) -> dict[str, dict]:
-        """Model-file text -> its row, for rows hashed by this engine version.
+        """Model-file text -> its row, for rows hashed under the current :data:`SETTINGS`.
 
         Lets the builder skip parsing (and SymPy) for files that did not change.
         """
         rows = self._query(f"SELECT {', '.join(_MODEL_KEYS)} FROM models "
-                           "WHERE engine_version = ?", (ENGINE_VERSION,))
+                           "WHERE settings = ?", (SETTINGS,))
         return {row["text"]: row for row in map(_model_row, rows)}
 
     def models(self) -> list[dict]:
@@ -557,13 +558,19 @@ class Store:
                                        path=self.path) from None
             raise
 
+    def put_meta(self) -> None:
+        """Record the current engine version and settings in the meta table."""
+        if self.meta() != dict(_meta_rows()):
+            self._write([("INSERT OR REPLACE INTO meta VALUES (?, ?)", row)
+                         for row in _meta_rows()])
+
     def put_model(self, *, name, digest, path, title, sensors, angles, parameters, text,
                   origin) -> None:
         """Insert or update a model's index row."""
         self._write([("INSERT OR REPLACE INTO models VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                       (name, digest, path, title or "", json.dumps(list(sensors)),
                        json.dumps(list(angles)), json.dumps(list(parameters)), text, origin,
-                       ENGINE_VERSION))])
+                       SETTINGS))])
 
     def put_condition(self, *, name, path, model_a, model_b, given, source, origin) -> None:
         """Insert or update a given-condition row."""
@@ -626,6 +633,11 @@ class Store:
         return len(gone_m) + len(gone_c) + before - self._query(counts)[0][0]
 
 
+def _meta_rows() -> list[tuple[str, str]]:
+    return sorted({"format": "cas-plugin theorem base", "engine_version": str(ENGINE_VERSION),
+                   "seed": str(SEED), "backend": BACKEND, "max_order": str(MAX_ORDER)}.items())
+
+
 _MODEL_KEYS = ("name", "hash", "path", "title", "sensors", "angles", "parameters", "text",
                "origin")
 
@@ -683,9 +695,10 @@ class TheoremBase:
         self._write_path = None if write_path is None else Path(write_path)
         self._write_store = write_store
         self.engine_calls = 0
+        self.warnings: list[str] = []  # e.g. "no shipped theorem base" from layered()
 
     @classmethod
-    def open(cls, path=None, *, writable: bool = False, user: bool = True) -> "TheoremBase":
+    def open(cls, path=None, *, writable: bool = False, user=True) -> "TheoremBase":
         """Open a theorem base.
 
         Parameters
@@ -695,8 +708,9 @@ class TheoremBase:
             (see :meth:`layered`).  Otherwise this one file.
         writable : bool
             With ``path``: open for writing (created when missing) so ``ensure_*`` can store.
-        user : bool
-            With ``path=None``: also read (and write misses to) the user base.
+        user : bool or path
+            With ``path=None``: also read (and write misses to) the user base, or to
+            this file (see :meth:`layered`).
 
         Raises
         ------
@@ -712,27 +726,34 @@ class TheoremBase:
     def layered(cls, shipped=None, user=True) -> "TheoremBase":
         """The shipped base (read-only) with the user base behind it; misses go to the user base.
 
-        A missing shipped base is tolerated only when the user base is used (a
+        Parameters
+        ----------
+        shipped : path, optional
+            Default :func:`shipped_base_path`.
+        user : bool or path
+            ``True``: the user base at :func:`user_base_path`; a path: that file
+            instead; ``False``: no user base (``ensure_*`` then raises on a miss).
+            The user base is created on the first write.
+
+        A missing shipped base is tolerated only when a user base is used (a
         message in :attr:`warnings` says so); a corrupt one raises.
         """
         shipped = shipped_base_path() if shipped is None else Path(shipped)
         stores, warnings = [], []
-        if shipped.exists() or not user:
+        if shipped.exists() or user is False:
             stores.append(Store(shipped))
         else:
             warnings.append(f"{shipped}: no shipped theorem base; build it with "
                             "`cas-plugin library build`")
         write_path = write_store = None
-        if user:
-            write_path = user_base_path()
+        if user is not False:
+            write_path = user_base_path() if user is True else Path(user)
             if write_path.exists():
                 write_store = Store(write_path, writable=True)
                 stores.append(write_store)
         tb = cls(stores, write_path=write_path, write_store=write_store)
         tb.warnings = warnings
         return tb
-
-    warnings: list = []
 
     # -- lifecycle ---------------------------------------------------------------------
     def close(self) -> None:
@@ -963,9 +984,8 @@ class TheoremBase:
             ra, rb = model_record(model_a), model_record(model_b)
             outcome = compute_outcome(model_a, model_b, g, budget)
             self.engine_calls += 1
-            for rec in (ra, rb):
-                if self._find_model(rec.name) is None or target.hash_of(rec.name) not in (
-                        None, rec.digest):
+            for rec in (ra, rb):  # the row refers to both hashes: index both in its file
+                if target.hash_of(rec.name) != rec.digest:
                     target.put_model(**rec.index_fields(), origin="ensure")
             target.put_pair(ha, hb, g, model_a.name, model_b.name, outcome)
             row = target.pair_row(ha, hb, g, model_a.name, model_b.name)

@@ -202,25 +202,41 @@ def test_check_command_exit_codes(built, models_dir, tmp_path):
     assert "no theorem base" in proc.stdout
 
 
-def test_query_path_never_imports_sympy(built):
+HEAVY = ("sympy", "flint", "yaml")
+
+
+def _fresh_interpreter(code: str):
+    code += f"\nprint(json.dumps(sorted(m for m in {HEAVY!r} if m in sys.modules)))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, cwd=ROOT, env=_env()).stdout.splitlines()
+    return [json.loads(line) for line in out]
+
+
+def test_api_query_never_imports_sympy(built):
     base, _ = built
-    code = f"""
-import io, json, sys, contextlib
+    out = _fresh_interpreter(f"""
+import json, sys
 from cas_plugin.theorem_base import TheoremBase
 with TheoremBase.open({str(base)!r}) as tb:
-    r1 = tb.identifiability("tiny").verdict.value
-    r2 = tb.distinguishability("paper-A", "tiny").verdict.value
-    names = list(tb)
+    print(json.dumps([tb.identifiability("tiny").verdict.value,
+                      tb.distinguishability("paper-A", "tiny").verdict.value,
+                      tb.verdict("paper-A", "paper-B"), list(tb)]))
+""")
+    assert out == [["locally_identifiable", "distinguishable", "distinguishable",
+                    ["paper-A", "paper-B", "tiny"]], []]
+
+
+def test_cli_query_never_imports_sympy(built):
+    """``cas-plugin library query`` loads every command module: each must import lazily."""
+    base, _ = built
+    out = _fresh_interpreter(f"""
+import contextlib, io, json, sys
 from cas_plugin.cli import main
 with contextlib.redirect_stdout(io.StringIO()):
     rc = main(["library", "query", "paper-A", "paper-B", "--base", {str(base)!r}, "--json"])
-print(json.dumps([r1, r2, names, rc, sorted(m for m in ("sympy", "flint", "yaml")
-                                            if m in sys.modules)]))
-"""
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True, cwd=ROOT, env=_env()).stdout
-    assert json.loads(out) == ["locally_identifiable", "distinguishable",
-                               ["paper-A", "paper-B", "tiny"], 0, []]
+print(json.dumps(rc))
+""")
+    assert out == [0, []]
 
 
 def test_cli_list_show_query(built):
@@ -289,6 +305,27 @@ def _count_results(base) -> int:
         return 0
 
 
+def _children(pid: int) -> list[int]:
+    out = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / "stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                out.append(int(entry.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"  # a zombie has exited and only waits to be reaped
+
+
 def test_kill_9_mid_build_loses_nothing_and_resumes(built, models_dir, tmp_path):
     base = tmp_path / "tb.sqlite"
     proc = subprocess.Popen([sys.executable, "-m", "cas_plugin.cli", "library", "build",
@@ -298,10 +335,16 @@ def test_kill_9_mid_build_loses_nothing_and_resumes(built, models_dir, tmp_path)
     deadline = time.monotonic() + 120
     while _count_results(base) == 0 and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.02)
+    workers = _children(proc.pid)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     finished = _count_results(base)
     assert 1 <= finished < N_TESTS, "the build was not interrupted mid-way"
+    assert workers, "the build had no worker process"
+    deadline = time.monotonic() + 10
+    while any(_alive(pid) for pid in workers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(_alive(pid) for pid in workers), "workers outlived the killed build"
     summary = build([models_dir], base, progress=False)
     assert summary.settled == finished and summary.computed == N_TESTS - finished
     assert result_rows(base) == result_rows(built[0])
@@ -452,6 +495,15 @@ def test_layered_base_writes_misses_to_the_user_base(built, tmp_path, monkeypatc
         assert tb.identifiability("linear").verdict is Identifiability.GLOBALLY
         assert tb.model_info("linear")["base"] == str(user)
     assert shipped.read_bytes() == before
+    elsewhere = tmp_path / "elsewhere.sqlite"
+    with TheoremBase.layered(user=elsewhere) as tb:  # an explicit user-base file
+        assert "linear" not in tb and not elsewhere.exists()
+        tb.ensure_identifiability(new)
+        assert tb.engine_calls == 1 and elsewhere.exists()
+    with TheoremBase.open(user=False) as tb:
+        assert "linear" not in tb
+        with pytest.raises(TheoremBaseError, match="read-only"):
+            tb.ensure_identifiability(new)
     proc = cli("library", "query", "linear", env=_env(CAS_PLUGIN_SHIPPED_BASE=str(shipped),
                                                      CAS_PLUGIN_USER_BASE=str(user)),
                check_rc=0)

@@ -1,4 +1,4 @@
-"""``cas-plugin crosscheck``: numeric evidence (simulated paths and fits) beside the symbolic verdicts."""
+"""``cas-plugin crosscheck``: numeric evidence (simulated paths, fits) beside symbolic verdicts."""
 
 from __future__ import annotations
 
@@ -27,9 +27,13 @@ def register(sub, library):
                    help="random starts per fit (default 40)")
     p.add_argument("--given", default=None,
                    help='for exactly two models: known equal parameters, e.g. "p3=q3,p4=q4"')
-    p.add_argument("--no-pairs", action="store_true", help="identifiability checks only")
+    p.add_argument("--no-pairs", action="store_true",
+                   help="no automatic pairs of models on the same sensors (named given "
+                        "conditions are still checked)")
     p.add_argument("--engine", action="store_true",
                    help="take symbolic verdicts from the engine, not the theorem base")
+    p.add_argument("--base", default=None, metavar="PATH",
+                   help="theorem-base file to read (default: the shipped base + user base)")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.add_argument("--json", action="store_true", help="stable JSON on stdout")
     p.set_defaults(func=run)
@@ -60,9 +64,13 @@ def run(args) -> int:
     progress = None if args.quiet else (lambda text: print(f"crosscheck: {text}",
                                                            file=sys.stderr, flush=True))
     report = crosscheck(models, pairs, seed=args.seed, path_length=length, starts=starts,
-                        use_base=not args.engine, progress=progress)
+                        use_base=not args.engine, base_path=args.base, progress=progress)
     emit(report.to_dict(), args.json, format_report(report))
     return 0
+
+
+def _mark(agrees) -> str:
+    return {True: "ok ", False: "XX ", None: "-- "}[agrees]
 
 
 def format_report(report) -> str:
@@ -81,7 +89,7 @@ def format_report(report) -> str:
             continue
         n, b = c.numeric, c.numeric.baseline
         cond = "inf" if b["condition_number"] is None else f"{b['condition_number']:.3g}"
-        mark = "ok " if c.agrees else "XX "
+        mark = _mark(c.agrees)
         lines.append(
             f"  {mark}{c.model}: {c.symbolic['verdict']} [{c.source}] | "
             f"{n.coefficient_verdict.value} (rank {n.coefficients.rank}/{n.n_parameters}, "
@@ -98,11 +106,12 @@ def format_report(report) -> str:
             continue
         dirs = ", ".join(f"{d} {v.coefficient_verdict} ({v.distance:.2g})"
                          for d, v in n.directions.items())
-        mark = "ok " if c.agrees else "XX "
+        mark = _mark(c.agrees)
         lines.append(f"  {mark}{e['subject']}: {c.symbolic['verdict']} [{c.source}] | "
                      f"{n.coefficient_verdict.value}: {dirs} | {n.verdict.value}")
     findings = report.findings
-    lines.append(f"{report.disagreements} disagreement(s), {report.unverified} unverified; "
-                 f"{len(findings)} finding(s) in {report.seconds:.1f} s")
+    lines.append(f"{report.disagreements} disagreement(s), {report.unverified} unverified, "
+                 f"{report.stale} stale symbolic result(s); {len(findings)} finding(s) in "
+                 f"{report.seconds:.1f} s")
     lines += ["  " + f.line() for f in findings]
     return "\n".join(lines)

@@ -18,7 +18,8 @@ def register(sub, library):
     b.add_argument("--jobs", "-j", type=int, default=1, help="worker processes (default 1)")
     b.add_argument("--budget", type=float, default=None,
                    help="seconds per test before it is killed and stored as inconclusive "
-                        "(default 120)")
+                        "(default 30, cas_plugin.build.DEFAULT_BUDGET); a larger budget "
+                        "later retries exactly the rows that ran out")
     b.add_argument("--executor", choices=["process", "dask"], default="process")
     b.add_argument("--scheduler", default=None,
                    help="address of an existing Dask scheduler (implies --executor dask)")
