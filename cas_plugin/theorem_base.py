@@ -726,6 +726,9 @@ class TheoremBase:
     def layered(cls, shipped=None, user=True) -> "TheoremBase":
         """The shipped base (read-only) with the user base behind it; misses go to the user base.
 
+        A missing shipped base is tolerated only when a user base is used (a
+        message in :attr:`warnings` says so); a corrupt one raises.
+
         Parameters
         ----------
         shipped : path, optional
@@ -734,9 +737,6 @@ class TheoremBase:
             ``True``: the user base at :func:`user_base_path`; a path: that file
             instead; ``False``: no user base (``ensure_*`` then raises on a miss).
             The user base is created on the first write.
-
-        A missing shipped base is tolerated only when a user base is used (a
-        message in :attr:`warnings` says so); a corrupt one raises.
         """
         shipped = shipped_base_path() if shipped is None else Path(shipped)
         stores, warnings = [], []
