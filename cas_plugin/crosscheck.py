@@ -565,6 +565,13 @@ def _pair_findings(sym: DistinguishabilityResult, num: NumericDistinguishability
                    f"the numeric fit is {got}")
             out.append(Finding(subject, f"direction {d}", DISAGREEMENT, sv.value, got, why,
                                {**numbers, "retry": expected == "fits"}))
+        if nd.verdict == "degenerate":
+            out.append(Finding(
+                subject, f"direction {d} degenerate", LIMIT, sv.value, "degenerate fit",
+                f"some parameters of {nd.target} make its equation vanish identically in the "
+                "sensors (e.g. parallel edges: no contact normal), so they 'fit' every path "
+                "trivially; they are not a contact, and the coefficient test rightly rejects "
+                "them", numbers))
         if nd.verdict == "fits" and not nd.coefficient_fit:
             rel = nd.relation or {}
             how = ("a residual that is a constant multiple of the source's (matrix "

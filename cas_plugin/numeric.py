@@ -825,9 +825,11 @@ class NumericDirection(_Record):
 
     @property
     def coefficient_verdict(self) -> str:
+        """``fits`` with a same-function fit; ``cannot_fit`` without one -- a degenerate fit
+        (target residual identically zero) is no same-function fit either."""
         if self.coefficient_fit:
             return "fits"
-        return "cannot_fit" if self.verdict in ("fits", "cannot_fit") else self.verdict
+        return "ambiguous" if self.verdict == "ambiguous" else "cannot_fit"
 
 
 @dataclass(frozen=True)

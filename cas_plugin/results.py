@@ -6,6 +6,7 @@ import dataclasses
 import functools
 import enum
 import json
+import types
 import typing
 from dataclasses import dataclass, field
 from typing import Any
@@ -91,7 +92,7 @@ def _revive(hint, value):
     args = typing.get_args(hint)
     if value is None:
         return None
-    if origin is typing.Union or str(origin) == "types.UnionType":
+    if origin is typing.Union or origin is types.UnionType:
         for a in args:
             if a is type(None):
                 continue
