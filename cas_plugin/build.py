@@ -263,8 +263,10 @@ def discover(paths=None, known=None, before_parsing=None) -> Catalogue:
 def _load_yaml(text, file):
     import yaml
 
+    from .model import yaml_safe_load
+
     try:
-        return yaml.safe_load(text)
+        return yaml_safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -290,11 +292,9 @@ def _condition(data, file) -> ConditionRecord:
 # -- the worker side -------------------------------------------------------------------
 
 def _rebuild(spec: dict):
-    import yaml
+    from .model import model_from_mapping, yaml_safe_load
 
-    from .model import model_from_mapping
-
-    model = model_from_mapping(yaml.safe_load(spec["text"]), path=spec.get("path"))
+    model = model_from_mapping(yaml_safe_load(spec["text"]), path=spec.get("path"))
     if spec.get("hash") and model_hash(model) != spec["hash"]:
         raise ModelError("the model text changed between planning and computing", path=spec.get(
             "path"), hint="run the build again")

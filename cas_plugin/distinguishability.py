@@ -21,23 +21,20 @@ from __future__ import annotations
 import dataclasses
 import time
 from dataclasses import dataclass
-from fractions import Fraction
 from itertools import combinations, permutations
-from typing import Mapping, Sequence
+from typing import Mapping
 
-import flint
 import sympy
 
 from .bounds import distinguishability_bounds
 from .errors import ModelError
-from .ideal import Ideal
+from .ideal import Ideal, unit_within
 from .model import ContactModel
-from .polys import (PointValue, Ring, Substitution, evaluate, poly_text, to_fmpz_primitive,
-                    value_at)
+from .polys import PointValue, Ring, Substitution, evaluate, poly_text, to_fmpz_primitive
 from .results import (DirectionResult, DirectionVerdict, Distinguishability,
                       DistinguishabilityResult)
 from .sampling import SAMPLE_SET_SIZE, Sampler
-from .taylor import TaylorSeries, coefficient_rows, model_ring, sensor_variables
+from .taylor import TaylorSeries, coefficient_rows, model_ring
 from .witness import find_signed_maps, prove_map
 
 __all__ = ["distinguishability", "parse_given"]
@@ -45,6 +42,10 @@ __all__ = ["distinguishability", "parse_given"]
 DEFAULT_MAX_ORDER = 10
 EXHAUSTIVE_LIMIT = 200
 UNIFORM_MAX_UNKNOWNS = 12  # larger symbolic-p systems are left to the generic strength
+# trial systems (prefixes, certificate candidates) with more unknowns than this run under
+# TRIAL_SECONDS each: a consistent one can need a Gröbner basis that takes hours
+TRIAL_FORK_UNKNOWNS = 10
+TRIAL_SECONDS = 1.0
 
 
 def parse_given(text: str | None, model_a: ContactModel, model_b: ContactModel) -> dict[str, str]:
@@ -87,9 +88,8 @@ class _Side:
         self.rename = rename
         self.back = {v: k for k, v in rename.items()}
         self.ring, _ = model_ring(model, rename, sensors, angles)
-        subs = {sympy.Symbol(p): sympy.Symbol(r) for p, r in rename.items() if p != r}
-        conv = lambda e, f: self.ring.from_sympy(e.xreplace(subs) if subs else e,
-                                                 path=model.path, field=f)
+        renamed = {p: r for p, r in rename.items() if p != r}
+        conv = lambda e, f: self.ring.from_sympy(e, path=model.path, field=f, rename=renamed)
         self.equations = [conv(e, f"equations[{i}]") for i, e in enumerate(model.equations)]
         self.constraints = [conv(h, f"constraints[{i}]") for i, h in enumerate(model.constraints)]
         self.series = TaylorSeries(self.ring, self.equations, sensors, angles)
@@ -116,6 +116,7 @@ class _Pair:
     given: dict  # ring names: a-name -> b-name
     assignments: list
     rows_cache: dict = dataclasses.field(default_factory=dict)
+    consistent_rows: dict = dataclasses.field(default_factory=dict)
 
 
 def _prepare(model_a, model_b, given):
@@ -298,8 +299,16 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
         series, assign = [pair.b.series, pair.a.series], inverse
     # rows depend on the direction and matching only: share them between strengths and points
     cache_key = (src is pair.a, tuple(assign), max_order)
+    mirror = (src is not pair.a, tuple(assign), max_order)
     if cache_key not in pair.rows_cache:
-        pair.rows_cache[cache_key] = coefficient_rows(series, max_order, assign)
+        if mirror in pair.rows_cache and list(assign) == sorted(assign):
+            # under the identity matching the rows of the other direction are these rows with
+            # the two sides swapped (same graded order, signs common to both sides)
+            rows, closure, reached = pair.rows_cache[mirror]
+            pair.rows_cache[cache_key] = ([dataclasses.replace(r, polys=r.polys[::-1])
+                                           for r in rows], closure, reached)
+        else:
+            pair.rows_cache[cache_key] = coefficient_rows(series, max_order, assign)
     rows, closure, reached = pair.rows_cache[cache_key]
     na, nb = len(pair.a.equations), len(pair.b.equations)
     a_first = src is pair.a
@@ -340,15 +349,16 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
     else:
         unknown = Ring(src.params + dst_unknowns)
         lift_src = Substitution(src.ring, s0, unknown)
-    eqs, labels, orders = [], [], []
+    eqs, labels, orders, row_of = [], [], [], []
     dst_at_s0 = Substitution(dst.ring, {**s0, **known_vals}, unknown)
-    for row in rows:
+    for r, row in enumerate(rows):
         poly = dst_at_s0(row.polys[1]) - lift_src(row.polys[0])
         if poly.is_zero():
             continue
         eqs.append(poly)
         labels.append(label(row))
         orders.append(row.order)
+        row_of.append(r)
     base, base_labels = [], []
     for j, h in enumerate(dst.constraints):
         fixed = evaluate(h, dst.ring, known_vals, unknown)
@@ -368,21 +378,48 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
     # convert once: every ideal below is built from these integer polynomials
     base = [to_fmpz_primitive(b, unknown) for b in base]
     eqs = [to_fmpz_primitive(e, unknown) for e in eqs]
+    # rows proved consistent at the generic point (same seed, matching): at the uniform
+    # strength their systems are consistent too, being the generic ones before slicing
+    hint_key = (src is pair.a, tuple(assign), max_order, seed)
+    if strength == "uniform":
+        consistent_rows = pair.consistent_rows.get(hint_key, 0)
+        is_unit = _UnitTest(unknown, backend,
+                            (Substitution(unknown, src_point, Ring(dst_unknowns)),
+                             Ring(dst_unknowns)))
+    else:
+        consistent_rows = 0
+        is_unit = _UnitTest(unknown, backend)
     full = Ideal(unknown, base + eqs, backend)
-    if full.is_unit and light:
+    if consistent_rows == len(rows):
+        contradictory = False  # the generic system is consistent: so is the uniform one
+    else:
+        contradictory = full.is_unit
+    if contradictory and light:
         return DirectionResult(name, strength, DirectionVerdict.CONTRADICTION,
                                orders[-1] if orders else 0, None, [], [], False, None, False,
                                assignment, notes)
-    if full.is_unit:
-        n = _shortest_contradiction(unknown, base, eqs, backend)
+    if strength == "generic" and not light:
+        pair.consistent_rows[hint_key] = len(rows)
+    if contradictory:
+        lo = sum(1 for r in row_of if r < consistent_rows)
+        n, proved = _shortest_contradiction(is_unit, base, eqs, lo)
         order = orders[n - 1] if n else 0
         nu = n + beta
         prefix = labels[:n] + base_labels
+        if n and proved < n - 1:
+            notes.append(f"nu = {nu} is an upper bound: the shorter prefixes after the first "
+                         f"{max(proved, 0)} equations (proved consistent) could not be decided "
+                         f"within {TRIAL_SECONDS:g} s each")
+        if strength == "generic" and not light:
+            pair.consistent_rows[hint_key] = row_of[proved] if proved >= 0 else 0
         if light:
             return DirectionResult(name, strength, DirectionVerdict.CONTRADICTION, order, None,
                                    [], [], False, None, False, assignment, notes)
-        cert, minimum = _smallest_contradiction(unknown, base + eqs[:n], base_labels + labels[:n],
-                                                backend)
+        cert, minimum = _smallest_contradiction(is_unit, base + eqs[:n], base_labels + labels[:n])
+        if is_unit.undecided:
+            notes.append(f"{is_unit.undecided} trial systems (consistent ones are the hard "
+                         f"Gröbner bases) were undecided within {TRIAL_SECONDS:g} s each: their "
+                         "equations were kept, so the certificate may not be minimal")
         return DirectionResult(name, strength, DirectionVerdict.CONTRADICTION, order, nu, prefix,
                                cert, minimum, None, False, assignment, notes)
     order = rows[-1].order if rows else 0
@@ -407,32 +444,113 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
                            labels + base_labels, [], False, witness, False, assignment, notes)
 
 
-def _shortest_contradiction(ring, base, eqs, backend) -> int:
-    lo, hi = 0, len(eqs)
+class _UnitTest:
+    """Decide ``1 in ideal`` for subsets of one system: True, False or None (undecided).
+
+    At the uniform strength the source parameters are unknowns; substituting the generic
+    point for them is a slice, so a consistent sliced system proves the full one consistent
+    (its solutions extend).  Sliced systems have far fewer unknowns, which is what keeps the
+    prefix and certificate searches, whose consistent trials are the expensive Gröbner bases,
+    cheap.  A unit answer always comes from the full system; with many unknowns it gets
+    :data:`TRIAL_SECONDS` and may come back undecided.
+    """
+
+    def __init__(self, ring, backend, slice_=None):
+        self.ring, self.backend, self.slice = ring, backend, slice_
+        self.seconds = TRIAL_SECONDS if ring.nvars > TRIAL_FORK_UNKNOWNS else None
+        self.undecided = 0
+
+    def __call__(self, polys) -> bool | None:
+        if self.slice is not None:
+            sub, small = self.slice
+            sliced = []
+            for z in polys:
+                p = sub(self.ring.ctx.from_dict(dict(zip(z.monoms(), z.coeffs()))))
+                if p.is_constant() and not p.is_zero():
+                    sliced = None  # a nonzero constant: the slice says nothing
+                    break
+                sliced.append(p)
+            if sliced is not None and not Ideal(small, sliced, self.backend).is_unit:
+                return False
+        answer = unit_within(Ideal(self.ring, polys, self.backend), self.seconds)
+        self.undecided += answer is None
+        return answer
+
+
+def _shortest_contradiction(is_unit, base, eqs, lo: int = 0) -> tuple[int, int]:
+    """Fewest leading equations that, with ``base``, are contradictory (``lo`` known short).
+
+    Returns ``(n, consistent)``: ``base + eqs[:n]`` is contradictory (the caller knows the
+    whole system is) and ``base + eqs[:consistent]`` is proved consistent; ``n`` is the
+    shortest prefix exactly when ``consistent == n - 1`` (or ``n == 0``).  An undecided
+    trial counts as consistent for the search, not for the proof.
+    """
+    hi, consistent = len(eqs), lo - 1
     while lo < hi:
         mid = (lo + hi) // 2
-        if Ideal(ring, base + eqs[:mid], backend).is_unit:
+        answer = is_unit(base + eqs[:mid])
+        if answer:
             hi = mid
         else:
+            if answer is False:
+                consistent = max(consistent, mid)
             lo = mid + 1
-    return lo
+    return lo, consistent
 
 
-def _smallest_contradiction(ring, polys, labels, backend) -> tuple[list[str], bool]:
-    tried = 0
+def _smallest_contradiction(is_unit, polys, labels) -> tuple[list[str], bool]:
+    """A contradictory subset of ``polys`` (all of them are), and whether it is a minimum.
+
+    A deletion filter gives an irredundant subset; an exhaustive search over smaller
+    subsets (up to :data:`EXHAUSTIVE_LIMIT` Gröbner bases) then proves it a minimum or finds
+    one.  The search skips, without a basis, subsets of a set already found consistent and
+    subsets whose polynomials fall into several variable-disjoint groups (one group would be
+    a smaller contradiction, found earlier).  Undecided trials keep their equation and forgo
+    the minimum claim.
+    """
+    consistent: list[frozenset] = []
     keep = list(range(len(polys)))
     for i in reversed(range(len(polys))):
         trial = [k for k in keep if k != i]
-        if Ideal(ring, [polys[k] for k in trial], backend).is_unit:
+        answer = is_unit([polys[k] for k in trial])
+        if answer:
             keep = trial
+        elif answer is False:
+            consistent.append(frozenset(trial))
+    if is_unit.undecided:
+        return [labels[k] for k in keep], False
+    supports = [frozenset(i for i, e in enumerate(p.degrees()) if e) for p in polys]
+    tried = 0
     for size in range(1, len(keep)):
         for combo in combinations(range(len(polys)), size):
+            chosen = frozenset(combo)
+            if any(chosen <= known for known in consistent) or not _connected(combo, supports):
+                continue
             tried += 1
             if tried > EXHAUSTIVE_LIMIT:
                 return [labels[k] for k in keep], False
-            if Ideal(ring, [polys[k] for k in combo], backend).is_unit:
+            answer = is_unit([polys[k] for k in combo])
+            if answer:
                 return [labels[k] for k in combo], True
+            if answer is None:
+                return [labels[k] for k in keep], False
+            consistent.append(chosen)
     return [labels[k] for k in keep], True
+
+
+def _connected(combo, supports) -> bool:
+    """Whether the polynomials ``combo`` form one group under sharing a variable."""
+    reached = set(supports[combo[0]])
+    pending = list(combo[1:])
+    grew = True
+    while pending and grew:
+        grew = False
+        for k in list(pending):
+            if supports[k] & reached:
+                reached |= supports[k]
+                pending.remove(k)
+                grew = True
+    return not pending
 
 
 def _witness(pair, src, dst, generic_ideal, src_point, assignment, a_first, backend, seed):

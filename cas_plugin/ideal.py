@@ -9,7 +9,9 @@ eigenvalues count the real solutions (Stickelberger).
 
 from __future__ import annotations
 
+import os
 import random
+import select
 from functools import cached_property
 from itertools import combinations
 from typing import Sequence
@@ -19,7 +21,7 @@ import flint
 from .backends import Backend, get_backend, to_monic_fmpq
 from .polys import Ring, to_fmpz_primitive
 
-__all__ = ["Ideal", "count_real_roots"]
+__all__ = ["Ideal", "count_real_roots", "unit_within"]
 
 
 class Ideal:
@@ -274,3 +276,37 @@ def same_variety(sub: Ideal, full: Ideal, seed: int = 0) -> bool:
     if all(sub.contains_z(g) for g in full.zbasis):
         return True
     return all(radical_contains(sub, g) for g in full.basis)
+
+
+def unit_within(ideal: Ideal, seconds: float | None) -> bool | None:
+    """``ideal.is_unit`` if decided within ``seconds``, else None (undecided).
+
+    Trial systems of certificate and prefix searches are optional evidence: a consistent one
+    with many unknowns can need a Gröbner basis no backend finishes in minutes, and a C call
+    cannot be interrupted in-process.  So the basis is computed in a forked child that is
+    killed at the deadline (about 4 ms of overhead; POSIX only, elsewhere in-process).
+    """
+    if seconds is None or not hasattr(os, "fork"):
+        return ideal.is_unit
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # child: compute, report one byte, leave without cleanup handlers
+        os.close(read)
+        try:
+            answer = b"1" if ideal.is_unit else b"0"
+        except BaseException:
+            answer = b"e"
+        os.write(write, answer)
+        os._exit(0)
+    os.close(write)
+    try:
+        ready, _, _ = select.select([read], [], [], seconds)
+        answer = os.read(read, 1) if ready else b""
+    finally:
+        os.close(read)
+        if not answer:
+            os.kill(pid, 9)
+        os.waitpid(pid, 0)
+    if answer == b"e":  # the child failed: compute here so the error surfaces normally
+        return ideal.is_unit
+    return {b"1": True, b"0": False}.get(answer)

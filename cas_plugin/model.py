@@ -310,13 +310,25 @@ def _quantities(data, path, psymbols, definitions):
     return tuple(out)
 
 
+_SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+def yaml_safe_load(text):
+    """``yaml.safe_load`` on libyaml's parser when available (the build parses a lot)."""
+    return yaml.load(text, Loader=_SAFE_LOADER)
+
+
 class _DuplicateKey(Exception):
     def __init__(self, key):
         self.key = key
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """SafeLoader that refuses duplicate mapping keys (YAML silently keeps the last one)."""
+class _UniqueKeyLoader(_SAFE_LOADER):
+    """SafeLoader that refuses duplicate mapping keys (YAML silently keeps the last one).
+
+    Built on libyaml's parser when PyYAML has it (several times faster; the theorem-base
+    build parses every model once per test); the constructors are the same safe ones.
+    """
 
     def construct_mapping(self, node, deep=False):
         seen = set()

@@ -67,13 +67,15 @@ class Ring:
         return len(self.names)
 
     def zero(self):
-        return self.ctx.from_dict({})
+        return self.ctx.constant(0)
 
     def one(self):
-        return self.ctx.from_dict({(0,) * len(self.names): 1})
+        return self.ctx.constant(1)
 
     def constant(self, value):
-        return self.ctx.from_dict({(0,) * len(self.names): flint.fmpq(*_as_pair(value))})
+        if not isinstance(value, flint.fmpq):
+            value = flint.fmpq(*_as_pair(value))
+        return self.ctx.constant(value)
 
     def gen(self, name: str):
         return self.gens[name]
@@ -81,18 +83,23 @@ class Ring:
     def from_terms(self, terms: Mapping[tuple, object]):
         return self.ctx.from_dict({k: flint.fmpq(*_as_pair(v)) for k, v in terms.items() if v})
 
-    def from_sympy(self, expr, *, path=None, field=None):
+    def from_sympy(self, expr, *, path=None, field=None, rename=None):
         """Convert a SymPy expression with sin/cos of angles into the ring (reduced).
 
         The expression tree is walked with flint arithmetic (no SymPy expansion), which is
-        what makes model conversion cheap.
+        what makes model conversion cheap.  ``rename`` maps symbol names to ring names.
         """
         if isinstance(expr, (int, Fraction)):
             expr = sympy.Rational(Fraction(expr).numerator, Fraction(expr).denominator)
+        gens = self.gens
+        if rename:
+            gens = {**gens, **{old: gens[new] for old, new in rename.items()}}
         try:
-            return self.reduce_trig(self._walk(expr))
+            return self.reduce_trig(self._walk(expr, gens))
         except _NotPolynomial:
             pass
+        if rename:
+            expr = expr.xreplace({sympy.Symbol(a): sympy.Symbol(b) for a, b in rename.items()})
         replaced = _replace_trig(sympy.expand(expr), self)
         gens = [sympy.Symbol(n) for n in self.names]
         free = replaced.free_symbols - set(gens)
@@ -105,27 +112,27 @@ class Ring:
         terms = {m: Fraction(int(c.p), int(c.q)) for m, c in poly.terms()}
         return self.reduce_trig(self.from_terms(terms))
 
-    def _walk(self, expr):
+    def _walk(self, expr, gens):
         if expr.is_Symbol:
-            if expr.name not in self.gens:
+            if expr.name not in gens:
                 raise _NotPolynomial
-            return self.gens[expr.name]
+            return gens[expr.name]
         if expr.is_Rational:
             return self.constant(flint.fmpq(int(expr.p), int(expr.q)))
         if expr.is_Add:
             out = self.zero()
             for a in expr.args:
-                out = out + self._walk(a)
+                out = out + self._walk(a, gens)
             return out
         if expr.is_Mul:
             out = self.one()
             for a in expr.args:
-                out = out * self._walk(a)
+                out = out * self._walk(a, gens)
             return out
         if expr.is_Pow:
             base, exp = expr.args
             if exp.is_Integer and exp >= 0:
-                return self._walk(base) ** int(exp)
+                return self._walk(base, gens) ** int(exp)
             raise _NotPolynomial
         if isinstance(expr, (sympy.sin, sympy.cos)) and expr.args[0].is_Symbol:
             name = (sin_name if isinstance(expr, sympy.sin) else cos_name)(expr.args[0].name)
@@ -161,10 +168,26 @@ class Ring:
 
     def derivation(self, poly, var: str, angle: bool):
         """d/d(var) of ``poly``; for an angle ``t``: ``c_t * d/ds_t - s_t * d/dc_t``."""
+        return self.derivative_operator(var, angle)(poly)
+
+    def derivative_operator(self, var: str, angle: bool):
+        """``poly -> d poly / d var`` on reduced polynomials, keeping them reduced.
+
+        Built once per sensor: variable indices (python-flint is several times faster with
+        them than with names) and, for an angle, the one relation its derivative can break.
+        """
         if not angle:
-            return poly.derivative(var)
-        c, s = cos_name(var), sin_name(var)
-        return self.gens[c] * poly.derivative(s) - self.gens[s] * poly.derivative(c)
+            i = self.index[var]
+            return lambda poly: poly.derivative(i)
+        ci, si = self.index[cos_name(var)], self.index[sin_name(var)]
+        c, s = self.gens[cos_name(var)], self.gens[sin_name(var)]
+        relation = self._trig_relations[ci]
+
+        def d_angle(poly):
+            # c-degree <= 1 before, so <= 2 after: one remainder restores the reduced form
+            return (c * poly.derivative(si) - s * poly.derivative(ci)) % relation
+
+        return d_angle
 
 
 class _NotPolynomial(Exception):

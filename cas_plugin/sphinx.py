@@ -241,12 +241,10 @@ def _open_base(path: Path | None):
 
 def _model_of(tb, name: str):
     """The :class:`~cas_plugin.model.ContactModel` stored in the base under ``name``."""
-    import yaml
-
-    from .model import model_from_mapping
+    from .model import model_from_mapping, yaml_safe_load
 
     info = tb.model_info(name)
-    return model_from_mapping(yaml.safe_load(info["text"]), path=info.get("path"))
+    return model_from_mapping(yaml_safe_load(info["text"]), path=info.get("path"))
 
 
 # --------------------------------------------------------------------------- directives

@@ -118,6 +118,7 @@ class TaylorSeries:
         self._keys: dict[tuple[int, ...], tuple] = {(): tuple(self._intern(e) for e in self.equations)}
         self._dcache: dict[tuple, tuple[int, int]] = {}
         self._orders: dict[int, list[Coefficient]] = {}
+        self._operators = [ring.derivative_operator(v, v in self.angles) for v in self.sensors]
 
     def _intern(self, poly) -> tuple[int, int]:
         if poly.is_zero():
@@ -143,9 +144,7 @@ class TaylorSeries:
             return 0, 0
         base = self._dcache.get(((1, cid), i))
         if base is None:
-            var = self.sensors[i]
-            poly = self.ring.reduce_trig(self.ring.derivation(self.canonical[cid], var,
-                                                              var in self.angles))
+            poly = self._operators[i](self.canonical[cid])
             base = self._dcache[((1, cid), i)] = self._intern(poly)
             self._dcache[((-1, cid), i)] = (-base[0], base[1])
         return self._dcache[(key, i)]

@@ -74,10 +74,9 @@ def find_signed_maps(ideal: Ideal, targets: Sequence[str], source_values: Mappin
             return
         t = targets[i]
         tried = set()
-        values = root_values.get(t)
         for sign, src in _candidates(t, sources, preferred.get(t)):
             v = value(sign, src)
-            if v in tried or (values is not None and values(v) != 0):
+            if v in tried:
                 continue
             tried.add(v)
             calls += 1
@@ -89,12 +88,116 @@ def find_signed_maps(ideal: Ideal, targets: Sequence[str], source_values: Mappin
                 if len(found) >= limit:
                     return
 
-    # on a finite solution set the possible values of each target are the roots of one
-    # polynomial: filter candidates by evaluation instead of one Gröbner basis each
-    root_values = ({t: ideal.value_polynomial(ring.gen(t)) for t in targets}
-                   if ideal.dimension == 0 else {})
+    if ideal.is_unit:
+        return found
+    if ideal.dimension == 0 and set(targets) == set(ring.names):
+        return _finite_maps(ideal, targets, sources, preferred, value, text, limit, budget)
     search(0, ideal, {})
     return found
+
+
+def _finite_maps(ideal: Ideal, targets, sources, preferred, value, text, limit, budget):
+    """Signed maps on a finite solution set, as points where the basis vanishes.
+
+    A complete assignment is a point, and it is a solution exactly when every basis
+    polynomial vanishes there; each basis polynomial is checked as soon as its variables
+    are assigned, and the targets are visited so that small-support polynomials (in a
+    zero-dimensional basis usually univariate or two-variable) prune early.  Only when
+    that search overruns ``budget`` are the candidates first filtered by the roots of each
+    target's value polynomial (multiplication matrices: exact but slower).  Maps come back
+    in the order of the general search.
+    """
+    ring = ideal.ring
+    # the candidate values without a preferred source, deduplicated once
+    shared, seen = [], set()
+    for sign, src in _candidates(None, sources, None):
+        v = value(sign, src)
+        if v not in seen:
+            seen.add(v)
+            shared.append((v, text(sign, src)))
+    options = []
+    for t in targets:
+        pref = preferred.get(t)
+        if pref is None:
+            options.append(shared)
+            continue
+        mine = [(value(1, pref), text(1, pref))]
+        if value(-1, pref) != mine[0][0]:
+            mine.append((value(-1, pref), text(-1, pref)))
+        taken = [v for v, _ in mine]  # a list: hashing fmpq goes through Fraction, slowly
+        options.append(mine + [o for o in shared if o[0] not in taken])
+    basis = ideal.basis
+    supports = [frozenset(i for i, e in enumerate(g.degrees()) if e) for g in basis]
+    order: list[int] = []
+    for sup in sorted(supports, key=len):
+        order += [ring.index.get(t) for t in targets
+                  if ring.index[t] in sup and ring.index[t] not in order]
+    order += [ring.index[t] for t in targets if ring.index[t] not in order]
+    position = {ring.index[t]: k for k, t in enumerate(targets)}
+    found = _point_search(basis, supports, ring.nvars, order,
+                          [options[position[i]] for i in order], budget)
+    if found is None:
+        filtered = []
+        for t, mine in zip(targets, options):
+            roots = ideal.value_polynomial(ring.gen(t))
+            filtered.append([o for o in mine if roots(o[0]) == 0])
+        order = [ring.index[t] for t in targets]
+        found = _point_search(basis, supports, ring.nvars, order, filtered, None) or []
+    # rank = candidate positions in target order: the general search's order
+    ranked = []
+    for point in found:
+        labels = {}
+        rank = []
+        for t, mine in zip(targets, options):
+            k = next(j for j, o in enumerate(mine) if o[0] == point[ring.index[t]])
+            rank.append(k)
+            labels[t] = mine[k][1]
+        ranked.append((rank, labels))
+    ranked.sort(key=lambda r: r[0])
+    return [labels for _, labels in ranked[:limit]]
+
+
+def _point_search(basis, supports, nvars, order, choices, budget):
+    """All points with coordinates from ``choices`` (per variable in ``order``) where the
+    basis vanishes; None when more than ``budget`` candidates were tried."""
+    depth = {i: d for d, i in enumerate(order)}
+    due: list[list] = [[] for _ in order]
+    for g, sup in zip(basis, supports):
+        due[max((depth[i] for i in sup), default=0)].append(g)
+    # a due polynomial linear in the new variable forces its value: one look-up, not a scan
+    forced = []
+    for d, var in enumerate(order):
+        lin = next((g for g in due[d] if g.degrees()[var] == 1), None)
+        forced.append(None if lin is None else (lin, lin.derivative(var)))
+    point = [flint.fmpq(0)] * nvars
+    found: list[list] = []
+    calls = 0
+    zero = flint.fmpq(0)
+
+    def search(d) -> bool:
+        nonlocal calls
+        if d == len(order):
+            found.append(list(point))
+            return True
+        here = choices[d]
+        if forced[d] is not None:
+            lin, slope = forced[d]
+            point[order[d]] = zero
+            a = slope(*point)
+            if a != 0:
+                forced_value = -lin(*point) / a
+                here = [o for o in here if o[0] == forced_value]
+        for v, _ in here:
+            calls += 1
+            if budget is not None and calls > budget:
+                return False
+            point[order[d]] = v
+            if all(g(*point) == 0 for g in due[d]) and not search(d + 1):
+                return False
+        point[order[d]] = zero
+        return True
+
+    return found if search(0) else None
 
 
 def _fmpq(v):
