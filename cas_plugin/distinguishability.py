@@ -273,18 +273,23 @@ def _equation_records(pair: _Pair) -> list[dict]:
 def _direction(pair: _Pair, src: _Side, dst: _Side, name: str, strength: str, max_order: int,
                seed: int, backend: str, light: bool = False) -> DirectionResult:
     """Run one direction under every equation assignment; contradiction needs all of them."""
-    results = [_direction_assignment(pair, src, dst, name, strength, max_order, seed, backend,
-                                     assignment, light)
-               for assignment in pair.assignments]
+    runs = [_direction_assignment(pair, src, dst, name, strength, max_order, seed, backend,
+                                  assignment, light)
+            for assignment in pair.assignments]
+    results = [r for r, _ in runs]
     failing = [r for r in results if r.verdict is not DirectionVerdict.CONTRADICTION]
     if failing:
         best = next((r for r in failing if r.verdict is DirectionVerdict.WITNESS), failing[0])
         return best
-    worst = max(results, key=lambda r: (r.nu or 0, len(r.certificate)))
+    # only the matching shown gets a certificate: its search is the expensive part
+    worst = max(range(len(runs)), key=lambda k: (results[k].nu or 0, -k))
+    result, certify = runs[worst]
+    if certify is not None:
+        result = certify()
     if len(results) > 1:
-        worst.notes.append(f"all {len(results)} matchings of the equations are contradictory; "
-                           "the one needing most equations is shown")
-    return worst
+        result.notes.append(f"all {len(results)} matchings of the equations are contradictory; "
+                            "the one needing most equations is shown")
+    return result
 
 
 def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backend, assignment,
@@ -338,8 +343,8 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
         notes.append(f"uniform strength not attempted: {len(src.params) + len(dst_unknowns)} "
                      f"unknowns exceed {UNIFORM_MAX_UNKNOWNS} (Gröbner bases of such systems can "
                      "run for hours); the generic strength decides")
-        return DirectionResult(name, strength, DirectionVerdict.OPEN, 0, None, [], [], False,
-                               None, False, assignment, notes)
+        return (DirectionResult(name, strength, DirectionVerdict.OPEN, 0, None, [], [], False,
+                                None, False, assignment, notes), None)
     if strength == "generic":
         unknown = Ring(dst_unknowns)
         src_value = PointValue(src.ring, {**src_point, **s0})
@@ -395,9 +400,9 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
     else:
         contradictory = full.is_unit
     if contradictory and light:
-        return DirectionResult(name, strength, DirectionVerdict.CONTRADICTION,
-                               orders[-1] if orders else 0, None, [], [], False, None, False,
-                               assignment, notes)
+        return (DirectionResult(name, strength, DirectionVerdict.CONTRADICTION,
+                                orders[-1] if orders else 0, None, [], [], False, None, False,
+                                assignment, notes), None)
     if strength == "generic" and not light:
         pair.consistent_rows[hint_key] = len(rows)
     if contradictory:
@@ -413,35 +418,45 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
         if strength == "generic" and not light:
             pair.consistent_rows[hint_key] = row_of[proved] if proved >= 0 else 0
         if light:
-            return DirectionResult(name, strength, DirectionVerdict.CONTRADICTION, order, None,
-                                   [], [], False, None, False, assignment, notes)
-        cert, minimum = _smallest_contradiction(is_unit, base + eqs[:n], base_labels + labels[:n])
-        if is_unit.undecided:
-            notes.append(f"{is_unit.undecided} trial systems (consistent ones are the hard "
-                         f"Gröbner bases) were undecided within {TRIAL_SECONDS:g} s each: their "
-                         "equations were kept, so the certificate may not be minimal")
+            return (DirectionResult(name, strength, DirectionVerdict.CONTRADICTION, order, None,
+                                    [], [], False, None, False, assignment, notes), None)
+
+        def certify():
+            cert, minimum = _smallest_contradiction(is_unit, base + eqs[:n],
+                                                    base_labels + labels[:n])
+            if is_unit.undecided and not minimum:
+                notes.append(f"{is_unit.undecided} trial systems (consistent ones are the hard "
+                             f"Gröbner bases) were undecided within {TRIAL_SECONDS:g} s each: "
+                             "their equations were kept, so the certificate may not be minimal")
+            return DirectionResult(name, strength, DirectionVerdict.CONTRADICTION, order, nu,
+                                   prefix, cert, minimum, None, False, assignment, notes)
+
         return DirectionResult(name, strength, DirectionVerdict.CONTRADICTION, order, nu, prefix,
-                               cert, minimum, None, False, assignment, notes)
+                               [], False, None, False, assignment, notes), certify
     order = rows[-1].order if rows else 0
     if closure is None:
         notes.append(f"no contradiction up to order {reached} and the coefficients did not close")
-        return DirectionResult(name, strength, DirectionVerdict.OPEN, reached, None,
-                               labels + base_labels, [], False, None, False, assignment, notes)
+        return (DirectionResult(name, strength, DirectionVerdict.OPEN, reached, None,
+                                labels + base_labels, [], False, None, False, assignment,
+                                notes), None)
     if known_vals:
         notes.append("solutions exist with all coefficients (closure at order "
                      f"{closure}); no witness is searched because {', '.join(known_names)} of "
                      f"{dst.model.name} are known constants")
-        return DirectionResult(name, strength, DirectionVerdict.CONSISTENT, closure, None,
-                               labels + base_labels, [], False, None, False, assignment, notes)
+        return (DirectionResult(name, strength, DirectionVerdict.CONSISTENT, closure, None,
+                                labels + base_labels, [], False, None, False, assignment,
+                                notes), None)
     witness, proved, why = _witness(pair, src, dst, full if strength == "generic" else None,
                                     src_point, assignment, a_first, backend, seed)
     if witness and proved:
-        return DirectionResult(name, strength, DirectionVerdict.WITNESS, closure, None,
-                               labels + base_labels, [], False, witness, True, assignment, notes)
+        return (DirectionResult(name, strength, DirectionVerdict.WITNESS, closure, None,
+                                labels + base_labels, [], False, witness, True, assignment,
+                                notes), None)
     notes.append("solutions exist with all coefficients (closure at order "
                  f"{closure}) but no witness map was proved" + (f": {why}" if why else ""))
-    return DirectionResult(name, strength, DirectionVerdict.CONSISTENT, closure, None,
-                           labels + base_labels, [], False, witness, False, assignment, notes)
+    return (DirectionResult(name, strength, DirectionVerdict.CONSISTENT, closure, None,
+                            labels + base_labels, [], False, witness, False, assignment,
+                            notes), None)
 
 
 class _UnitTest:
@@ -517,6 +532,8 @@ def _smallest_contradiction(is_unit, polys, labels) -> tuple[list[str], bool]:
             keep = trial
         elif answer is False:
             consistent.append(frozenset(trial))
+    if len(keep) == 1:  # nothing smaller can be contradictory
+        return [labels[k] for k in keep], True
     if is_unit.undecided:
         return [labels[k] for k in keep], False
     supports = [frozenset(i for i, e in enumerate(p.degrees()) if e) for p in polys]

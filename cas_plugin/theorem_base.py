@@ -47,6 +47,7 @@ import json
 import os
 import sqlite3
 import struct
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator, Mapping
@@ -69,7 +70,7 @@ __all__ = [
     "user_base_path",
 ]
 
-ENGINE_VERSION = 2
+ENGINE_VERSION = 3
 """Integer version of the engine's results; bump it when a change alters any result."""
 
 SCHEMA_VERSION = 1
@@ -343,9 +344,15 @@ class Store:
     ([], True)
     """
 
+    #: seconds between checks for commits by other connections (a cheap PRAGMA)
+    INDEX_RECHECK = 0.05
+
     def __init__(self, path, writable: bool = False):
         self.path = Path(path)
         self.writable = writable
+        self._index = None
+        self._index_checked = 0.0
+        self._data_version = None
         fresh = writable and (not self.path.exists() or self.path.stat().st_size == 0)
         if not fresh:
             if not self.path.exists():
@@ -474,10 +481,31 @@ class Store:
         keys = ("name", "path", "model_a", "model_b", "given", "source", "origin")
         return dict(zip(keys, rows[0])) if rows else None
 
+    def _verdict_index(self) -> tuple[dict, dict, dict]:
+        """Names -> hashes and keys -> ``(status, verdict)``, held in memory.
+
+        Verdict queries are dictionary look-ups.  The index is rebuilt after this store's own
+        writes and, at most :attr:`INDEX_RECHECK` seconds late, after another connection's
+        commit (``PRAGMA data_version`` changes).
+        """
+        now = time.monotonic()
+        if self._index is not None and now - self._index_checked < self.INDEX_RECHECK:
+            return self._index
+        self._index_checked = now
+        version = self._query("PRAGMA data_version")[0][0]
+        if self._index is None or version != self._data_version:
+            self._data_version = version
+            self._index = (
+                dict(self._query("SELECT name, hash FROM models")),
+                {h: (st, v) for h, st, v in self._query(
+                    "SELECT hash, status, verdict FROM identifiability")},
+                {(a, b, g): (st, v) for a, b, g, st, v in self._query(
+                    "SELECT hash_a, hash_b, given, status, verdict FROM distinguishability")})
+        return self._index
+
     def hash_of(self, name: str) -> str | None:
         """Content hash of the model called ``name``."""
-        rows = self._query("SELECT hash FROM models WHERE name = ?", (name,))
-        return rows[0][0] if rows else None
+        return self._verdict_index()[0].get(name)
 
     def identifiability_row(self, digest: str, name: str) -> Entry | None:
         """The identifiability row of the model of hash ``digest``, reported under ``name``."""
@@ -506,15 +534,13 @@ class Store:
 
     def verdict_of(self, hash_a: str, hash_b: str | None = None, given: str = ""):
         """``(status, verdict)`` of a stored row, reading only those two columns, or ``None``."""
+        _, models, pairs = self._verdict_index()
         if hash_b is None:
-            rows = self._query("SELECT status, verdict FROM identifiability WHERE hash = ?",
-                               (hash_a,))
-        else:
-            rows = self._query("SELECT status, verdict FROM distinguishability WHERE "
-                               "(hash_a = ? AND hash_b = ? AND given = ?) OR "
-                               "(hash_a = ? AND hash_b = ? AND given = ?)",
-                               (hash_a, hash_b, given, hash_b, hash_a, reverse_given(given)))
-        return rows[0] if rows else None
+            return models.get(hash_a)
+        found = pairs.get((hash_a, hash_b, given))
+        if found is None:
+            found = pairs.get((hash_b, hash_a, reverse_given(given) if given else ""))
+        return found
 
     def has_identifiability(self, digest: str) -> bool:
         """Whether any row exists for the model hash."""
@@ -550,6 +576,7 @@ class Store:
             for sql, args in statements:
                 conn.execute(sql, args)
             conn.execute("COMMIT")
+            self._index = None
         except BaseException as exc:
             if conn.in_transaction:
                 conn.execute("ROLLBACK")

@@ -467,6 +467,23 @@ def test_ensure_computes_once_and_stores(built, tmp_path):
             tb.ensure_identifiability(new)
 
 
+def test_read_only_reader_sees_another_writers_commit(built, tmp_path):
+    """Verdict queries read an in-memory index; a commit elsewhere reaches it (data_version)."""
+    base = tmp_path / "tb.sqlite"
+    shutil.copy(built[0], base)
+    new = model_from_mapping({"name": "linear", "sensors": ["theta", "x", "y"],
+                              "angles": ["theta"], "parameters": ["p1", "p2"],
+                              "equations": ["p1*x + y - p2"]})
+    with TheoremBase.open(base, user=False) as reader:
+        assert reader.verdict("paper-A") == "globally_identifiable"
+        assert "linear" not in reader
+        with TheoremBase.open(base, writable=True) as writer:
+            writer.ensure_identifiability(new)
+        time.sleep(Store.INDEX_RECHECK * 2)
+        assert reader.verdict("linear") == "globally_identifiable"
+        assert reader.verdict("linear", "paper-A") is None  # the pair is not stored
+
+
 def test_ensure_with_budget_runs_in_a_worker(tmp_path):
     m = model_from_mapping({"name": "sq", "sensors": ["x"], "parameters": ["a"],
                             "equations": ["a**2*x - 1/2"]})

@@ -1,0 +1,129 @@
+"""Search internals of distinguishability and witnesses, on hand-checkable systems.
+
+The paper's verdicts are in ``test_known_answers.py``; these tests pin the pieces that make
+the catalogue build fast without changing answers: budgeted trial bases, the slice proof of
+consistency at the uniform strength, the pruned minimum-certificate search and the
+evaluation-based witness search on finite solution sets.
+"""
+
+from __future__ import annotations
+
+import json
+from fractions import Fraction
+from itertools import combinations
+from pathlib import Path
+
+import flint
+import pytest
+import sympy
+
+from cas_plugin.distinguishability import (_connected, _shortest_contradiction,
+                                           _smallest_contradiction, _UnitTest)
+from cas_plugin.expressions import parse_expression
+from cas_plugin.ideal import Ideal, unit_within
+from cas_plugin.polys import Ring, Substitution, to_fmpz_primitive
+from cas_plugin.witness import find_signed_maps
+
+DATA = Path(__file__).resolve().parent / "data" / "hard"
+
+
+def _parse(texts, ring):
+    """Integer polynomials of ``ring`` from text, through the whitelist parser."""
+    symbols = {n: sympy.Symbol(n) for n in ring.names}
+    return [to_fmpz_primitive(ring.from_sympy(parse_expression(t.replace("^", "**"), symbols,
+                                                                 rational=True)), ring)
+            for t in texts]
+
+
+def _hard_system():
+    """11 equations in 12 unknowns from a catalogue pair: consistent, and no backend here
+    finishes its Gröbner basis in minutes (Singular was stopped after 120 s)."""
+    data = json.loads((DATA / "consistent_12_unknowns.json").read_text())
+    ring = Ring(data["names"])
+    return ring, _parse(data["polys"], ring)
+
+
+def test_unit_within_decides_small_systems_both_ways():
+    R = Ring(["x", "y"])
+    x, y = R.gen("x"), R.gen("y")
+    assert unit_within(Ideal(R, [x * y - 1, x]), 5.0) is True
+    assert unit_within(Ideal(R, [x * y - 1, x - 2]), 5.0) is False
+    assert unit_within(Ideal(R, [x * y - 1, x]), None) is True
+
+
+def test_unit_within_gives_up_on_a_hard_system():
+    ring, polys = _hard_system()
+    assert unit_within(Ideal(ring, polys), 0.3) is None
+
+
+def test_shortest_prefix_reports_what_is_proved():
+    R = Ring(["x", "y"])
+    x, y = R.gen("x"), R.gen("y")
+    eqs = [to_fmpz_primitive(p, R) for p in (x - 1, y - 2, x + y, x * y)]
+    test = _UnitTest(R, "flint")
+    n, consistent = _shortest_contradiction(test, [], eqs)
+    # {x-1, y-2} is consistent, adding x+y makes it contradictory
+    assert (n, consistent) == (3, 2)
+    # a known-consistent start skips the short prefixes and proves nothing new below it
+    n, consistent = _shortest_contradiction(test, [], eqs, lo=2)
+    assert n == 3 and consistent >= 1
+
+
+def _brute_force_minimum(polys, ring):
+    for size in range(1, len(polys) + 1):
+        for combo in combinations(range(len(polys)), size):
+            if Ideal(ring, [polys[k] for k in combo]).is_unit:
+                return size
+    return None
+
+
+@pytest.mark.parametrize("texts", [
+    # {x*y-1, x} and {z-2, z-3} are the two smallest contradictions
+    ["x*y - 1", "x", "y - 1", "z - 2", "z - 3"],
+    # disconnected consistent pieces around one contradiction of size 3
+    ["x**2 - 1", "y - 5", "x - y", "z**2 + 1", "x + 1", "z*x - 4"],
+    # only the whole set is contradictory
+    ["x + y + z - 1", "x - y", "y - z", "3*z - 2"],
+])
+def test_minimum_certificate_matches_brute_force(texts):
+    R = Ring(["x", "y", "z"])
+    polys = _parse(texts, R)
+    labels = [f"e{i}" for i in range(len(polys))]
+    cert, minimum = _smallest_contradiction(_UnitTest(R, "flint"), polys, labels)
+    assert minimum
+    chosen = [polys[labels.index(c)] for c in cert]
+    assert Ideal(R, chosen).is_unit
+    assert len(cert) == _brute_force_minimum(polys, R)
+
+
+def test_connected_groups_by_shared_variables():
+    supports = [frozenset({0}), frozenset({1}), frozenset({0, 1}), frozenset({2})]
+    assert _connected((0, 2, 1), supports)
+    assert not _connected((0, 1), supports)
+    assert not _connected((0, 2, 3), supports)
+
+
+def test_uniform_slice_proves_consistency_and_unit_comes_from_the_full_system():
+    # unknowns (p, q); the slice p := 2 stands for the generic point of the source
+    R = Ring(["p", "q"])
+    p, q = R.gen("p"), R.gen("q")
+    small = Ring(["q"])
+    test = _UnitTest(R, "flint", (Substitution(R, {"p": Fraction(2)}, small), small))
+    assert test([to_fmpz_primitive(q - p, R)]) is False
+    # contradictory only at p = 2: the slice says unit, the full system is consistent
+    assert test([to_fmpz_primitive((p - 2) * q - 1, R)]) is False
+    assert test([to_fmpz_primitive(q - p, R), to_fmpz_primitive(q - p - 1, R)]) is True
+
+
+def test_signed_maps_on_a_finite_solution_set():
+    # solutions (q1, q2) = (2/3, -5/7) and (-2/3, 5/7), with p1 = 2/3, p2 = 5/7
+    R = Ring(["q1", "q2"])
+    q1, q2 = R.gen("q1"), R.gen("q2")
+    ideal = Ideal(R, [q1 ** 2 - flint.fmpq(4, 9), q2 + flint.fmpq(15, 14) * q1])
+    maps = find_signed_maps(ideal, ["q1", "q2"], {"p1": Fraction(2, 3), "p2": Fraction(5, 7)},
+                            {"q1": "p1", "q2": "p2"})
+    assert maps == [{"q1": "p1", "q2": "-p2"}, {"q1": "-p1", "q2": "p2"}]
+    # no signed map when a coordinate is not +-p, 0 or +-1
+    ideal = Ideal(R, [q1 - flint.fmpq(2, 3), q2 - flint.fmpq(1, 2)])
+    assert find_signed_maps(ideal, ["q1", "q2"],
+                            {"p1": Fraction(2, 3), "p2": Fraction(5, 7)}) == []
