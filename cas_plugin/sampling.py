@@ -18,7 +18,7 @@ from typing import Mapping, Sequence
 import flint
 
 from .errors import ComputationError
-from .polys import Ring, cos_name, evaluate, sin_name, value_at
+from .polys import PointValue, Ring, cos_name, evaluate, sin_name
 
 __all__ = ["HEIGHT", "Sampler", "SAMPLE_SET_SIZE"]
 
@@ -44,7 +44,10 @@ class Sampler:
 
     def circle(self) -> tuple[Fraction, Fraction]:
         t = self.rational(avoid={Fraction(1), Fraction(-1)})
-        return (1 - t * t) / (1 + t * t), 2 * t / (1 + t * t)
+        # ((1-t^2)/(1+t^2), 2t/(1+t^2)) with t = a/b, in integers: two normalisations
+        a, b = t.numerator, t.denominator
+        norm = b * b + a * a
+        return Fraction(b * b - a * a, norm), Fraction(2 * a * b, norm)
 
     def sphere(self, k: int) -> tuple[Fraction, ...]:
         coords = [self.rational() for _ in range(k - 1)]
@@ -59,8 +62,9 @@ class Sampler:
         for n in names:
             if n not in values:
                 values[n] = self.rational()
+        at = PointValue(ring, values)
         for poly in constraints:
-            if value_at(poly, ring, values) != 0:
+            if at(poly) != 0:
                 raise ComputationError(f"sampled point violates constraint {poly}")
         return values
 

@@ -126,7 +126,7 @@ class TaylorSeries:
         sign, normal = sign_normalized(poly)
         # flint polynomials are unhashable and printing them is slow: bucket by a cheap
         # invariant, then compare exactly
-        bucket = self._cid.setdefault((len(normal), normal.degrees()), [])
+        bucket = self._cid.setdefault((len(normal), normal.total_degree()), [])
         for cid in bucket:
             if self.canonical[cid] == normal:
                 return sign, cid
