@@ -41,6 +41,8 @@ equations:
   - "p1**2*x + y - p2"
 """
 N_TESTS = 6  # 3 identifiability + 3 pairs of the small set
+LINEAR = {"name": "linear", "sensors": ["theta", "x", "y"], "angles": ["theta"],
+          "parameters": ["p1", "p2"], "equations": ["p1*x + y - p2"]}  # globally identifiable
 
 
 def _env(**extra):
@@ -446,9 +448,7 @@ def test_run_payload_reports_errors_as_rows():
 def test_ensure_computes_once_and_stores(built, tmp_path):
     base = tmp_path / "tb.sqlite"
     shutil.copy(built[0], base)
-    new = model_from_mapping({"name": "linear", "sensors": ["theta", "x", "y"],
-                              "angles": ["theta"], "parameters": ["p1", "p2"],
-                              "equations": ["p1*x + y - p2"]})
+    new = model_from_mapping(LINEAR)
     with TheoremBase.open(base, writable=True) as tb:
         r = tb.ensure_identifiability(new)
         assert r.verdict is Identifiability.GLOBALLY and tb.engine_calls == 1
@@ -471,9 +471,7 @@ def test_read_only_reader_sees_another_writers_commit(built, tmp_path):
     """Verdict queries read an in-memory index; a commit elsewhere reaches it (data_version)."""
     base = tmp_path / "tb.sqlite"
     shutil.copy(built[0], base)
-    new = model_from_mapping({"name": "linear", "sensors": ["theta", "x", "y"],
-                              "angles": ["theta"], "parameters": ["p1", "p2"],
-                              "equations": ["p1*x + y - p2"]})
+    new = model_from_mapping(LINEAR)
     with TheoremBase.open(base, user=False) as reader:
         assert reader.verdict("paper-A") == "globally_identifiable"
         assert "linear" not in reader
@@ -499,9 +497,7 @@ def test_layered_base_writes_misses_to_the_user_base(built, tmp_path, monkeypatc
     user = tmp_path / "user" / "tb.sqlite"
     monkeypatch.setenv("CAS_PLUGIN_SHIPPED_BASE", str(shipped))
     monkeypatch.setenv("CAS_PLUGIN_USER_BASE", str(user))
-    new = model_from_mapping({"name": "linear", "sensors": ["theta", "x", "y"],
-                              "angles": ["theta"], "parameters": ["p1", "p2"],
-                              "equations": ["p1*x + y - p2"]})
+    new = model_from_mapping(LINEAR)
     with TheoremBase.open() as tb:
         assert tb.ensure_identifiability(load_model(PAPER / "A.yaml")).model == "paper-A"
         assert tb.engine_calls == 0 and not user.exists()
