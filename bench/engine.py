@@ -7,6 +7,7 @@ our Gröbner call <= 2x the bare python-flint call.
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from pathlib import Path
@@ -148,6 +149,71 @@ def identifiability_system(model, seed=0):
     return U, eqs, prep.reached
 
 
+# ---------------------------------------------------------------- a floor for A/B
+def flint_floor_ab(seed=0):
+    """The A/B verdict specialised by hand to these two models, in python-flint alone.
+
+    A fixed ring, Taylor rows of the 10 multi-indices up to order 2, no closure proof, one random
+    point per direction, one basis: what any Python engine must at least spend.  It shows how
+    much of our A/B time is algebra and how much is Python call overhead.
+    """
+    import random
+
+    names = ("p1", "p2", "p3", "p4", "p5", "q1", "q2", "q3", "q4", "q5", "c", "s", "x", "y")
+    ctx = flint.fmpq_mpoly_ctx.get(names, "degrevlex")
+    p1, p2, p3, p4, p5, q1, q2, q3, q4, q5, c, s, x, y = ctx.gens()
+    fa = p5 + (p2 * p3 - p1 * p4) * c - (p1 * p3 + p2 * p4) * s + p2 * x - p1 * y
+    fb = q5 + (q1 * q4 - q2 * q3 + q2 * x - q1 * y) * c - (q1 * q3 + q2 * q4 - q1 * x - q2 * y) * s
+    trig = c ** 2 + s ** 2 - 1
+    ic, is_, ix, iy = (names.index(v) for v in ("c", "s", "x", "y"))
+    derivs = (lambda f: (c * f.derivative(is_) - s * f.derivative(ic)) % trig,
+              lambda f: f.derivative(ix), lambda f: f.derivative(iy))
+    rng = random.Random(seed)
+
+    def rational():
+        return flint.fmpq(rng.choice([-1, 1]) * rng.randint(1, 40), rng.randint(1, 40))
+
+    def circle():
+        a, b = rng.randint(2, 40), rng.randint(1, 40)
+        return flint.fmpq(b * b - a * a, a * a + b * b), flint.fmpq(2 * a * b, a * a + b * b)
+
+    def direction(f_src, src, f_dst, dst):
+        point = dict(zip(src[:2], circle()))
+        point.update({v: rational() for v in src[2:]})
+        point["c"], point["s"] = circle()
+        point["x"] = rational()
+        # y from F_src = 0 (it enters linearly)
+        args = [point.get(n, flint.fmpq(0)) for n in names]
+        slope = f_src.derivative(iy)(*args)
+        point["y"] = -f_src(*args) / slope
+        args = [point.get(n, flint.fmpq(0)) for n in names]
+        zctx = flint.fmpz_mpoly_ctx.get(dst, "degrevlex")
+        qctx = flint.fmpq_mpoly_ctx.get(dst, "degrevlex")
+        images = [qctx.gen(dst.index(n)) if n in dst else
+                  (qctx.constant(point[n]) if n in ("c", "s", "x", "y") else qctx.constant(0))
+                  for n in names]
+        # distinct multi-indices only (each extended by sensors from its last one on)
+        rows, level = [], [(0, f_src, f_dst)]
+        for _ in range(3):
+            rows += [(a, b) for _, a, b in level]
+            level = [(k, derivs[k](a), derivs[k](b)) for last, a, b in level
+                     for k in range(last, 3)]
+        eqs = [zctx.from_dict({(2, 0, 0, 0, 0): 1, (0, 2, 0, 0, 0): 1, (0,) * 5: -1})]
+        for a, b in rows:
+            e = b.compose(*images, ctx=qctx) - a(*args)
+            if not e.is_zero():
+                terms = e.to_dict()
+                den = 1
+                for v in terms.values():
+                    den = den * int(v.q) // math.gcd(den, int(v.q))
+                eqs.append(zctx.from_dict({k: int(v * den) for k, v in terms.items()}))
+        basis = flint.fmpz_mpoly_vec(eqs, zctx).buchberger_naive().autoreduction()
+        return len(basis) == 1 and basis[0].is_constant()
+
+    src_a, src_b = ("p1", "p2", "p3", "p4", "p5"), ("q1", "q2", "q3", "q4", "q5")
+    return direction(fa, src_a, fb, src_b) and direction(fb, src_b, fa, src_a)
+
+
 def main():
     L = lambda n: load_model(PAPER / f"{n}.yaml")
     A, B, C, Cp, D = L("A"), L("B"), L("C"), L("Cprime"), L("D")
@@ -178,6 +244,12 @@ def main():
         cases.append((name, t_ours, t_sym))
     for name, t_ours, t_sym in cases:
         print(f"{name:34s}{t_ours:12.4f}{t_sym:16.3f}{t_sym / t_ours:10.0f}x")
+    t_floor, contradicts = best(flint_floor_ab, 20)
+    assert contradicts
+    t_ab_sym = cases[1][2]
+    print(f"A/B floor: the verdict specialised by hand to A and B in python-flint (fixed ring, "
+          f"no closure proof or general model handling) takes {t_floor * 1e3:.2f} ms, so no Python engine of "
+          f"this kind exceeds about {t_ab_sym / t_floor:.0f}x on A/B")
     print(f"(identifiability C with all evidence: {t_full:.3f} s)")
     # Gröbner layer: our backend call (conversion, primitive parts, monic, sort) vs bare flint
     ring = Ring(U.names)
