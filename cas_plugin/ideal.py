@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import os
 import random
-import select
+import selectors
 from functools import cached_property
 from itertools import combinations
 from typing import Sequence
@@ -300,8 +300,9 @@ def unit_within(ideal: Ideal, seconds: float | None) -> bool | None:
         os._exit(0)
     os.close(write)
     try:
-        ready, _, _ = select.select([read], [], [], seconds)
-        answer = os.read(read, 1) if ready else b""
+        with selectors.DefaultSelector() as waiting:  # no FD_SETSIZE limit, unlike select()
+            waiting.register(read, selectors.EVENT_READ)
+            answer = os.read(read, 1) if waiting.select(seconds) else b""
     finally:
         os.close(read)
         if not answer:
