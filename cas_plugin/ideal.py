@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 import random
 import selectors
+import signal
 from functools import cached_property
 from itertools import combinations
 from typing import Sequence
@@ -292,6 +293,10 @@ def unit_within(ideal: Ideal, seconds: float | None) -> bool | None:
     pid = os.fork()
     if pid == 0:  # child: compute, report one byte, leave without cleanup handlers
         os.close(read)
+        # the kernel ends the child shortly after the deadline even if this parent was killed
+        # meanwhile (an orphaned basis could otherwise run for hours)
+        signal.signal(signal.SIGALRM, signal.SIG_DFL)
+        signal.setitimer(signal.ITIMER_REAL, seconds + 1.0)
         try:
             answer = b"1" if ideal.is_unit else b"0"
         except BaseException:

@@ -94,3 +94,25 @@ def _run_cli(*args, cwd=None, timeout=300) -> CliResult:
 def cli():
     """``cli("identify", path, "--json")`` runs ``python -m cas_plugin.cli`` in a subprocess."""
     return _run_cli
+
+
+HARD_SYSTEM = DATA_DIR / "hard" / "consistent_12_unknowns.json"
+
+
+@pytest.fixture(scope="session")
+def hard_system():
+    """11 equations in 12 unknowns from a catalogue pair: consistent, and no backend here
+    finishes its Gröbner basis in minutes (Singular was stopped after 120 s).
+
+    Returns ``(ring, integer polynomials)``, parsed with the whitelist parser.
+    """
+    import sympy
+
+    from cas_plugin.expressions import parse_expression
+    from cas_plugin.polys import Ring, to_fmpz_primitive
+
+    data = json.loads(HARD_SYSTEM.read_text())
+    ring = Ring(data["names"])
+    symbols = {n: sympy.Symbol(n) for n in ring.names}
+    return ring, [to_fmpz_primitive(ring.from_sympy(parse_expression(
+        t.replace("^", "**"), symbols, rational=True)), ring) for t in data["polys"]]

@@ -1,17 +1,15 @@
 """Search internals of distinguishability and witnesses, on hand-checkable systems.
 
 The paper's verdicts are in ``test_known_answers.py``; these tests pin the pieces that make
-the catalogue build fast without changing answers: budgeted trial bases, the slice proof of
-consistency at the uniform strength, the pruned minimum-certificate search and the
-evaluation-based witness search on finite solution sets.
+the catalogue build fast without changing answers: the slice proof of consistency at the
+uniform strength, the prefix and pruned minimum-certificate searches and the evaluation-based
+witness search on finite solution sets.  Budgeted bases are in ``test_ideal.py``.
 """
 
 from __future__ import annotations
 
-import json
 from fractions import Fraction
 from itertools import combinations
-from pathlib import Path
 
 import flint
 import pytest
@@ -20,40 +18,15 @@ import sympy
 from cas_plugin.distinguishability import (_connected, _shortest_contradiction,
                                            _smallest_contradiction, _UnitTest)
 from cas_plugin.expressions import parse_expression
-from cas_plugin.ideal import Ideal, unit_within
+from cas_plugin.ideal import Ideal
 from cas_plugin.polys import Ring, Substitution, to_fmpz_primitive
 from cas_plugin.witness import find_signed_maps
-
-DATA = Path(__file__).resolve().parent / "data" / "hard"
-
 
 def _parse(texts, ring):
     """Integer polynomials of ``ring`` from text, through the whitelist parser."""
     symbols = {n: sympy.Symbol(n) for n in ring.names}
-    return [to_fmpz_primitive(ring.from_sympy(parse_expression(t.replace("^", "**"), symbols,
-                                                                 rational=True)), ring)
+    return [to_fmpz_primitive(ring.from_sympy(parse_expression(t, symbols)), ring)
             for t in texts]
-
-
-def _hard_system():
-    """11 equations in 12 unknowns from a catalogue pair: consistent, and no backend here
-    finishes its Gröbner basis in minutes (Singular was stopped after 120 s)."""
-    data = json.loads((DATA / "consistent_12_unknowns.json").read_text())
-    ring = Ring(data["names"])
-    return ring, _parse(data["polys"], ring)
-
-
-def test_unit_within_decides_small_systems_both_ways():
-    R = Ring(["x", "y"])
-    x, y = R.gen("x"), R.gen("y")
-    assert unit_within(Ideal(R, [x * y - 1, x]), 5.0) is True
-    assert unit_within(Ideal(R, [x * y - 1, x - 2]), 5.0) is False
-    assert unit_within(Ideal(R, [x * y - 1, x]), None) is True
-
-
-def test_unit_within_gives_up_on_a_hard_system():
-    ring, polys = _hard_system()
-    assert unit_within(Ideal(ring, polys), 0.3) is None
 
 
 def test_shortest_prefix_reports_what_is_proved():

@@ -1,0 +1,59 @@
+"""Budgeted unit tests of ideals (``unit_within``): decided, undecided, no orphans."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+
+from cas_plugin.ideal import Ideal, unit_within
+from cas_plugin.polys import Ring
+
+
+def test_unit_within_decides_small_systems_both_ways():
+    R = Ring(["x", "y"])
+    x, y = R.gen("x"), R.gen("y")
+    assert unit_within(Ideal(R, [x * y - 1, x]), 5.0) is True
+    assert unit_within(Ideal(R, [x * y - 1, x - 2]), 5.0) is False
+    assert unit_within(Ideal(R, [x * y - 1, x]), None) is True
+
+
+def test_unit_within_gives_up_on_a_hard_system(hard_system):
+    ring, polys = hard_system
+    assert unit_within(Ideal(ring, polys), 0.3) is None
+
+
+def test_a_trial_child_ends_at_its_deadline_when_the_parent_dies(repo_root, hard_system):
+    """A killed worker must not leave a basis computing for hours behind it."""
+    ring, polys = hard_system
+    code = f"""
+import os, sys
+sys.path.insert(0, {str(repo_root)!r})
+import flint
+from cas_plugin.ideal import Ideal, unit_within
+from cas_plugin.polys import Ring
+ring = Ring({list(ring.names)!r})
+polys = [flint.fmpz_mpoly(text, ring.zctx) for text in {[str(p) for p in polys]!r}]
+print(os.getpid(), flush=True)
+unit_within(Ideal(ring, polys), 1.0)
+"""
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    parent = int(proc.stdout.readline())
+    time.sleep(0.3)
+    children = subprocess.run(["pgrep", "-P", str(parent)], capture_output=True,
+                              text=True).stdout.split()
+    proc.kill()
+    proc.wait()
+    assert children and all(_running(c) for c in children)  # orphaned, still computing
+    deadline = time.monotonic() + 10
+    while any(_running(c) for c in children) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not any(_running(c) for c in children)
+
+
+def _running(pid: str) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().split()[2] != "Z"
+    except OSError:
+        return False
