@@ -484,9 +484,10 @@ class Store:
     def _verdict_index(self) -> tuple[dict, dict, dict]:
         """Names -> hashes and keys -> ``(status, verdict)``, held in memory.
 
-        Verdict queries are dictionary look-ups.  The index is rebuilt after this store's own
-        writes and, at most :attr:`INDEX_RECHECK` seconds late, after another connection's
-        commit (``PRAGMA data_version`` changes).
+        Verdict queries of a read-only store are dictionary look-ups (a writable store, written
+        row by row, queries SQLite instead).  The index is rebuilt, at most
+        :attr:`INDEX_RECHECK` seconds late, after another connection's commit
+        (``PRAGMA data_version`` changes).
         """
         now = time.monotonic()
         if self._index is not None and now - self._index_checked < self.INDEX_RECHECK:
@@ -505,6 +506,9 @@ class Store:
 
     def hash_of(self, name: str) -> str | None:
         """Content hash of the model called ``name``."""
+        if self.writable:  # written row by row (ensure_*): no index to rebuild after each
+            rows = self._query("SELECT hash FROM models WHERE name = ?", (name,))
+            return rows[0][0] if rows else None
         return self._verdict_index()[0].get(name)
 
     def identifiability_row(self, digest: str, name: str) -> Entry | None:
@@ -534,6 +538,16 @@ class Store:
 
     def verdict_of(self, hash_a: str, hash_b: str | None = None, given: str = ""):
         """``(status, verdict)`` of a stored row, reading only those two columns, or ``None``."""
+        if self.writable:
+            if hash_b is None:
+                rows = self._query("SELECT status, verdict FROM identifiability WHERE hash = ?",
+                                   (hash_a,))
+            else:
+                rows = self._query("SELECT status, verdict FROM distinguishability WHERE "
+                                   "(hash_a = ? AND hash_b = ? AND given = ?) OR "
+                                   "(hash_a = ? AND hash_b = ? AND given = ?)",
+                                   (hash_a, hash_b, given, hash_b, hash_a, reverse_given(given)))
+            return rows[0] if rows else None
         _, models, pairs = self._verdict_index()
         if hash_b is None:
             return models.get(hash_a)
@@ -576,7 +590,6 @@ class Store:
             for sql, args in statements:
                 conn.execute(sql, args)
             conn.execute("COMMIT")
-            self._index = None
         except BaseException as exc:
             if conn.in_transaction:
                 conn.execute("ROLLBACK")
