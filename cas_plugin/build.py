@@ -43,6 +43,7 @@ from pathlib import Path
 from typing import Iterable, Iterator
 
 from .errors import BudgetExceededError, CasPluginError, ModelError, TheoremBaseError
+from .paths import ROOT, display_path
 from .theorem_base import (BACKEND, MAX_ORDER, SEED, SETTINGS, Store, canonical_given,
                            reverse_given, shipped_base_path)
 
@@ -72,7 +73,7 @@ finish within minutes either.  Its row says so, and a later build with a larger
 """
 
 STARTUP_TIMEOUT = 120.0  # seconds a fresh worker may take to import the engine
-_ROOT = Path(__file__).resolve().parent.parent
+_ROOT = ROOT
 
 
 def default_model_paths() -> list[Path]:
@@ -159,16 +160,6 @@ class Catalogue:
         return {m.name: m for m in self.models}
 
 
-def _display_path(path) -> str | None:
-    if path is None:
-        return None
-    path = Path(path).resolve()
-    try:
-        return path.relative_to(_ROOT).as_posix()
-    except ValueError:
-        return path.as_posix()
-
-
 def model_record(model, text: str | None = None) -> ModelRecord:
     """The :class:`ModelRecord` of a :class:`~cas_plugin.model.ContactModel`.
 
@@ -176,7 +167,7 @@ def model_record(model, text: str | None = None) -> ModelRecord:
     """
     from .model import dump_model
 
-    return ModelRecord(name=model.name, path=_display_path(model.path),
+    return ModelRecord(name=model.name, path=display_path(model.path),
                        text=dump_model(model) if text is None else text,
                        digest=model_hash(model), title=model.title, sensors=tuple(model.sensors),
                        angles=tuple(model.angles), parameters=tuple(model.parameters))
@@ -237,7 +228,7 @@ def discover(paths=None, known=None, before_parsing=None) -> Catalogue:
                              hint="fix or remove the file") from None
         if text in known:
             row = known[text]
-            add(ModelRecord(row["name"], _display_path(file), text, row["hash"], row["title"],
+            add(ModelRecord(row["name"], display_path(file), text, row["hash"], row["title"],
                             tuple(row["sensors"]), tuple(row["angles"]),
                             tuple(row["parameters"])), file)
             continue
@@ -247,7 +238,7 @@ def discover(paths=None, known=None, before_parsing=None) -> Catalogue:
         elif isinstance(data, dict) and "models" in data and "given" in data:
             conditions.append(_condition(data, file))
         else:
-            ignored.append((_display_path(file), "not a model file (no 'equations' key)"))
+            ignored.append((display_path(file), "not a model file (no 'equations' key)"))
     if fresh:
         if before_parsing is not None:
             before_parsing()
@@ -285,7 +276,7 @@ def _condition(data, file) -> ConditionRecord:
                          path=file, field="given", value=given, hint="e.g. given: {p3: q3}")
     if not isinstance(name, str):
         raise ModelError("must be a string", path=file, field="name", value=name)
-    return ConditionRecord(name, _display_path(file), pair[0], pair[1], canonical_given(given),
+    return ConditionRecord(name, display_path(file), pair[0], pair[1], canonical_given(given),
                            str(data.get("source", "")))
 
 

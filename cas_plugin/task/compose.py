@@ -22,6 +22,7 @@ import sympy
 
 from ..errors import ModelError
 from ..model import ContactModel
+from ..paths import display_path
 from .spec import ANGLES, SENSORS, StateSpec, Task
 
 __all__ = ["ComposedState", "compose_state", "compose_task", "held_parameters",
@@ -240,7 +241,8 @@ def _state_model(task, state, models, maps, sensors, params, equations, constrai
                                 + (f" (fixed {dict((p, str(v)) for p, v in c.fixed.items())})"
                                    if c.fixed else "")
                                 for k, c in enumerate(state.contacts)),
-        source=f"composed by cas_plugin.task from {task.path or task.name}")
+        source="composed by cas_plugin.task from "
+               + (display_path(task.path) if task.path else task.name))
 
 
 def _hold_rule(task: Task, held: dict):
