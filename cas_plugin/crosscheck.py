@@ -623,9 +623,9 @@ def _witness_check(model_a, model_b, sym: DistinguishabilityResult,
     """Evaluate each proved witness ``target = phi(source)`` at the numeric source point."""
     out = {}
     models = {"a_to_b": (model_a, model_b), "b_to_a": (model_b, model_a)}
-    from .distinguishability import _common_sensors
+    from .distinguishability import common_sensors
 
-    sensors, angles = _common_sensors(model_a, model_b)
+    sensors, angles = common_sensors(model_a, model_b)
     for d, strengths in sym.directions.items():
         res = strengths["generic"]
         if not (res.witness and res.witness_proved):

@@ -37,7 +37,7 @@ from .sampling import SAMPLE_SET_SIZE, Sampler
 from .taylor import TaylorSeries, coefficient_rows, model_ring
 from .witness import find_signed_maps, prove_map
 
-__all__ = ["distinguishability", "parse_given"]
+__all__ = ["common_sensors", "distinguishability", "parse_given"]
 
 DEFAULT_MAX_ORDER = 10
 EXHAUSTIVE_LIMIT = 200
@@ -96,7 +96,24 @@ class _Side:
         self.params = [rename[p] for p in model.parameters]
 
 
-def _common_sensors(a: ContactModel, b: ContactModel):
+def common_sensors(a: ContactModel, b: ContactModel) -> tuple[list[str], list[str]]:
+    """The sensors of a pair (those of ``a``, then the new ones of ``b``) and which are angles.
+
+    Raises
+    ------
+    ModelError
+        A shared sensor is an angle in one model and a position in the other.
+
+    Examples
+    --------
+    >>> from cas_plugin.model import model_from_mapping
+    >>> a = model_from_mapping({"name": "a", "sensors": ["theta", "x"], "angles": ["theta"],
+    ...                         "parameters": ["p"], "equations": ["x - p*cos(theta)"]})
+    >>> b = model_from_mapping({"name": "b", "sensors": ["y", "theta"], "angles": ["theta"],
+    ...                         "parameters": ["q"], "equations": ["y - q*sin(theta)"]})
+    >>> common_sensors(a, b)
+    (['theta', 'x', 'y'], ['theta'])
+    """
     for s in set(a.sensors) & set(b.sensors):
         if (s in a.angles) != (s in b.angles):
             raise ModelError(f"sensor {s!r} is an angle in one model and a position in the other",
@@ -120,7 +137,7 @@ class _Pair:
 
 
 def _prepare(model_a, model_b, given):
-    sensors, angles = _common_sensors(model_a, model_b)
+    sensors, angles = common_sensors(model_a, model_b)
     clash = set(model_a.parameters) & set(model_b.parameters)
     a = _Side(model_a, "a", sensors, angles, clash)
     b = _Side(model_b, "b", sensors, angles, clash)

@@ -889,12 +889,12 @@ def fit_evidence(model_a: ContactModel, model_b: ContactModel, *, given=None, se
     >>> r.verdict.value, r.coefficient_verdict.value, r.directions["a_to_b"].relation["kind"]
     ('indistinguishable', 'distinguishable', 'scaled')
     """
-    from .distinguishability import _common_sensors, parse_given
+    from .distinguishability import common_sensors, parse_given
 
     start = time.perf_counter()
     _check_sizes(path_length, starts)
     given_map = parse_given(given, model_a, model_b)
-    sensors, angles = _common_sensors(model_a, model_b)
+    sensors, angles = common_sensors(model_a, model_b)
     points = dict(points or {})
     # the engine compares a multiple contact's equations under every matching (up to 3)
     permute = len(model_a.equations) == len(model_b.equations) <= 3
