@@ -420,8 +420,8 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
         return (DirectionResult(name, strength, DirectionVerdict.CONTRADICTION,
                                 orders[-1] if orders else 0, None, [], [], False, None, False,
                                 assignment, notes), None)
-    if strength == "generic" and not light:
-        pair.consistent_rows[hint_key] = len(rows)
+    if strength == "generic" and not light and not contradictory:
+        pair.consistent_rows[hint_key] = len(rows)  # every row: the uniform run is consistent
     if contradictory:
         lo = sum(1 for r in row_of if r < consistent_rows)
         n, proved = _shortest_contradiction(is_unit, base, eqs, lo)
