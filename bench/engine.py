@@ -3,6 +3,10 @@
 Run: ``python bench/engine.py``.  Everything is measured side by side in this one run on the
 same systems (same random point).  Targets (issue 2): ours >= 100x faster than SymPy-only, and
 our Gröbner call <= 2x the bare python-flint call.
+
+Protocol: each side computes from the loaded models, with no memo from an earlier run: ours
+keeps none across calls, and SymPy's process-wide cache is cleared before each of its runs.
+Ours is the best of 15 runs, SymPy's the best of 3.
 """
 
 from __future__ import annotations
@@ -28,13 +32,27 @@ from cas_plugin.sampling import Sampler  # noqa: E402
 PAPER = ROOT / "library" / "paper"
 
 
-def best(fn, repeat=5):
+def best(fn, repeat=15, setup=None):
+    """Smallest time of ``repeat`` runs (the machine is shared: the minimum is the stable one)."""
     times = []
     for _ in range(repeat):
+        if setup is not None:
+            setup()
         t = time.perf_counter()
         out = fn()
         times.append(time.perf_counter() - t)
     return min(times), out
+
+
+def cold_sympy(fn, repeat=3):
+    """Best of ``repeat`` SymPy runs, each from an empty SymPy cache.
+
+    SymPy memoizes expansions and derivatives process-wide: without clearing, a repeated run of
+    the reference reuses the previous run's results (and the first one those of model loading
+    and earlier cases), while our engine keeps no memo across calls.  Clearing makes every
+    reference run compute what it reports, as every run of ours does.
+    """
+    return best(fn, repeat, setup=sympy.core.cache.clear_cache)
 
 
 # ---------------------------------------------------------------- SymPy-only reference pipeline
@@ -217,33 +235,32 @@ def flint_floor_ab(seed=0):
 def main():
     L = lambda n: load_model(PAPER / f"{n}.yaml")
     A, B, C, Cp, D = L("A"), L("B"), L("C"), L("Cprime"), L("D")
-    print("engine benchmark (2-core shared machine; best of 5 for ours, one run for SymPy)")
+    print("engine benchmark (2-core shared machine; best of 15 for ours, best of 3 cold-cache runs for SymPy)")
     print(f"{'case':34s}{'ours [s]':>12s}{'sympy-only [s]':>16s}{'speed-up':>11s}")
     cases = []
     U, eqs, reached = identifiability_system(C)
     t_ours, r = best(lambda: identifiability(C, evidence=False))
-    t0 = time.perf_counter()
-    dim = sympy_identifiability(C, reached)
-    t_sym = time.perf_counter() - t0
+    t_sym, dim = cold_sympy(lambda: sympy_identifiability(C, reached))
     assert dim == r.dimension == 1, (dim, r.dimension)
     cases.append(("identifiability C (verdict)", t_ours, t_sym))
     t_full, _ = best(lambda: identifiability(C), repeat=2)
     for name, a, b in (("distinguish A/B (verdict)", A, B), ("distinguish C'/D (verdict)", Cp, D)):
         t_ours, r = best(lambda: distinguishability(a, b, evidence=False))
         order = max(d["generic"].order for d in r.directions.values())
-        t0 = time.perf_counter()
         if r.verdict.value == "distinguishable":
-            both = sympy_distinguish(a, b, order) and sympy_distinguish(b, a, order)
-            assert both
+            reference = lambda: sympy_distinguish(a, b, order) and sympy_distinguish(b, a, order)
         else:
             # same algorithm on SymPy primitives: sympy.diff coefficients, then the engine's
             # witness search and proof with sympy.groebner as the backend
-            sympy_coefficients_paired(a, b, order)
-            assert distinguishability(a, b, evidence=False, backend="sympy").verdict == r.verdict
-        t_sym = time.perf_counter() - t0
+            def reference():
+                sympy_coefficients_paired(a, b, order)
+                return distinguishability(a, b, evidence=False, backend="sympy").verdict == r.verdict
+        t_sym, ok = cold_sympy(reference)
+        assert ok
         cases.append((name, t_ours, t_sym))
     for name, t_ours, t_sym in cases:
-        print(f"{name:34s}{t_ours:12.4f}{t_sym:16.3f}{t_sym / t_ours:10.0f}x")
+        mark = "ok" if t_sym / t_ours >= 100 else "below target"
+        print(f"{name:34s}{t_ours:12.4f}{t_sym:16.3f}{t_sym / t_ours:10.0f}x  {mark}")
     t_floor, contradicts = best(flint_floor_ab, 20)
     assert contradicts
     t_ab_sym = cases[1][2]

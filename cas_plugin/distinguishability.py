@@ -134,6 +134,8 @@ class _Pair:
     assignments: list
     rows_cache: dict = dataclasses.field(default_factory=dict)
     consistent_rows: dict = dataclasses.field(default_factory=dict)
+    # proved witness maps (ring names) by (source is A, matching)
+    witnesses: dict = dataclasses.field(default_factory=dict)
 
 
 def _prepare(model_a, model_b, given):
@@ -363,13 +365,13 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
         return (DirectionResult(name, strength, DirectionVerdict.OPEN, 0, None, [], [], False,
                                 None, False, assignment, notes), None)
     if strength == "generic":
-        unknown = Ring(dst_unknowns)
+        unknown = Ring.get(dst_unknowns)
         src_value = PointValue(src.ring, {**src_point, **s0})
         lift_src = lambda poly: unknown.constant(src_value(poly))
         if not on_manifold:
             notes.append("s0 is not on the source's contact manifold (no rational solution)")
     else:
-        unknown = Ring(src.params + dst_unknowns)
+        unknown = Ring.get(src.params + dst_unknowns)
         lift_src = Substitution(src.ring, s0, unknown)
     eqs, labels, orders, row_of = [], [], [], []
     dst_at_s0 = Substitution(dst.ring, {**s0, **known_vals}, unknown)
@@ -397,6 +399,15 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
         base.append(unknown.gen(d_name) - rhs)
         base_labels.append(f"given {pair.a.back[a_name]}={pair.b.back[b_name]}")
     beta = len(dst.constraints)
+    if strength == "generic" and closure is not None and not known_vals:
+        inverse = _inverse_witness(pair, src, dst, assignment, a_first, backend)
+        if inverse is not None:
+            # a proved map solves every coefficient equation: no basis or search is needed
+            notes.append("witness: the inverse of the other direction's witness, proved for "
+                         "this direction")
+            return (DirectionResult(name, strength, DirectionVerdict.WITNESS, closure, None,
+                                    labels + base_labels, [], False, inverse, True, assignment,
+                                    notes), None)
     # convert once: every ideal below is built from these integer polynomials
     base = [to_fmpz_primitive(b, unknown) for b in base]
     eqs = [to_fmpz_primitive(e, unknown) for e in eqs]
@@ -406,8 +417,8 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
     if strength == "uniform":
         consistent_rows = pair.consistent_rows.get(hint_key, 0)
         is_unit = _UnitTest(unknown, backend,
-                            (Substitution(unknown, src_point, Ring(dst_unknowns)),
-                             Ring(dst_unknowns)))
+                            (Substitution(unknown, src_point, Ring.get(dst_unknowns)),
+                             Ring.get(dst_unknowns)))
     else:
         consistent_rows = 0
         is_unit = _UnitTest(unknown, backend)
@@ -603,6 +614,26 @@ def _witness(pair, src, dst, generic_ideal, src_point, assignment, a_first, back
     maps = find_signed_maps(generic_ideal, dst.params, src_vals, preferred, limit=4)
     if not maps:
         return None, False, "no map of the form q = +-p, 0, +-1 fits"
+    last = ""
+    for mapping in maps:
+        pretty, proved, why = _prove_witness(pair, src, dst, mapping, assignment, a_first, backend)
+        if proved:
+            return pretty, True, ""
+        last = why
+    pretty = {dst.back[k]: _rename_expr(v, src.back) for k, v in maps[0].items()}
+    return pretty, False, last
+
+
+def _prove_witness(pair, src, dst, mapping, assignment, a_first, backend):
+    """Prove ``F_dst(mapping(p), s) == F_src(p, s)`` on the source's constraint set.
+
+    Returns ``(pretty map, proved, reason)``; a proved map is kept on the pair, where the
+    other direction finds its inverse.
+    """
+    given_ok = all((mapping.get(b) == a) if a_first else (mapping.get(a) == b)
+                   for a, b in pair.given.items())
+    if not given_ok:
+        return None, False, "map violates a given condition"
     # map the source's equations onto the destination's matching equations; the shorter
     # residual vector is padded with zeros, so an unmatched equation must vanish identically
     n = len(assignment)
@@ -613,21 +644,33 @@ def _witness(pair, src, dst, generic_ideal, src_point, assignment, a_first, back
         match = {j: i for i, j in enumerate(assignment)}
     dst_eqs = [dst.equations[match[e]] if match[e] < len(dst.equations) else dst.ring.zero()
                for e in range(n)]
-    last = ""
-    for mapping in maps:
-        given_ok = all((mapping.get(b) == a) if a_first else (mapping.get(a) == b)
-                       for a, b in pair.given.items())
-        if not given_ok:
-            last = "map violates a given condition"
-            continue
-        proved, reasons = prove_map(src.ring, src_eqs, src.constraints, dst.ring, dst_eqs,
-                                    dst.constraints, mapping, backend)
-        if proved:
-            pretty = {dst.back[k]: _rename_expr(v, src.back) for k, v in mapping.items()}
-            return pretty, True, ""
-        last = "; ".join(reasons)
-    pretty = {dst.back[k]: _rename_expr(v, src.back) for k, v in maps[0].items()}
-    return pretty, False, last
+    proved, reasons = prove_map(src.ring, src_eqs, src.constraints, dst.ring, dst_eqs,
+                                dst.constraints, mapping, backend)
+    if not proved:
+        return None, False, "; ".join(reasons)
+    pair.witnesses[(a_first, tuple(assignment))] = dict(mapping)
+    return {dst.back[k]: _rename_expr(v, src.back) for k, v in mapping.items()}, True, ""
+
+
+def _inverse_witness(pair, src, dst, assignment, a_first, backend):
+    """The other direction's proved witness inverted and proved here, if it is invertible.
+
+    Only a signed permutation (each parameter to +-one parameter, bijectively) has an
+    inverse of the same form; the inverse still needs its own proof, since the map may send
+    the destination's constraint set outside the source's.
+    """
+    other = pair.witnesses.get((not a_first, tuple(assignment)))
+    if other is None or len(other) != len(src.params) or len(src.params) != len(dst.params):
+        return None
+    inverse = {}
+    for target, expr in other.items():
+        name = expr.lstrip("-")
+        if name not in dst.params or name in inverse:
+            return None
+        inverse[name] = ("-" if expr.startswith("-") else "") + target
+    inverse = {d: inverse[d] for d in dst.params}  # the search's order
+    pretty, proved, _ = _prove_witness(pair, src, dst, inverse, assignment, a_first, backend)
+    return pretty if proved else None
 
 
 def _rename_expr(text: str, back: Mapping[str, str]) -> str:

@@ -53,7 +53,7 @@ class _Prepared:
         self.quantities = [(q, [R.from_sympy(c) for c in comps]) for q, comps in model.quantities]
         self.series = TaylorSeries(R, self.equations, model.sensors, model.angles)
         self.rows, self.closure, self.reached = coefficient_rows([self.series], max_order)
-        self.unknown_ring = Ring(model.unknowns)
+        self.unknown_ring = Ring.get(model.unknowns)
         neq = len(model.equations)
         self.labels = [row_label(r, "a", neq) for r in self.rows]
 

@@ -8,6 +8,7 @@ polynomials equality of trigonometric functions.
 
 from __future__ import annotations
 
+import functools
 import math
 from fractions import Fraction
 from typing import Iterable, Mapping, Sequence
@@ -58,6 +59,11 @@ class Ring:
         self.gens = dict(zip(self.names, self.ctx.gens()))
         self._trig_relations = {self.index[c]: self.gens[c] ** 2 + self.gens[s] ** 2 - self.one()
                                 for c, s in trig_pairs}
+
+    @classmethod
+    def get(cls, names: Sequence[str], trig_pairs: Sequence[tuple[str, str]] = ()) -> "Ring":
+        """The shared ring with these variables (rings are immutable, like flint's contexts)."""
+        return _interned_ring(tuple(names), tuple(map(tuple, trig_pairs)))
 
     def __repr__(self):
         return f"Ring({', '.join(self.names)})"
@@ -188,6 +194,11 @@ class Ring:
             return (c * poly.derivative(si) - s * poly.derivative(ci)) % relation
 
         return d_angle
+
+
+@functools.lru_cache(maxsize=1024)
+def _interned_ring(names: tuple, trig_pairs: tuple) -> Ring:
+    return Ring(names, trig_pairs)
 
 
 class _NotPolynomial(Exception):

@@ -69,8 +69,8 @@ class Sampler:
         return values
 
     def _satisfy(self, ring, poly, values):
-        free = [ring.names[i] for i in range(ring.nvars)
-                if any(m[i] for m in poly.monoms()) and ring.names[i] not in values]
+        degrees = poly.degrees()
+        free = [name for name, d in zip(ring.names, degrees) if d and name not in values]
         if not free:
             return
         sphere = _unit_sphere(ring, poly)
@@ -80,19 +80,18 @@ class Sampler:
             return
         for var in free:
             i = ring.index[var]
-            if max(m[i] for m in poly.monoms()) != 1:
+            if degrees[i] != 1:
                 continue
             trial = dict(values)
             for other in free:
                 if other != var:
                     trial[other] = self.rational()
-            rest = Ring([var])
-            lin = evaluate(poly, ring, trial, rest)
-            terms = dict(lin.to_dict())
-            slope = terms.get((1,), 0)
+            # poly is affine in var: slope and constant by evaluation, no auxiliary ring
+            at = PointValue(ring, {**trial, var: 0})
+            slope = at(poly.derivative(i))
             if slope == 0:
                 continue
-            const = terms.get((0,), 0)
+            const = at(poly)
             trial[var] = -Fraction(int(const.p), int(const.q)) / Fraction(int(slope.p), int(slope.q)) \
                 if const else Fraction(0)
             values.update(trial)
@@ -122,7 +121,13 @@ class Sampler:
                 break
             trial = dict(values)
             trial.update({p: v for p, v in drawn.items() if p not in chosen})
-            target = Ring(list(chosen))
+            if len(chosen) == 1:
+                solved = _solve_affine(ring, equations[0], chosen[0], trial)
+                if solved is None:
+                    continue
+                trial[chosen[0]] = solved
+                return trial, True
+            target = Ring.get(chosen)
             rows, rhs, affine = [], [], True
             for poly in equations:
                 lin = evaluate(poly, ring, trial, target)
@@ -145,6 +150,31 @@ class Sampler:
             return trial, True
         values.update(drawn)
         return values, False
+
+
+def _solve_affine(ring: Ring, poly, var: str, values: Mapping[str, Fraction]):
+    """The value of ``var`` solving ``poly = 0`` when every other variable has its value.
+
+    ``None`` when ``poly`` is not affine in ``var`` there or its slope vanishes (the caller
+    tries another variable).
+    """
+    i = ring.index[var]
+    degree = poly.degrees()[i]
+    if degree > 1:
+        # the degree can drop once the other variables are fixed: decide on the restriction
+        lin = evaluate(poly, ring, values, Ring.get([var]))
+        if lin.degrees()[0] > 1:
+            return None
+        terms = lin.to_dict()
+        slope, const = terms.get((1,), flint.fmpq(0)), terms.get((0,), flint.fmpq(0))
+    else:
+        at = PointValue(ring, {**values, var: 0})
+        slope = at(poly.derivative(i)) if degree else flint.fmpq(0)
+        const = at(poly)
+    if slope == 0:
+        return None
+    sol = -const / slope
+    return Fraction(int(sol.p), int(sol.q))
 
 
 def _unit_sphere(ring: Ring, poly):

@@ -66,7 +66,7 @@ def model_ring(model, rename: dict | None = None, sensors=None, angles=None) -> 
     angles = model.angles if angles is None else angles
     names = [rename[p] for p in model.parameters] + sensor_variables(sensors, angles)
     pairs = [(cos_name(a), sin_name(a)) for a in angles]
-    return Ring(names, pairs), rename
+    return Ring.get(names, pairs), rename
 
 
 @dataclass(frozen=True)
@@ -114,9 +114,14 @@ class TaylorSeries:
         self.sensors = tuple(sensors)
         self.angles = frozenset(angles)
         self.canonical = [ring.zero()]  # cid 0 is the zero polynomial
+        # ring variables each sensor enters through: a canonical polynomial free of them has
+        # a zero derivative, which a degree look-up decides without computing it
+        self._sensor_vars = [(ring.index[cos_name(v)], ring.index[sin_name(v)])
+                             if v in self.angles else (ring.index[v],) for v in self.sensors]
+        self._degrees = [()]
+        self._derivatives: list[list] = [[(0, 0)] * len(self.sensors)]
         self._cid: dict[tuple, list[int]] = {}
         self._keys: dict[tuple[int, ...], tuple] = {(): tuple(self._intern(e) for e in self.equations)}
-        self._dcache: dict[tuple, tuple[int, int]] = {}
         self._orders: dict[int, list[Coefficient]] = {}
         self._operators = [ring.derivative_operator(v, v in self.angles) for v in self.sensors]
 
@@ -132,22 +137,26 @@ class TaylorSeries:
                 return sign, cid
         cid = len(self.canonical)
         self.canonical.append(normal)
+        self._degrees.append(normal.degrees())
+        self._derivatives.append([None] * len(self.sensors))
         bucket.append(cid)
         return sign, cid
 
     def _derive(self, key: tuple[int, int], i: int) -> tuple[int, int]:
-        found = self._dcache.get((key, i))
-        if found is not None:
-            return found
         sign, cid = key
         if cid == 0:
             return 0, 0
-        base = self._dcache.get(((1, cid), i))
+        # _derivatives[cid][i]: the derivative of the canonical polynomial, computed once
+        row = self._derivatives[cid]
+        base = row[i]
         if base is None:
-            poly = self._operators[i](self.canonical[cid])
-            base = self._dcache[((1, cid), i)] = self._intern(poly)
-            self._dcache[((-1, cid), i)] = (-base[0], base[1])
-        return self._dcache[(key, i)]
+            degrees = self._degrees[cid]
+            if any(degrees[v] for v in self._sensor_vars[i]):
+                base = self._intern(self._operators[i](self.canonical[cid]))
+            else:
+                base = (0, 0)
+            row[i] = base
+        return base if sign == 1 else (-base[0], base[1])
 
     def keys(self, multi_index: tuple[int, ...]) -> tuple:
         """``(sign, canonical id)`` of the coefficient of each equation."""
@@ -248,8 +257,13 @@ def coefficient_rows(series: Sequence[TaylorSeries], max_order: int,
         lead = next((sign for sign, _ in keys if sign), 0)
         return tuple((sign * lead, cid) for sign, cid in keys) if lead else None
 
+    memo: dict = {}  # after closure every order repeats the keys of the last one
+
     def derive(key, i):
-        return normalize([s._derive(k, i) for s, k in zip(series, key)])
+        found = memo.get((key, i), memo)
+        if found is memo:
+            found = memo[(key, i)] = normalize([s._derive(k, i) for s, k in zip(series, key)])
+        return found
 
     level: dict = {}  # key -> first (multi-index, equation) of the current order
     for e in range(len(assignment)):

@@ -76,9 +76,10 @@ def find_signed_maps(ideal: Ideal, targets: Sequence[str], source_values: Mappin
         tried = set()
         for sign, src in _candidates(t, sources, preferred.get(t)):
             v = value(sign, src)
-            if v in tried:
+            key = (int(v.p), int(v.q))
+            if key in tried:
                 continue
-            tried.add(v)
+            tried.add(key)
             calls += 1
             nxt = Ideal(ring, list(current.zbasis) + [fixes(t, v)], current.backend)
             if not nxt.is_unit:
@@ -112,8 +113,9 @@ def _finite_maps(ideal: Ideal, targets, sources, preferred, value, text, limit, 
     shared, seen = [], set()
     for sign, src in _candidates(None, sources, None):
         v = value(sign, src)
-        if v not in seen:
-            seen.add(v)
+        key = (int(v.p), int(v.q))  # hashing an fmpq goes through Fraction, slowly
+        if key not in seen:
+            seen.add(key)
             shared.append((v, text(sign, src)))
     options = []
     for t in targets:

@@ -100,3 +100,60 @@ def test_signed_maps_on_a_finite_solution_set():
     ideal = Ideal(R, [q1 - flint.fmpq(2, 3), q2 - flint.fmpq(1, 2)])
     assert find_signed_maps(ideal, ["q1", "q2"],
                             {"p1": Fraction(2, 3), "p2": Fraction(5, 7)}) == []
+
+
+# ---------------------------------------------------------------- the other direction's witness
+def _model(mapping):
+    from cas_plugin.model import model_from_mapping
+
+    return model_from_mapping(mapping)
+
+
+def test_the_inverse_witness_is_proved_for_the_other_direction(paper_model):
+    from cas_plugin.distinguishability import distinguishability
+
+    r = distinguishability(paper_model("Cprime"), paper_model("D"))
+    forward = r.directions["a_to_b"]["generic"]
+    backward = r.directions["b_to_a"]["generic"]
+    assert forward.witness == {"q1": "p1", "q2": "p2", "q3": "p4", "q4": "-p3", "q7": "p7",
+                               "q8": "p8", "q9": "p9", "q10": "p10"}
+    # p = phi^-1(q), in the parameter order of C' and proved, not assumed
+    assert backward.witness == {"p1": "q1", "p2": "q2", "p3": "-q4", "p4": "q3", "p7": "q7",
+                                "p8": "q8", "p9": "q9", "p10": "q10"}
+    assert backward.witness_proved
+    assert any("inverse of the other direction's witness" in n for n in backward.notes)
+    assert not any("inverse" in n for n in forward.notes)
+
+
+def test_an_inverse_that_leaves_the_constraint_set_is_not_taken():
+    from cas_plugin.distinguishability import DirectionVerdict, distinguishability
+
+    # a -> b: q = p fits (b has no constraint).  b -> a: p = q would need q1^2 + q2^2 = 1 for
+    # every q: the inverse fails its proof, and at a generic q the coefficients contradict H_a
+    a = _model({"name": "a", "sensors": ["x", "y"], "parameters": ["p1", "p2"],
+                "equations": ["x - p1 - p2*y"], "constraints": ["p1**2 + p2**2 - 1"]})
+    b = _model({"name": "b", "sensors": ["x", "y"], "parameters": ["q1", "q2"],
+                "equations": ["x - q1 - q2*y"]})
+    r = distinguishability(a, b)
+    forward = r.directions["a_to_b"]["generic"]
+    backward = r.directions["b_to_a"]["generic"]
+    assert forward.verdict is DirectionVerdict.WITNESS
+    assert forward.witness == {"q1": "p1", "q2": "p2"}
+    assert backward.verdict is DirectionVerdict.CONTRADICTION
+    assert not any("inverse" in n for n in backward.notes)
+
+
+def test_a_witness_that_is_not_a_permutation_has_no_inverse_shortcut():
+    from cas_plugin.distinguishability import DirectionVerdict, distinguishability
+
+    # q2 = 0 in a -> b is not invertible; b -> a is found by its own search
+    a = _model({"name": "a", "sensors": ["x"], "parameters": ["p1"], "equations": ["x - p1"]})
+    b = _model({"name": "b", "sensors": ["x"], "parameters": ["q1", "q2"],
+                "equations": ["x - q1 + q2*x**2"]})
+    r = distinguishability(a, b)
+    forward = r.directions["a_to_b"]["generic"]
+    backward = r.directions["b_to_a"]["generic"]
+    assert forward.verdict is DirectionVerdict.WITNESS
+    assert forward.witness == {"q1": "p1", "q2": "0"}
+    # F_A = x - p1 cannot produce the q2*x^2 term of a generic b: a contradiction
+    assert backward.verdict is DirectionVerdict.CONTRADICTION

@@ -212,3 +212,24 @@ def test_model_C_first_order_coefficients_of_eq_20(paper_model):
     assert [co.derivative for co in first[:3]] == ["F_x", "F_y", "F_z"]
     for co, k in zip(first[:3], K):
         assert co.polys[0] == ring.from_sympy(k)
+
+
+def test_rings_are_shared_by_their_variables():
+    from cas_plugin.polys import Ring
+
+    assert Ring.get(["p", "x"]) is Ring.get(("p", "x"))
+    assert Ring.get(["p", "x"]) is not Ring.get(["x", "p"])
+    assert Ring.get(["c_t", "s_t"], [("c_t", "s_t")]) is not Ring.get(["c_t", "s_t"])
+
+
+def test_derivatives_of_polynomials_free_of_a_sensor_are_zero_without_computing(paper_model):
+    from cas_plugin.taylor import TaylorSeries, model_ring
+
+    model = paper_model("A")
+    ring, _ = model_ring(model)
+    series = TaylorSeries(ring, [ring.from_sympy(e) for e in model.equations],
+                          model.sensors, model.angles)
+    # F_y = -p1 is free of every sensor: all its derivatives vanish
+    (f_y,) = series.derivative_polys((2,))
+    assert f_y == -ring.gen("p1")
+    assert all(p.is_zero() for i in range(3) for p in series.derivative_polys((2, i)))
