@@ -6,7 +6,7 @@ our Gröbner call <= 2x the bare python-flint call.
 
 Protocol: each side computes from the loaded models, with no memo from an earlier run: ours
 keeps none across calls, and SymPy's process-wide cache is cleared before each of its runs.
-Ours is the best of 15 runs, SymPy's the best of 3.
+Each case runs three rounds of our best of 15 beside one SymPy run; the median ratio is judged.
 """
 
 from __future__ import annotations
@@ -42,17 +42,6 @@ def best(fn, repeat=15, setup=None):
         out = fn()
         times.append(time.perf_counter() - t)
     return min(times), out
-
-
-def cold_sympy(fn, repeat=3):
-    """Best of ``repeat`` SymPy runs, each from an empty SymPy cache.
-
-    SymPy memoizes expansions and derivatives process-wide: without clearing, a repeated run of
-    the reference reuses the previous run's results (and the first one those of model loading
-    and earlier cases), while our engine keeps no memo across calls.  Clearing makes every
-    reference run compute what it reports, as every run of ours does.
-    """
-    return best(fn, repeat, setup=sympy.core.cache.clear_cache)
 
 
 # ---------------------------------------------------------------- SymPy-only reference pipeline
@@ -232,20 +221,46 @@ def flint_floor_ab(seed=0):
     return direction(fa, src_a, fb, src_b) and direction(fb, src_b, fa, src_a)
 
 
+ROUNDS = 3
+
+
+def side_by_side(ours, reference, check):
+    """Ratios of ``ROUNDS`` rounds, each timing ours (best of 15) next to one cold reference run.
+
+    SymPy memoizes expansions and derivatives process-wide: without clearing, a repeated run of
+    the reference reuses the previous run's results (and the first one those of model loading
+    and earlier cases), while our engine keeps no memo across calls.  Clearing the cache before
+    each reference run makes it compute what it reports, as every run of ours does.
+
+    A burst of load from another user of the machine slows whichever side runs during it; taking
+    the median of per-round ratios keeps one burst from deciding the result either way.
+    """
+    rounds = []
+    for _ in range(ROUNDS):
+        t_ours, result = best(ours)
+        t_ref, answer = best(reference, 1, setup=sympy.core.cache.clear_cache)
+        check(result, answer)
+        rounds.append((t_ours, t_ref))
+    return rounds
+
+
 def main():
     L = lambda n: load_model(PAPER / f"{n}.yaml")
     A, B, C, Cp, D = L("A"), L("B"), L("C"), L("Cprime"), L("D")
-    print("engine benchmark (2-core shared machine; best of 15 for ours, best of 3 cold-cache runs for SymPy)")
-    print(f"{'case':34s}{'ours [s]':>12s}{'sympy-only [s]':>16s}{'speed-up':>11s}")
+    print(f"engine benchmark (2-core shared machine): {ROUNDS} rounds per case, each our best of 15 "
+          "runs beside one SymPy-only run from a cleared cache; the median ratio is judged")
     cases = []
     U, eqs, reached = identifiability_system(C)
-    t_ours, r = best(lambda: identifiability(C, evidence=False))
-    t_sym, dim = cold_sympy(lambda: sympy_identifiability(C, reached))
-    assert dim == r.dimension == 1, (dim, r.dimension)
-    cases.append(("identifiability C (verdict)", t_ours, t_sym))
+
+    def same_dimension(r, dim):
+        assert dim == r.dimension == 1, (dim, r.dimension)
+
+    cases.append(("identifiability C (verdict)", side_by_side(
+        lambda: identifiability(C, evidence=False),
+        lambda: sympy_identifiability(C, reached), same_dimension)))
     t_full, _ = best(lambda: identifiability(C), repeat=2)
     for name, a, b in (("distinguish A/B (verdict)", A, B), ("distinguish C'/D (verdict)", Cp, D)):
-        t_ours, r = best(lambda: distinguishability(a, b, evidence=False))
+        r = distinguishability(a, b, evidence=False)
         order = max(d["generic"].order for d in r.directions.values())
         if r.verdict.value == "distinguishable":
             reference = lambda: sympy_distinguish(a, b, order) and sympy_distinguish(b, a, order)
@@ -255,30 +270,38 @@ def main():
             def reference():
                 sympy_coefficients_paired(a, b, order)
                 return distinguishability(a, b, evidence=False, backend="sympy").verdict == r.verdict
-        t_sym, ok = cold_sympy(reference)
-        assert ok
-        cases.append((name, t_ours, t_sym))
-    for name, t_ours, t_sym in cases:
-        mark = "ok" if t_sym / t_ours >= 100 else "below target"
-        print(f"{name:34s}{t_ours:12.4f}{t_sym:16.3f}{t_sym / t_ours:10.0f}x  {mark}")
+
+        def agrees(mine, answer):
+            assert answer and mine.verdict == r.verdict
+
+        cases.append((name, side_by_side(lambda: distinguishability(a, b, evidence=False),
+                                         reference, agrees)))
+    print(f"{'case':30s}{'ours [ms]':>11s}{'sympy-only [s]':>16s}   speed-up per round   median")
+    medians = []
+    for name, rounds in cases:
+        ratios = sorted(t_ref / t_ours for t_ours, t_ref in rounds)
+        median = ratios[len(ratios) // 2]
+        medians.append(median)
+        mark = "ok" if median >= 100 else "below target"
+        ours = min(t for t, _ in rounds)
+        ref = min(t for _, t in rounds)
+        per_round = " ".join(f"{t_ref / t_ours:4.0f}x" for t_ours, t_ref in rounds)
+        print(f"{name:30s}{ours * 1e3:11.2f}{ref:16.3f}   {per_round:18s}  {median:5.0f}x  {mark}")
     t_floor, contradicts = best(flint_floor_ab, 20)
     assert contradicts
-    t_ab_sym = cases[1][2]
+    t_ab_sym = min(t for _, t in cases[1][1])
     print(f"A/B floor: the verdict specialised by hand to A and B in python-flint (fixed ring, "
           f"no closure proof or general model handling) takes {t_floor * 1e3:.2f} ms, so no Python engine of "
           f"this kind exceeds about {t_ab_sym / t_floor:.0f}x on A/B")
     print(f"(identifiability C with all evidence: {t_full:.3f} s)")
     # Gröbner layer: our backend call (conversion, primitive parts, monic, sort) vs bare flint
-    ring = Ring(U.names)
     z = [to_fmpz_primitive(e, U) for e in eqs]
-    vec = flint.fmpz_mpoly_vec(z, U.zctx)
     t_bare, _ = best(lambda: flint.fmpz_mpoly_vec(z, U.zctx).buchberger_naive().autoreduction(), 20)
     t_layer, _ = best(lambda: FlintBackend().groebner_z(z, U), 20)
     print(f"Groebner, identifiability system of C ({len(eqs)} equations, {U.nvars} unknowns): "
           f"bare flint {t_bare * 1e3:.2f} ms, our backend {t_layer * 1e3:.2f} ms, "
           f"ratio {t_layer / t_bare:.2f} (target <= 2)")
-    worst = min(t_sym / t for _, t, t_sym in cases)
-    print(f"smallest speed-up over SymPy-only: {worst:.0f}x (target >= 100x)")
+    print(f"smallest median speed-up over SymPy-only: {min(medians):.0f}x (target >= 100x)")
 
 
 if __name__ == "__main__":

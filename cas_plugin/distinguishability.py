@@ -343,16 +343,30 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
             return _label(row, na, nb, row.equation, assign[row.equation])
         return _label(row, na, nb, assign[row.equation], row.equation)
 
+    # the destination's known parameters (ContactModel.known) are constants: fixed at a generic
+    # point of its constraint set, unless a given condition ties them to the source
+    tied = set(pair.given.values()) if a_first else set(pair.given.keys())
+    known_names = [dst.rename[k] for k in dst.model.known if dst.rename[k] not in tied]
+    if strength == "generic" and closure is not None and not known_names:
+        inverse = _inverse_witness(pair, src, dst, assignment, a_first, backend)
+        if inverse is not None:
+            # a proved map solves every coefficient equation: no point, basis or search needed
+            labels = [label(row) for row in rows if not _identically_equal(row, src, dst)]
+            base_labels = [f"H_{dst.tag}{j + 1}" for j, h in enumerate(dst.constraints)
+                           if not h.is_zero()]
+            base_labels += [f"given {pair.a.back[a]}={pair.b.back[b]}"
+                            for a, b in pair.given.items()]
+            notes = ["witness: the inverse of the other direction's witness, proved for this "
+                     "direction"]
+            return (DirectionResult(name, strength, DirectionVerdict.WITNESS, closure, None,
+                                    labels + base_labels, [], False, inverse, True, assignment,
+                                    notes), None)
     sampler = Sampler(seed)
     src_point = sampler.parameters(src.ring, src.constraints, src.params)
     s0, on_manifold = sampler.sensor_point(src.ring, src.equations, pair.sensors, pair.angles,
                                            src_point)
     s0 = {k: v for k, v in s0.items() if k not in src_point}
     notes = []
-    # the destination's known parameters (ContactModel.known) are constants: fixed at a generic
-    # point of its constraint set, unless a given condition ties them to the source
-    tied = set(pair.given.values()) if a_first else set(pair.given.keys())
-    known_names = [dst.rename[k] for k in dst.model.known if dst.rename[k] not in tied]
     known_vals = {}
     if known_names:
         dst_point = Sampler(seed + 7).parameters(dst.ring, dst.constraints, dst.params)
@@ -399,15 +413,6 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
         base.append(unknown.gen(d_name) - rhs)
         base_labels.append(f"given {pair.a.back[a_name]}={pair.b.back[b_name]}")
     beta = len(dst.constraints)
-    if strength == "generic" and closure is not None and not known_vals:
-        inverse = _inverse_witness(pair, src, dst, assignment, a_first, backend)
-        if inverse is not None:
-            # a proved map solves every coefficient equation: no basis or search is needed
-            notes.append("witness: the inverse of the other direction's witness, proved for "
-                         "this direction")
-            return (DirectionResult(name, strength, DirectionVerdict.WITNESS, closure, None,
-                                    labels + base_labels, [], False, inverse, True, assignment,
-                                    notes), None)
     # convert once: every ideal below is built from these integer polynomials
     base = [to_fmpz_primitive(b, unknown) for b in base]
     eqs = [to_fmpz_primitive(e, unknown) for e in eqs]
@@ -650,6 +655,19 @@ def _prove_witness(pair, src, dst, mapping, assignment, a_first, backend):
         return None, False, "; ".join(reasons)
     pair.witnesses[(a_first, tuple(assignment))] = dict(mapping)
     return {dst.back[k]: _rename_expr(v, src.back) for k, v in mapping.items()}, True, ""
+
+
+def _identically_equal(row, src, dst) -> bool:
+    """Both sides of ``row`` are the same polynomial in the sensors alone (an identity).
+
+    Such a row vanishes at every point, so the generic system never contains it; any other
+    row is an equation on the parameters.
+    """
+    a, b = row.polys
+    if any(a.degrees()[:len(src.params)]) or any(b.degrees()[:len(dst.params)]):
+        return False
+    # the sensor variables come last in both rings, in the same order: equal text, equal poly
+    return str(a) == str(b)
 
 
 def _inverse_witness(pair, src, dst, assignment, a_first, backend):
