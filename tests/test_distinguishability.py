@@ -125,35 +125,30 @@ def test_the_inverse_witness_is_proved_for_the_other_direction(paper_model):
     assert not any("inverse" in n for n in forward.notes)
 
 
-def test_an_inverse_that_leaves_the_constraint_set_is_not_taken():
+# (model a, model b, witness a -> b, verdict b -> a): neither inverse may be taken
+NO_INVERSE = [
+    # b -> a: p = q would need q1^2 + q2^2 = 1 for every q: the inverse fails its proof, and
+    # at a generic q the coefficients contradict H_a
+    ({"name": "a", "sensors": ["x", "y"], "parameters": ["p1", "p2"],
+      "equations": ["x - p1 - p2*y"], "constraints": ["p1**2 + p2**2 - 1"]},
+     {"name": "b", "sensors": ["x", "y"], "parameters": ["q1", "q2"],
+      "equations": ["x - q1 - q2*y"]},
+     {"q1": "p1", "q2": "p2"}, "contradiction"),
+    # q2 = 0 is not invertible; F_A = x - p1 cannot produce the q2*x^2 term of a generic b
+    ({"name": "a", "sensors": ["x"], "parameters": ["p1"], "equations": ["x - p1"]},
+     {"name": "b", "sensors": ["x"], "parameters": ["q1", "q2"],
+      "equations": ["x - q1 + q2*x**2"]},
+     {"q1": "p1", "q2": "0"}, "contradiction"),
+]
+
+
+@pytest.mark.parametrize("a, b, witness, backward", NO_INVERSE)
+def test_no_inverse_shortcut_where_the_inverse_does_not_hold(a, b, witness, backward):
     from cas_plugin.distinguishability import DirectionVerdict, distinguishability
 
-    # a -> b: q = p fits (b has no constraint).  b -> a: p = q would need q1^2 + q2^2 = 1 for
-    # every q: the inverse fails its proof, and at a generic q the coefficients contradict H_a
-    a = _model({"name": "a", "sensors": ["x", "y"], "parameters": ["p1", "p2"],
-                "equations": ["x - p1 - p2*y"], "constraints": ["p1**2 + p2**2 - 1"]})
-    b = _model({"name": "b", "sensors": ["x", "y"], "parameters": ["q1", "q2"],
-                "equations": ["x - q1 - q2*y"]})
-    r = distinguishability(a, b)
+    r = distinguishability(_model(a), _model(b))
     forward = r.directions["a_to_b"]["generic"]
-    backward = r.directions["b_to_a"]["generic"]
-    assert forward.verdict is DirectionVerdict.WITNESS
-    assert forward.witness == {"q1": "p1", "q2": "p2"}
-    assert backward.verdict is DirectionVerdict.CONTRADICTION
-    assert not any("inverse" in n for n in backward.notes)
-
-
-def test_a_witness_that_is_not_a_permutation_has_no_inverse_shortcut():
-    from cas_plugin.distinguishability import DirectionVerdict, distinguishability
-
-    # q2 = 0 in a -> b is not invertible; b -> a is found by its own search
-    a = _model({"name": "a", "sensors": ["x"], "parameters": ["p1"], "equations": ["x - p1"]})
-    b = _model({"name": "b", "sensors": ["x"], "parameters": ["q1", "q2"],
-                "equations": ["x - q1 + q2*x**2"]})
-    r = distinguishability(a, b)
-    forward = r.directions["a_to_b"]["generic"]
-    backward = r.directions["b_to_a"]["generic"]
-    assert forward.verdict is DirectionVerdict.WITNESS
-    assert forward.witness == {"q1": "p1", "q2": "0"}
-    # F_A = x - p1 cannot produce the q2*x^2 term of a generic b: a contradiction
-    assert backward.verdict is DirectionVerdict.CONTRADICTION
+    back = r.directions["b_to_a"]["generic"]
+    assert forward.verdict is DirectionVerdict.WITNESS and forward.witness == witness
+    assert back.verdict.value == backward
+    assert not any("inverse" in n for n in back.notes)
