@@ -156,13 +156,14 @@ def identifiability_system(model, seed=0):
     return U, eqs, prep.reached
 
 
-# ---------------------------------------------------------------- a floor for A/B
-def flint_floor_ab(seed=0):
+# ---------------------------------------------------------------- A/B by hand
+def flint_by_hand_ab(seed=0):
     """The A/B verdict specialised by hand to these two models, in python-flint alone.
 
     A fixed ring, Taylor rows of the 10 multi-indices up to order 2, no closure proof, one random
-    point per direction, one basis: what any Python engine must at least spend.  It shows how
-    much of our A/B time is algebra and how much is Python call overhead.
+    point per direction, one basis.  It shows how much of our A/B time is python-flint's own
+    per-call cost (compose, conversion to integer polynomials, basis), which any engine built on
+    it pays, and how much is the engine's general model handling.
     """
     import random
 
@@ -287,12 +288,13 @@ def main():
         ref = min(t for _, t in rounds)
         per_round = " ".join(f"{t_ref / t_ours:4.0f}x" for t_ours, t_ref in rounds)
         print(f"{name:30s}{ours * 1e3:11.2f}{ref:16.3f}   {per_round:18s}  {median:5.0f}x  {mark}")
-    t_floor, contradicts = best(flint_floor_ab, 20)
+    t_hand, contradicts = best(flint_by_hand_ab, 20)
     assert contradicts
     t_ab_sym = min(t for _, t in cases[1][1])
-    print(f"A/B floor: the verdict specialised by hand to A and B in python-flint (fixed ring, "
-          f"no closure proof or general model handling) takes {t_floor * 1e3:.2f} ms, so no Python engine of "
-          f"this kind exceeds about {t_ab_sym / t_floor:.0f}x on A/B")
+    print(f"A/B by hand: the verdict specialised to A and B in python-flint alone (fixed ring, "
+          f"no closure proof or general model handling) takes {t_hand * 1e3:.2f} ms, "
+          f"{t_ab_sym / t_hand:.0f}x the SymPy-only time: per row and direction it pays the same "
+          "compose and rational-to-integer conversion as the engine")
     print(f"(identifiability C with all evidence: {t_full:.3f} s)")
     # Gröbner layer: our backend call (conversion, primitive parts, monic, sort) vs bare flint
     z = [to_fmpz_primitive(e, U) for e in eqs]
