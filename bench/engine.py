@@ -26,7 +26,7 @@ from cas_plugin.backends import FlintBackend  # noqa: E402
 from cas_plugin.distinguishability import distinguishability  # noqa: E402
 from cas_plugin.identifiability import _Prepared, identifiability  # noqa: E402
 from cas_plugin.model import load_model  # noqa: E402
-from cas_plugin.polys import Ring, evaluate, to_fmpz_primitive, value_at  # noqa: E402
+from cas_plugin.polys import evaluate, to_fmpz_primitive, value_at  # noqa: E402
 from cas_plugin.sampling import Sampler  # noqa: E402
 
 PAPER = ROOT / "library" / "paper"

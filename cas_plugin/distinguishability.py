@@ -24,8 +24,6 @@ from dataclasses import dataclass
 from itertools import combinations, permutations
 from typing import Mapping
 
-import sympy
-
 from .bounds import distinguishability_bounds
 from .errors import ModelError
 from .ideal import Ideal, unit_within
@@ -354,8 +352,7 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
             labels = [label(row) for row in rows if not _identically_equal(row, src, dst)]
             base_labels = [f"H_{dst.tag}{j + 1}" for j, h in enumerate(dst.constraints)
                            if not h.is_zero()]
-            base_labels += [f"given {pair.a.back[a]}={pair.b.back[b]}"
-                            for a, b in pair.given.items()]
+            base_labels += [_given_label(pair, a, b) for a, b in pair.given.items()]
             notes = ["witness: the inverse of the other direction's witness, proved for this "
                      "direction"]
             return (DirectionResult(name, strength, DirectionVerdict.WITNESS, closure, None,
@@ -411,7 +408,7 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
         s_name, d_name = (a_name, b_name) if a_first else (b_name, a_name)
         rhs = unknown.gen(s_name) if strength == "uniform" else unknown.constant(src_point[s_name])
         base.append(unknown.gen(d_name) - rhs)
-        base_labels.append(f"given {pair.a.back[a_name]}={pair.b.back[b_name]}")
+        base_labels.append(_given_label(pair, a_name, b_name))
     beta = len(dst.constraints)
     # convert once: every ideal below is built from these integer polynomials
     base = [to_fmpz_primitive(b, unknown) for b in base]
@@ -655,6 +652,11 @@ def _prove_witness(pair, src, dst, mapping, assignment, a_first, backend):
         return None, False, "; ".join(reasons)
     pair.witnesses[(a_first, tuple(assignment))] = dict(mapping)
     return {dst.back[k]: _rename_expr(v, src.back) for k, v in mapping.items()}, True, ""
+
+
+def _given_label(pair, a_name, b_name) -> str:
+    """``given p3=q3``: the label of a given condition, in the models' own names."""
+    return f"given {pair.a.back[a_name]}={pair.b.back[b_name]}"
 
 
 def _identically_equal(row, src, dst) -> bool:

@@ -86,14 +86,10 @@ class Sampler:
             for other in free:
                 if other != var:
                     trial[other] = self.rational()
-            # poly is affine in var: slope and constant by evaluation, no auxiliary ring
-            at = PointValue(ring, {**trial, var: 0})
-            slope = at(poly.derivative(i))
-            if slope == 0:
+            solved = _solve_affine(ring, poly, var, trial)
+            if solved is None:
                 continue
-            const = at(poly)
-            trial[var] = -Fraction(int(const.p), int(const.q)) / Fraction(int(slope.p), int(slope.q)) \
-                if const else Fraction(0)
+            trial[var] = solved
             values.update(trial)
             return
         raise ComputationError(

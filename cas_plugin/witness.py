@@ -15,7 +15,7 @@ from typing import Mapping, Sequence
 import flint
 
 from .ideal import Ideal
-from .polys import Ring, embed, to_fmpz_primitive
+from .polys import Ring, to_fmpz_primitive
 
 __all__ = ["find_signed_maps", "prove_map"]
 
