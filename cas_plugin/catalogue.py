@@ -11,8 +11,6 @@ nothing.
 from __future__ import annotations
 
 import copy
-import os
-import tempfile
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +19,7 @@ from typing import TYPE_CHECKING, Callable
 import yaml
 
 from .errors import GeometryError, ModelError
+from .paths import write_atomic
 
 if TYPE_CHECKING:  # the model layer (SymPy) is imported only when models are built
     from .model import ContactModel
@@ -317,23 +316,14 @@ def _index_line(entry: CatalogueEntry, model: ContactModel) -> str:
     return f"- {text}\n"
 
 
-def _write_atomic(path: Path, text: str) -> bool:
+def _write_if_changed(path: Path, text: str) -> bool:
     """Write ``text`` through a temporary file in the same folder; False if unchanged."""
     try:
         if path.read_text(encoding="utf-8") == text:
             return False
     except OSError:
         pass
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600; catalogue files are meant to be shared
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    write_atomic(path, text)
     return True
 
 
@@ -396,9 +386,9 @@ def generate_catalogue(out_dir=None, spec_path=None) -> list[Path]:
             stale.unlink()
     paths = []
     for name, text in texts.items():
-        _write_atomic(out / name, text)
+        _write_if_changed(out / name, text)
         paths.append(out / name)
-    _write_atomic(index, HEADER + "# One line per model: name, file, contact, dimension, number of "
+    _write_if_changed(index, HEADER + "# One line per model: name, file, contact, dimension, number of "
                   "equations, unknown and known parameters, the paper's equation, note.\n"
                   + "".join(lines))
     paths.append(index)

@@ -5,9 +5,11 @@ Imports nothing heavy: the theorem-base query path uses it.
 
 from __future__ import annotations
 
+import os
+import tempfile
 from pathlib import Path
 
-__all__ = ["ROOT", "display_path"]
+__all__ = ["ROOT", "display_path", "write_atomic"]
 
 ROOT = Path(__file__).resolve().parent.parent
 """The project root: holds ``cas_plugin/`` and ``library/``."""
@@ -28,3 +30,35 @@ def display_path(path) -> str | None:
         return resolved.relative_to(ROOT).as_posix()
     except ValueError:
         return resolved.as_posix()
+
+
+def write_atomic(path, data: bytes | str) -> Path:
+    """Write ``data`` (text as UTF-8) through a temporary file in the same folder, then replace.
+
+    A failed write leaves the old file intact; the new file gets the permissions an ordinary
+    file would (``mkstemp`` makes 0600, and reports, catalogue files and exports are shared).
+
+    >>> import tempfile
+    >>> write_atomic(Path(tempfile.mkdtemp()) / "a.txt", "text").read_text()
+    'text'
+    """
+    path = Path(path)
+    if isinstance(data, str):
+        data = data.encode("utf-8")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask

@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Iterable, Mapping, Sequence
 
 from .errors import ComputationError, ModelError
+from .paths import write_atomic
 
 __all__ = [
     "DEFAULT_FORMATS",
@@ -1433,26 +1434,6 @@ def render(view: dict, fmt: str) -> str:
 
 # --------------------------------------------------------------------------- outputs
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-def _atomic_write(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same folder and ``os.replace``."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(data)
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; a report is for sharing
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def latex_engine() -> list[str] | None:
     """The LaTeX command on PATH (``latexmk -pdf`` preferred, else ``pdflatex``), or ``None``.
 
@@ -1639,7 +1620,7 @@ def write_report(view: dict, directory, stem: str, formats: Sequence[str] = DEFA
     written = {}
     for fmt, data in rendered.items():
         path = directory / f"{stem}.{fmt}"
-        _atomic_write(path, data)
+        write_atomic(path, data)
         written[fmt] = path
     return written
 

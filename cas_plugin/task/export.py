@@ -8,12 +8,11 @@ from __future__ import annotations
 
 import io
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import networkx as nx
 
+from ..paths import write_atomic
 from .analysis import build_graph, graph_dict
 
 __all__ = ["FORMATS", "export_text", "task_graph", "write_export"]
@@ -96,14 +95,4 @@ def export_text(analysis, fmt: str) -> str:
 
 def write_export(text: str, path) -> Path:
     """Write ``text`` atomically (temporary file in the same folder, then ``os.replace``)."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    return write_atomic(path, text)
