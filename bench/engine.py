@@ -4,6 +4,10 @@ Run: ``python bench/engine.py``.  Everything is measured side by side in this on
 same systems (same random point).  Targets (issue 2): ours >= 100x faster than SymPy-only, and
 our Gröbner call <= 2x the bare python-flint call.
 
+The data-level test (issue 13: what sensor paths on the contact manifold tell) is timed beside
+the coefficient test on the same models, verdict only, one random point each, in the same
+rounds; target: at most 3x the coefficient test.
+
 Protocol: each side computes from the loaded models, with no memo from an earlier run: ours
 keeps none across calls, and SymPy's process-wide cache is cleared before each of its runs.
 Each case runs three rounds of our best of 15 beside one SymPy run; the median ratio is judged.
@@ -23,7 +27,8 @@ import flint  # noqa: E402
 import sympy  # noqa: E402
 
 from cas_plugin.backends import FlintBackend  # noqa: E402
-from cas_plugin.distinguishability import distinguishability  # noqa: E402
+from cas_plugin.data_level import data_distinguishability, data_identifiability  # noqa: E402
+from cas_plugin.distinguishability import _prepare, distinguishability  # noqa: E402
 from cas_plugin.identifiability import _Prepared, identifiability  # noqa: E402
 from cas_plugin.model import load_model  # noqa: E402
 from cas_plugin.polys import evaluate, to_fmpz_primitive, value_at  # noqa: E402
@@ -304,6 +309,40 @@ def main():
           f"bare flint {t_bare * 1e3:.2f} ms, our backend {t_layer * 1e3:.2f} ms, "
           f"ratio {t_layer / t_bare:.2f} (target <= 2)")
     print(f"smallest median speed-up over SymPy-only: {min(medians):.0f}x (target >= 100x)")
+    data_level_costs(C, Cp, D)
+
+
+def data_level_costs(C, Cp, D):
+    """Data-level verdict beside the coefficient verdict: median of ``ROUNDS`` round ratios."""
+    print("data level vs coefficient test (verdict only, one point; best of 15 per round):")
+    cases = [
+        ("identify C", lambda: identifiability(C, evidence=False),
+         lambda: data_identifiability(_Prepared(C, 10), None, second_point=False,
+                                      evidence=False),
+         lambda coef, data: coef.dimension == data.dimension == 1),
+        ("distinguish C'/D", lambda: distinguishability(Cp, D, evidence=False),
+         lambda: data_distinguishability(_prepare(Cp, D, {}), None, second_point=False,
+                                         evidence=False),
+         lambda coef, data: coef.verdict == data.verdict),
+    ]
+    worst = 0.0
+    for name, coef_run, data_run, check in cases:
+        ratios, times = [], []
+        for _ in range(ROUNDS):
+            t_coef, coef = best(coef_run)
+            t_data, data = best(data_run)
+            assert check(coef, data), name
+            ratios.append(t_data / t_coef)
+            times.append((t_coef, t_data))
+        ratios.sort()
+        median = ratios[len(ratios) // 2]
+        worst = max(worst, median)
+        t_coef = min(t for t, _ in times)
+        t_data = min(t for _, t in times)
+        print(f"  {name:18s} coefficients {t_coef * 1e3:7.2f} ms   data level {t_data * 1e3:7.2f} ms"
+              f"   ratio per round {' '.join(f'{r:.2f}' for r in ratios)}   median {median:.2f}"
+              f"  {'ok' if median <= 3 else 'above target'}")
+    print(f"largest median data/coefficient ratio: {worst:.2f} (target <= 3)")
 
 
 if __name__ == "__main__":

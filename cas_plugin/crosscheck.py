@@ -4,18 +4,21 @@ The symbolic verdicts come from the theorem base when it holds the same
 mathematics (content hash), otherwise from the engine; each check says which.
 Numeric fits see *zero sets* (what sensor data can tell), while the paper's
 coefficient test compares *functions*: ``F`` and ``-F`` share their zero set
-but not their Taylor coefficients.  The numeric side therefore reports both
-levels and the comparison uses the function level; where the levels differ the
-difference is listed as a ``limit`` finding (the coefficient test counts the
-``F -> -F`` twin as another model, an estimator cannot tell them apart).
+but not their Taylor coefficients.  The numeric side reports both levels: the
+function level is compared with the coefficient verdict, the zero-set level
+with the engine's data-level verdict (:mod:`cas_plugin.data_level`), so no
+difference between the two levels is left unexplained.  Only a symbolic result
+without a data level (an older theorem base) still gets the ``limit`` finding
+for the levels' difference.
 
 Every difference becomes a :class:`Finding`:
 
 * ``disagreement`` -- numeric and symbolic contradict each other (after one
   retry with four times the starts when the numeric search may have missed
   solutions); investigate;
-* ``limit`` -- explained by the coefficient test comparing functions, not
-  zero sets;
+* ``limit`` -- explained: degenerate numeric fits (no contact normal) that
+  both symbolic levels exclude, or, for results without a data level, the
+  coefficient test comparing functions, not zero sets;
 * ``real-vs-complex`` -- the symbolic count includes complex solutions,
   which a real fit cannot find;
 * ``unverified`` -- no numeric evidence (e.g. no real sensor path exists), or
@@ -391,7 +394,10 @@ def _identifiability_findings(name, sym: IdentifiabilityResult,
                 add(f"{kind_name} {key}", DISAGREEMENT, s, n,
                     f"the {kind_name}'s verdict differs", retry=(
                         s == Identifiability.LOCALLY.value and n == Identifiability.GLOBALLY.value))
-    if data.verdict != coef.verdict or data.clusters != coef.clusters or \
+    level = sym.data
+    if level is not None and level.dimension is not None:
+        out += _data_level_findings(name, level, data, complex_only)
+    elif data.verdict != coef.verdict or data.clusters != coef.clusters or \
             data.dimension != coef.dimension:
         add("zero set vs coefficients", LIMIT, sym.verdict.value,
             f"{data.verdict.value} from sensor data", _limit_reason(num),
@@ -408,6 +414,51 @@ def _identifiability_findings(name, sym: IdentifiabilityResult,
             "scaling, and cannot see other solutions)",
             condition_number=base["condition_number"],
             scaled_condition_number=base["scaled_condition_number"])
+    return out
+
+
+def _data_level_findings(name, level, data, complex_only) -> list[Finding]:
+    """The symbolic data-level verdict (Definition 2) against the numeric zero-set fits."""
+    out = []
+
+    def add(aspect, kind, sym_text, num_text, why, **numbers):
+        out.append(Finding(name, aspect, kind, str(sym_text), str(num_text), why, numbers))
+
+    if level.dimension != data.dimension:
+        add("data-level dimension", DISAGREEMENT, level.dimension, data.dimension,
+            "the dimension of the parameters fitting sensor data differs (numeric: parameters "
+            "minus the rank of the Jacobian of F at the path points stacked with H)",
+            rank=data.rank, singular_values=data.singular_values)
+        return out
+    if level.dimension == 0:
+        real = level.real_solutions if level.real_solutions is not None else level.solutions
+        if real is not None and data.clusters != real:
+            fewer = data.clusters < real
+            add("data-level solutions", DISAGREEMENT, f"{real} real solution(s)",
+                f"{data.clusters} cluster(s)",
+                "the multistart found fewer real data-level solutions than the engine counts"
+                if fewer else "the fits found more data-level solutions than the engine counts "
+                "(degenerate fits, whose contact manifold loses rank at the path, are excluded "
+                "symbolically)", retry=fewer)
+        if level.solutions is not None and real is not None and level.solutions > real:
+            add("data-level solutions", REAL, f"{level.solutions} complex solution(s)",
+                f"{data.clusters} real cluster(s)",
+                f"{level.solutions - real} data-level solution(s) are complex: a fit to real "
+                "data cannot find them")
+    complex_level = level.solutions is not None and level.real_solutions is not None and \
+        level.solutions > level.real_solutions
+    for key, s in ((k, v.value) for k, v in level.parameters.items()):
+        n = data.parameters.get(key)
+        n = None if n is None else n.value
+        if n is None or n == s:
+            continue
+        if (complex_only or complex_level) and {s, n} == {Identifiability.LOCALLY.value,
+                                                        Identifiability.GLOBALLY.value}:
+            add(f"data-level parameter {key}", REAL, s, n, "other values are complex")
+        else:
+            add(f"data-level parameter {key}", DISAGREEMENT, s, n,
+                "the parameter's data-level verdict differs", retry=(
+                    s == Identifiability.LOCALLY.value and n == Identifiability.GLOBALLY.value))
     return out
 
 
@@ -570,8 +621,20 @@ def _pair_findings(sym: DistinguishabilityResult, num: NumericDistinguishability
                 subject, f"direction {d} degenerate", LIMIT, sv.value, "degenerate fit",
                 f"some parameters of {nd.target} make its equation vanish identically in the "
                 "sensors (e.g. parallel edges: no contact normal), so they 'fit' every path "
-                "trivially; they are not a contact, and the coefficient test rightly rejects "
-                "them", numbers))
+                "trivially; they are not a contact: the coefficient test rejects them, and so "
+                "does the data-level test (its fitted contact must keep the rank of its "
+                "manifold at the path)", numbers))
+        level = sym.data.directions.get(d) if sym.data is not None else None
+        if level is not None and level.verdict is not DirectionVerdict.OPEN:
+            want = "cannot_fit" if level.verdict is DirectionVerdict.CONTRADICTION else "fits"
+            got_data = nd.verdict if nd.verdict != "degenerate" else "cannot_fit"
+            if got_data != want:
+                out.append(Finding(
+                    subject, f"data-level direction {d}", DISAGREEMENT, level.verdict.value,
+                    nd.verdict, "the symbolic data-level test and the numeric fits to sensor "
+                    "data disagree on whether the target explains the source's paths",
+                    {**numbers, "retry": want == "fits"}))
+            continue
         if nd.verdict == "fits" and not nd.coefficient_fit:
             rel = nd.relation or {}
             how = ("a residual that is a constant multiple of the source's (matrix "

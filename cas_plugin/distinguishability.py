@@ -33,7 +33,8 @@ from .results import (DirectionResult, DirectionVerdict, Distinguishability,
                       DistinguishabilityResult)
 from .sampling import SAMPLE_SET_SIZE, Sampler
 from .taylor import TaylorSeries, coefficient_rows, model_ring
-from .witness import find_signed_maps, prove_map
+from .witness import (affine_text, find_affine_maps, find_signed_maps, parse_affine, prove_map,
+                      rational_points)
 
 __all__ = ["common_sensors", "distinguishability", "parse_given"]
 
@@ -155,7 +156,7 @@ def _prepare(model_a, model_b, given):
 def distinguishability(model_a: ContactModel, model_b: ContactModel, *,
                        max_order: int = DEFAULT_MAX_ORDER, given=None, seed: int = 0,
                        backend: str = "flint", second_point: bool = True,
-                       evidence: bool = True) -> DistinguishabilityResult:
+                       evidence: bool = True, data: bool | None = None) -> DistinguishabilityResult:
     """Decide whether two models are distinguishable (Definition 3), both directions.
 
     Parameters
@@ -170,6 +171,9 @@ def distinguishability(model_a: ContactModel, model_b: ContactModel, *,
     evidence : bool
         With ``False`` only the generic strength is decided, without nu or certificates
         (used by benchmarks); a witness is still searched and proved.
+    data : bool, optional
+        Also run the data-level test (Definition 1, :mod:`cas_plugin.data_level`) and attach
+        it as ``.data``; default: with ``evidence``.
 
     Examples
     --------
@@ -178,8 +182,9 @@ def distinguishability(model_a: ContactModel, model_b: ContactModel, *,
     ...                         "equations": ["x - p"]})
     >>> b = model_from_mapping({"name": "b", "sensors": ["x"], "parameters": ["q"],
     ...                         "equations": ["x**2 - q"]})
-    >>> distinguishability(a, b).verdict.value
-    'distinguishable'
+    >>> r = distinguishability(a, b)
+    >>> r.verdict.value, r.data.verdict.value
+    ('distinguishable', 'distinguishable')
     """
     start = time.perf_counter()
     given_names = parse_given(given, model_a, model_b) if not isinstance(given, dict) else dict(given)
@@ -241,7 +246,7 @@ def distinguishability(model_a: ContactModel, model_b: ContactModel, *,
         "holds for p off a proper algebraic subset of degree D with probability at least "
         f"1 - D/{SAMPLE_SET_SIZE} (Schwartz-Zippel; model degree {degree}). Uniform strength keeps "
         "p symbolic: its contradictions hold for every p on H, at the random s0.")
-    return DistinguishabilityResult(
+    result = DistinguishabilityResult(
         model_a=model_a.name, model_b=model_b.name, verdict=verdict, uniform_verdict=uniform,
         directions=directions, order=order, nu=nu,
         nu_generic=max(gen_nus) if gen_nus and verdict is Distinguishability.DISTINGUISHABLE else None,
@@ -251,6 +256,14 @@ def distinguishability(model_a: ContactModel, model_b: ContactModel, *,
         bounds=bounds, mode="generic+uniform", seed=seed, backend=backend,
         probability=probability, second_point=second, notes=notes,
         seconds=round(time.perf_counter() - start, 4))
+    if data if data is not None else evidence:
+        from .data_level import data_distinguishability
+
+        level = data_distinguishability(pair, result, seed=seed, backend=backend,
+                                        second_point=second_point, evidence=evidence)
+        result = dataclasses.replace(result, data=level,
+                                     seconds=round(time.perf_counter() - start, 4))
+    return result
 
 
 def _overall(directions, strength) -> Distinguishability:
@@ -601,7 +614,12 @@ def _connected(combo, supports) -> bool:
 
 
 def _witness(pair, src, dst, generic_ideal, src_point, assignment, a_first, backend, seed):
-    """Search ``dst params = +-src params`` consistent at a generic point, then prove it."""
+    """Search ``dst params = phi(src params)`` consistent at a generic point, then prove it.
+
+    Signed maps (``q = +-p, 0, +-1``) first; then affine maps through the rational
+    solutions at several independent generic points (a fixed rotation of a normal, a
+    shifted offset), each proved identically like the signed ones.
+    """
     if generic_ideal is None:
         return None, False, "witnesses are searched at the generic strength"
     src_vals = {p: src_point[p] for p in src.params}
@@ -614,16 +632,75 @@ def _witness(pair, src, dst, generic_ideal, src_point, assignment, a_first, back
         if match:
             preferred[d] = match
     maps = find_signed_maps(generic_ideal, dst.params, src_vals, preferred, limit=4)
-    if not maps:
-        return None, False, "no map of the form q = +-p, 0, +-1 fits"
-    last = ""
+    last = "no map of the form q = +-p, 0, +-1 fits"
     for mapping in maps:
         pretty, proved, why = _prove_witness(pair, src, dst, mapping, assignment, a_first, backend)
         if proved:
             return pretty, True, ""
         last = why
-    pretty = {dst.back[k]: _rename_expr(v, src.back) for k, v in maps[0].items()}
+    affine = _affine_maps(pair, src, dst, generic_ideal, src_vals, assignment, seed, backend)
+    for mapping in affine:
+        pretty, proved, why = _prove_witness(pair, src, dst, mapping, assignment, a_first, backend)
+        if proved:
+            return pretty, True, ""
+        last = why
+    if not maps and not affine:
+        return None, False, last + "; no affine map through the generic solutions fits"
+    first = (maps or affine)[0]
+    pretty = {dst.back[k]: _rename_expr(v, src.back) for k, v in first.items()}
     return pretty, False, last
+
+
+AFFINE_EXTRA_POINTS = 2
+
+
+def _affine_maps(pair, src, dst, generic_ideal, src_vals, assignment, seed, backend):
+    """Affine maps through one rational solution at each of several generic points."""
+    if generic_ideal.dimension != 0:
+        return []
+    points = rational_points(generic_ideal)
+    if not points:
+        return []
+    samples = [(src_vals, points)]
+    for k in range(1, len(src.params) + 1 + AFFINE_EXTRA_POINTS):
+        ideal, values = _generic_ideal(pair, src, dst, assignment, seed + 1000 + k, backend)
+        if ideal is None:
+            return []
+        found = rational_points(ideal)
+        if not found:
+            return []
+        samples.append((values, found))
+    return find_affine_maps(samples, list(src.params), list(dst.params))
+
+
+def _generic_ideal(pair, src, dst, assignment, seed, backend):
+    """The generic-strength system of one direction at another random point (no knowns)."""
+    if src is pair.a:
+        assign = assignment
+    else:
+        assign = [0] * len(assignment)
+        for i, j in enumerate(assignment):
+            assign[j] = i
+    cached = [v for k, v in pair.rows_cache.items() if k[0] == (src is pair.a)
+              and k[1] == tuple(assign)]
+    if not cached:
+        return None, None
+    rows = cached[0][0]
+    sampler = Sampler(seed)
+    src_point = sampler.parameters(src.ring, src.constraints, src.params)
+    s0, _ = sampler.sensor_point(src.ring, src.equations, pair.sensors, pair.angles, src_point)
+    s0 = {k: v for k, v in s0.items() if k not in src_point}
+    unknown = Ring.get(dst.params)
+    src_value = PointValue(src.ring, {**src_point, **s0})
+    dst_at_s0 = Substitution(dst.ring, s0, unknown)
+    polys = [dst_at_s0(row.polys[1]) - unknown.constant(src_value(row.polys[0])) for row in rows]
+    polys += [evaluate(h, dst.ring, {}, unknown) for h in dst.constraints]
+    a_first = src is pair.a
+    for a_name, b_name in pair.given.items():
+        s_name, d_name = (a_name, b_name) if a_first else (b_name, a_name)
+        polys.append(unknown.gen(d_name) - unknown.constant(src_point[s_name]))
+    return Ideal(unknown, [p for p in polys if not p.is_zero()], backend), \
+        {p: src_point[p] for p in src.params}
 
 
 def _prove_witness(pair, src, dst, mapping, assignment, a_first, backend):
@@ -694,6 +771,6 @@ def _inverse_witness(pair, src, dst, assignment, a_first, backend):
 
 
 def _rename_expr(text: str, back: Mapping[str, str]) -> str:
-    sign = "-" if text.startswith("-") else ""
-    name = text.lstrip("-")
-    return sign + back.get(name, name)
+    """A map's text with ring names replaced by the models' own names."""
+    coeffs = parse_affine(text)
+    return affine_text({back.get(n, n): c for n, c in coeffs.items()})

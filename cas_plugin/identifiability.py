@@ -10,6 +10,7 @@ second independent point and any disagreement is reported.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from fractions import Fraction
 from itertools import combinations
@@ -60,7 +61,7 @@ class _Prepared:
 
 def identifiability(model: ContactModel, *, order: int | None = None, seed: int = 0,
                     backend: str = "flint", second_point: bool = True,
-                    evidence: bool = True) -> IdentifiabilityResult:
+                    evidence: bool = True, data: bool | None = None) -> IdentifiabilityResult:
     """Decide the identifiability of ``model`` at generic points (Definition 4).
 
     Parameters
@@ -76,6 +77,9 @@ def identifiability(model: ContactModel, *, order: int | None = None, seed: int 
     evidence : bool
         Compute nu, certificates, per-parameter and quantity verdicts, family and symmetries
         (default).  ``False`` decides the verdict alone (used by benchmarks).
+    data : bool, optional
+        Also run the data-level test (Definition 2, :mod:`cas_plugin.data_level`) and attach
+        it as ``.data``; default: with ``evidence``.
 
     Examples
     --------
@@ -85,6 +89,8 @@ def identifiability(model: ContactModel, *, order: int | None = None, seed: int 
     >>> r = identifiability(m)
     >>> r.verdict.value, r.solutions, r.real_solutions
     ('locally_identifiable', 2, 2)
+    >>> r.data.verdict.value, r.data.solutions     # the data fix a**2, as the coefficients do
+    ('locally_identifiable', 2)
     """
     start = time.perf_counter()
     prep = _Prepared(model, DEFAULT_MAX_ORDER if order is None else order)
@@ -123,7 +129,7 @@ def identifiability(model: ContactModel, *, order: int | None = None, seed: int 
         "2t/(1+t^2))). A wrong verdict needs the point to lie on a proper algebraic subset where "
         "the solution count drops; by Schwartz-Zippel, if that subset has degree D the chance is "
         f"at most D/{SAMPLE_SET_SIZE} per point (model degree {degree}).")
-    return IdentifiabilityResult(
+    result = IdentifiabilityResult(
         model=model.name, verdict=main["verdict"], solutions=main["solutions"],
         real_solutions=main["real_solutions"], dimension=main["dimension"],
         parameters=main["parameters"], parameter_values=main["parameter_values"],
@@ -135,6 +141,14 @@ def identifiability(model: ContactModel, *, order: int | None = None, seed: int 
         bounds=bounds, mode="generic", seed=seed, backend=backend, point=main["point"],
         probability=probability, second_point=second, notes=notes,
         multiplicity=main["multiplicity"], seconds=round(time.perf_counter() - start, 4))
+    if data if data is not None else evidence:
+        from .data_level import data_identifiability
+
+        level = data_identifiability(prep, result, seed=seed, backend=backend,
+                                     second_point=second_point, evidence=evidence)
+        result = dataclasses.replace(result, data=level,
+                                     seconds=round(time.perf_counter() - start, 4))
+    return result
 
 
 def _nu_star_max(prep: _Prepared) -> int:

@@ -12,6 +12,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 __all__ = [
+    "DataDirection",
+    "DataDistinguishability",
+    "DataIdentifiability",
     "DirectionResult",
     "DirectionVerdict",
     "Distinguishability",
@@ -27,6 +30,7 @@ class Identifiability(str, enum.Enum):
     GLOBALLY = "globally_identifiable"
     LOCALLY = "locally_identifiable"
     UNIDENTIFIABLE = "unidentifiable"
+    INCONCLUSIVE = "inconclusive"  # the data-level test could not decide (no smooth point)
 
 
 class Distinguishability(str, enum.Enum):
@@ -113,6 +117,85 @@ def _revive(hint, value):
 
 
 @dataclass(frozen=True)
+class DataIdentifiability(_Record):
+    """Identifiability from sensor data (paper Definition 2): what paths on the branch tell.
+
+    ``dimension``/``solutions`` describe the parameters that fit every sensor path of the
+    branch of the contact manifold through ``s0`` at the true parameters; ``observed`` is the
+    number of independent observable functions and ``manifold_dimension`` the number of free
+    sensor coordinates along the branch.
+    """
+
+    verdict: Identifiability
+    solutions: int | None
+    real_solutions: int | None
+    dimension: int | None
+    manifold_dimension: int | None
+    observed: int | None
+    parameters: dict[str, Identifiability]
+    parameter_values: dict[str, int | None]
+    quantities: dict[str, dict[str, Any]]
+    free_parameters: list[str]
+    free_directions: list[dict[str, str]]
+    family: list[str]
+    symmetries: list[dict[str, Any]]
+    nu: int | None
+    nu_prefix: list[str]
+    certificate: list[str]
+    certificate_minimum: bool
+    order: int | None
+    equations: list[dict[str, Any]]
+    method: str
+    point: dict[str, Any]
+    seed: int
+    backend: str
+    probability: str
+    second_point: dict[str, Any]
+    agrees: bool | None  # same class and count as the coefficient test
+    reasons: list[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def identifiable(self) -> bool:
+        return self.verdict in (Identifiability.GLOBALLY, Identifiability.LOCALLY)
+
+
+@dataclass(frozen=True)
+class DataDirection(_Record):
+    """One direction at the data level: do generic paths of the source fit the destination?"""
+
+    direction: str  # "a_to_b": paths of A, parameters of B
+    verdict: DirectionVerdict  # contradiction, witness (proved map), consistent (fits), open
+    solutions: int | None
+    dimension: int | None
+    nu: int | None
+    prefix: list[str]
+    certificate: list[str]
+    certificate_minimum: bool
+    witness: dict[str, str] | None
+    witness_proved: bool
+    proof: str
+    notes: list[str] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class DataDistinguishability(_Record):
+    """Distinguishability from sensor data (paper Definition 1), both directions."""
+
+    verdict: Distinguishability
+    directions: dict[str, DataDirection]
+    witness: dict[str, str] | None
+    method: str
+    seed: int
+    backend: str
+    probability: str
+    second_point: dict[str, Any]
+    agrees: bool | None  # same verdict as the coefficient test
+    reasons: list[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
 class IdentifiabilityResult(_Record):
     """Identifiability of one model (Definition 4) with its evidence."""
 
@@ -145,6 +228,7 @@ class IdentifiabilityResult(_Record):
     notes: list[str] = field(default_factory=list)
     multiplicity: int | None = None
     seconds: float = 0.0
+    data: DataIdentifiability | None = None  # Definition 2, beside the coefficient test
 
     @property
     def identifiable(self) -> bool:
@@ -194,3 +278,4 @@ class DistinguishabilityResult(_Record):
     second_point: dict[str, Any]
     notes: list[str] = field(default_factory=list)
     seconds: float = 0.0
+    data: DataDistinguishability | None = None  # Definition 1, beside the coefficient test

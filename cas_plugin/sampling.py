@@ -92,9 +92,16 @@ class Sampler:
             trial[var] = solved
             values.update(trial)
             return
+        if len(free) == 1:
+            # a finite constraint set (e.g. p**2 - 1): one of its rational roots at random
+            roots = _rational_roots(ring, poly, free[0], values)
+            if roots:
+                values[free[0]] = roots[self.rng.randrange(len(roots))]
+                return
         raise ComputationError(
             f"cannot sample a rational point on the constraint {poly}: it is neither a unit "
-            "circle/sphere nor linear in one of its variables",
+            "circle/sphere nor linear in one of its variables, nor a polynomial in one variable "
+            "with a rational root",
             detail="rewrite the constraint, or use --exact")
 
     def sensor_point(self, ring: Ring, equations: Sequence, sensors: Sequence[str],
@@ -171,6 +178,21 @@ def _solve_affine(ring: Ring, poly, var: str, values: Mapping[str, Fraction]):
         return None
     sol = -const / slope
     return Fraction(int(sol.p), int(sol.q))
+
+
+def _rational_roots(ring: Ring, poly, var: str, values) -> list[Fraction]:
+    """The rational roots in ``var`` of ``poly`` with the other variables at ``values``."""
+    lin = evaluate(poly, ring, values, Ring.get([var]))
+    coeffs = [flint.fmpq(0)] * (lin.degrees()[0] + 1)
+    for (e,), c in lin.terms():
+        coeffs[e] = c
+    roots = []
+    for factor, _ in flint.fmpq_poly(coeffs).factor()[1]:
+        if factor.degree() == 1:
+            a, b = factor.coeffs()[1], factor.coeffs()[0]
+            r = -b / a
+            roots.append(Fraction(int(r.p), int(r.q)))
+    return sorted(roots)
 
 
 def _unit_sphere(ring: Ring, poly):

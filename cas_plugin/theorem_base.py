@@ -70,7 +70,7 @@ __all__ = [
     "user_base_path",
 ]
 
-ENGINE_VERSION = 4
+ENGINE_VERSION = 5
 """Integer version of the engine's results; bump it when a change alters any result."""
 
 SCHEMA_VERSION = 1

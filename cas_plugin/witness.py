@@ -10,6 +10,7 @@ models modulo the constraints and ``c**2 + s**2 - 1``.
 
 from __future__ import annotations
 
+from fractions import Fraction
 from typing import Mapping, Sequence
 
 import flint
@@ -17,7 +18,8 @@ import flint
 from .ideal import Ideal
 from .polys import Ring, to_fmpz_primitive
 
-__all__ = ["find_signed_maps", "prove_map"]
+__all__ = ["affine_text", "find_affine_maps", "find_signed_maps", "parse_affine", "prove_fit",
+           "prove_map", "rational_points"]
 
 
 def _candidates(target: str, source_names: Sequence[str], preferred: str | None):
@@ -217,27 +219,8 @@ def prove_map(source_ring: Ring, source_eqs: Sequence, hypotheses: Sequence,
     Both sides are reduced modulo ``hypotheses`` (the source constraints and the trig
     relations) in ``source_ring``; returns (proved, reasons for failure).
     """
-    substitution = {}
-    for t, expr in mapping.items():
-        sign = -1 if expr.startswith("-") else 1
-        name = expr.lstrip("-")
-        if name == "0":
-            substitution[t] = source_ring.zero()
-        elif name == "1":
-            substitution[t] = source_ring.constant(sign)
-        else:
-            substitution[t] = source_ring.gen(name) * sign
-    trig = [source_ring.gen(source_ring.names[c]) ** 2 + source_ring.gen(source_ring.names[s]) ** 2
-            - source_ring.one() for c, s in source_ring.trig]
-    hyp = Ideal(source_ring, list(hypotheses) + trig, backend)
+    hyp, pull = _pullback(source_ring, hypotheses, target_ring, mapping, backend)
     reasons = []
-
-    # compose (in C): target parameters -> substitution, sensors -> same-named source variables
-    images = [substitution[n] if n in substitution else source_ring.gen(n)
-              for n in target_ring.names]
-
-    def pull(poly):
-        return poly.compose(*images, ctx=source_ring.ctx)
 
     def vanishes(poly):
         return poly.is_zero() or hyp.contains_z(to_fmpz_primitive(poly, source_ring))
@@ -249,3 +232,232 @@ def prove_map(source_ring: Ring, source_eqs: Sequence, hypotheses: Sequence,
         if not vanishes(pull(h)):
             reasons.append(f"constraint {j + 1} of the target is not implied")
     return not reasons, reasons
+
+
+def _pullback(source_ring: Ring, hypotheses, target_ring: Ring, mapping, backend):
+    """The hypothesis ideal (constraints and trig relations) and ``poly -> poly(mapping(p))``."""
+    substitution = {t: _affine_poly(source_ring, parse_affine(expr)) for t, expr in mapping.items()}
+    trig = [source_ring.gen(source_ring.names[c]) ** 2 + source_ring.gen(source_ring.names[s]) ** 2
+            - source_ring.one() for c, s in source_ring.trig]
+    hyp = Ideal(source_ring, list(hypotheses) + trig, backend)
+    # compose (in C): target parameters -> substitution, sensors -> same-named source variables
+    images = [substitution[n] if n in substitution else source_ring.gen(n)
+              for n in target_ring.names]
+
+    def pull(poly):
+        return poly.compose(*images, ctx=source_ring.ctx)
+
+    return hyp, pull
+
+
+def parse_affine(text: str) -> dict[str, Fraction]:
+    """``"3/5*p1 - 4/5*p2 + 3"`` (or a signed name, ``0``, ``-1``) as ``{name or "1": coeff}``.
+
+    Only the texts :func:`affine_text` writes are read (maps are the engine's own output).
+
+    >>> parse_affine("-p3")
+    {'p3': Fraction(-1, 1)}
+    >>> parse_affine("3/5*p1 - 4/5*p2 + 3") == {"p1": Fraction(3, 5), "p2": Fraction(-4, 5), "1": 3}
+    True
+    """
+    out: dict[str, Fraction] = {}
+    text = text.replace(" ", "")
+    if not text:
+        raise ValueError("empty map")
+    terms, start = [], 0
+    for i, ch in enumerate(text):
+        if ch in "+-" and i > start:
+            terms.append(text[start:i])
+            start = i
+    terms.append(text[start:])
+    for term in terms:
+        sign = Fraction(-1) if term.startswith("-") else Fraction(1)
+        term = term.lstrip("+-")
+        if "*" in term:
+            coeff, name = term.split("*", 1)
+            value = sign * Fraction(coeff)
+        elif term and (term[0].isdigit()):
+            name, value = "1", sign * Fraction(term)
+        else:
+            name, value = term, sign
+        if value:
+            out[name] = out.get(name, Fraction(0)) + value
+    return {k: v for k, v in out.items() if v}
+
+
+def affine_text(coeffs: Mapping[str, object]) -> str:
+    """The text of an affine map, in the form :func:`parse_affine` reads.
+
+    >>> affine_text({"p1": Fraction(3, 5), "p2": Fraction(-4, 5), "1": 3})
+    '3/5*p1 - 4/5*p2 + 3'
+    >>> affine_text({"p3": -1}), affine_text({})
+    ('-p3', '0')
+    """
+    parts = []
+    for name, value in coeffs.items():
+        if name == "1":
+            continue
+        v = Fraction(value)
+        if v == 0:
+            continue
+        mag = abs(v)
+        body = name if mag == 1 else f"{mag}*{name}"
+        parts.append(("-" if v < 0 else "+", body))
+    const = Fraction(coeffs.get("1", 0))
+    if const:
+        parts.append(("-" if const < 0 else "+", str(abs(const))))
+    if not parts:
+        return "0"
+    first_sign, first = parts[0]
+    text = ("-" if first_sign == "-" else "") + first
+    for sign, body in parts[1:]:
+        text += f" {sign} {body}"
+    return text
+
+
+def _affine_poly(ring: Ring, coeffs: Mapping[str, Fraction]):
+    out = ring.zero()
+    for name, value in coeffs.items():
+        v = flint.fmpq(Fraction(value).numerator, Fraction(value).denominator)
+        out = out + (ring.constant(v) if name == "1" else ring.gen(name) * v)
+    return out
+
+
+def prove_fit(source_ring: Ring, source_eqs: Sequence, hypotheses: Sequence,
+              target_ring: Ring, target_eqs: Sequence, target_constraints: Sequence,
+              mapping: Mapping[str, str], backend="flint") -> tuple[bool, str]:
+    """Prove that the zero set of ``F_source(p, .)`` lies in that of ``F_target(mapping(p), .)``.
+
+    The proof is a constant matrix ``L`` with ``F_target(mapping(p), s) = L F_source(p, s)``
+    modulo the source constraints and the trig relations (then every sensor path of the
+    source, on any branch, satisfies the target's equations), and ``H_target(mapping(p))``
+    vanishing there.  Returns (proved, the proof or the reason it failed).
+    """
+    hyp, pull = _pullback(source_ring, hypotheses, target_ring, mapping, backend)
+    normal = [hyp.normal_form(f) for f in source_eqs]
+    for j, h in enumerate(target_constraints):
+        if not hyp.normal_form(pull(h)).is_zero():
+            return False, f"constraint {j + 1} of the target is not implied"
+    rows = []
+    for i, ft in enumerate(target_eqs):
+        goal = hyp.normal_form(pull(ft))
+        coeffs = _combination(normal, goal)
+        if coeffs is None:
+            return False, f"equation {i + 1} of the target is not a constant combination of the source's"
+        rows.append(coeffs)
+    text = "; ".join(
+        f"F{i + 1}' = " + (" + ".join(f"({c})*F{k + 1}" for k, c in enumerate(row) if c) or "0")
+        for i, row in enumerate(rows))
+    return True, (f"{text} modulo the source constraints and cos^2 + sin^2 = 1 (F: source, "
+                  "F': target at the mapped parameters)")
+
+
+def _combination(basis: Sequence, goal) -> list[Fraction] | None:
+    """Rational ``c`` with ``goal = sum c_k basis_k`` (exactly), or None."""
+    if goal.is_zero():
+        return [Fraction(0)] * len(basis)
+    monoms: dict[tuple, int] = {}
+    for poly in list(basis) + [goal]:
+        for m in poly.monoms():
+            monoms.setdefault(m, len(monoms))
+    n, k = len(monoms), len(basis)
+    entries = [[flint.fmpq(0)] * (k + 1) for _ in range(n)]
+    for col, poly in enumerate(list(basis) + [goal]):
+        for m, c in poly.terms():
+            entries[monoms[m]][col] = c
+    mat = flint.fmpq_mat(n, k + 1, [e for row in entries for e in row])
+    reduced, rank = mat.rref()
+    solution = [Fraction(0)] * k
+    for r in range(rank):
+        pivot = next(c for c in range(k + 1) if reduced[r, c] != 0)
+        if pivot == k:
+            return None  # the goal is not in the span
+        v = reduced[r, k]
+        solution[pivot] = Fraction(int(v.p), int(v.q))
+    return solution
+
+
+def rational_points(ideal: Ideal, limit: int = 16) -> list[dict[str, flint.fmpq]] | None:
+    """The rational solutions of a zero-dimensional ideal (None when there are too many)."""
+    if ideal.is_unit:
+        return []
+    if ideal.dimension != 0 or ideal.multiplicity > 64:
+        return None
+    ring = ideal.ring
+    choices = []
+    for name in ring.names:
+        roots = []
+        for factor, _ in ideal.value_polynomial(ring.gen(name)).factor()[1]:
+            if factor.degree() == 1:
+                a, b = factor.coeffs()[1], factor.coeffs()[0]
+                roots.append((-b / a, ""))
+        if not roots:
+            return []
+        choices.append(roots)
+    basis = ideal.basis
+    supports = [frozenset(i for i, e in enumerate(g.degrees()) if e) for g in basis]
+    found = _point_search(basis, supports, ring.nvars, list(range(ring.nvars)), choices, 20000)
+    if found is None or len(found) > limit:
+        return None
+    return [dict(zip(ring.names, point)) for point in found]
+
+
+def find_affine_maps(samples: Sequence[tuple[Mapping, Sequence[Mapping]]],
+                     sources: Sequence[str], targets: Sequence[str],
+                     limit: int = 4) -> list[dict[str, str]]:
+    """Affine maps ``target = A source + b`` through one solution at every sample.
+
+    ``samples`` are ``(source values, rational solutions of the targets)`` at independent
+    generic points; a map must pass through one solution of each.  Returns the maps (as
+    texts) determined by the samples; each still needs its proof.
+    """
+    ncols = len(sources) + 1
+    found: list[dict[str, str]] = []
+
+    def rows_of(chosen):
+        return [[flint.fmpq(*_pair(vals[s])) for s in sources] + [flint.fmpq(1)]
+                for vals, _ in chosen]
+
+    def consistent(chosen, picks) -> dict | None:
+        a = rows_of(chosen)
+        n = len(a)
+        out = {}
+        for t in targets:
+            rhs = [flint.fmpq(*_pair(p[t])) for p in picks]
+            mat = flint.fmpq_mat(n, ncols + 1, [c for row, r in zip(a, rhs) for c in row + [r]])
+            reduced, rank = mat.rref()
+            coeffs = {}
+            for r in range(rank):
+                pivot = next(c for c in range(ncols + 1) if reduced[r, c] != 0)
+                if pivot == ncols:
+                    return None
+                coeffs[pivot] = reduced[r, ncols]
+            out[t] = coeffs
+        return out
+
+    def search(i, picks):
+        if len(found) >= limit:
+            return
+        if i == len(samples):
+            solved = consistent(samples, picks)
+            if solved is None:
+                return
+            mapping = {}
+            for t in targets:
+                coeffs = {("1" if c == len(sources) else sources[c]):
+                          Fraction(int(v.p), int(v.q)) for c, v in solved[t].items()}
+                mapping[t] = affine_text(coeffs)
+            if mapping not in found:
+                found.append(mapping)
+            return
+        for point in samples[i][1]:
+            if consistent(samples[:i + 1], picks + [point]) is not None:
+                search(i + 1, picks + [point])
+
+    search(0, [])
+    return found
+
+
+def _pair(v):
+    f = Fraction(int(v.p), int(v.q)) if isinstance(v, flint.fmpq) else Fraction(v)
+    return f.numerator, f.denominator

@@ -110,7 +110,7 @@ def test_error_hierarchy():
 
 def test_enum_values():
     assert [v.value for v in Identifiability] == [
-        "globally_identifiable", "locally_identifiable", "unidentifiable"]
+        "globally_identifiable", "locally_identifiable", "unidentifiable", "inconclusive"]
     assert [v.value for v in Distinguishability] == [
         "distinguishable", "indistinguishable", "inconclusive"]
     assert {v.value for v in DirectionVerdict} == {"contradiction", "witness", "consistent", "open"}

@@ -173,7 +173,7 @@ def test_whole_identifiability_run_agrees(paper_model, name, backend):
     ours = identifiability(paper_model(name)).to_dict()
     theirs = identifiability(paper_model(name), backend=backend).to_dict()
     for d in (ours, theirs):
-        d.pop("seconds"), d.pop("backend")
+        d.pop("seconds"), d.pop("backend"), d["data"].pop("backend")  # both levels agree
     assert theirs == ours
 
 
@@ -182,7 +182,7 @@ def test_whole_distinguishability_run_agrees(paper_model, backend):
     ours = distinguishability(paper_model("Cprime"), paper_model("D")).to_dict()
     theirs = distinguishability(paper_model("Cprime"), paper_model("D"), backend=backend).to_dict()
     for d in (ours, theirs):
-        d.pop("seconds"), d.pop("backend")
+        d.pop("seconds"), d.pop("backend"), d["data"].pop("backend")  # both levels agree
     assert theirs == ours
 
 

@@ -50,6 +50,16 @@ def run_identify(args) -> int:
 
         result = exact_identifiability(model, order=args.order, seed=args.seed,
                                        budget=args.budget)
+        if result.data is None:
+            # the data level is decided at generic points (exact mode is the coefficient test's)
+            import dataclasses
+
+            from ..data_level import data_identifiability
+            from ..identifiability import DEFAULT_MAX_ORDER, _Prepared
+
+            prep = _Prepared(model, DEFAULT_MAX_ORDER if args.order is None else args.order)
+            result = dataclasses.replace(result, data=data_identifiability(
+                prep, result, seed=args.seed, backend="flint"))
     else:
         result = identifiability(model, order=args.order, seed=args.seed, backend=args.backend)
     emit(_stable(result), args.json, format_identifiability(result))
@@ -69,7 +79,7 @@ def run_distinguish(args) -> int:
 
 
 def format_identifiability(r) -> str:
-    lines = [f"{r.model}: {r.verdict.value}"]
+    lines = [f"{r.model}: {r.verdict.value} (Taylor coefficients, Definition 4)"]
     if r.dimension > 0:
         lines.append(f"  solution set of dimension {r.dimension}; free parameters: "
                      f"{', '.join(r.free_parameters)}")
@@ -89,11 +99,65 @@ def format_identifiability(r) -> str:
     lines.append(f"  mode {r.mode}, backend {r.backend}, seed {r.seed}, "
                  f"second point agrees: {r.second_point.get('agrees')}")
     lines += [f"  note: {n}" for n in r.notes]
+    if r.data is not None:
+        lines += format_data_identifiability(r.data)
     return "\n".join(lines)
 
 
+def format_data_identifiability(d) -> list[str]:
+    """The data-level block (Definition 2) of an identifiability result, as text lines."""
+    if d.dimension is None:
+        lines = [f"  data level (what sensor paths tell): {d.verdict.value}"]
+    elif d.dimension > 0:
+        lines = [f"  data level (what sensor paths tell): {d.verdict.value}, solution set of "
+                 f"dimension {d.dimension}"]
+    else:
+        lines = [f"  data level (what sensor paths tell): {d.verdict.value}, {d.solutions} "
+                 f"solution(s), {d.real_solutions} real"]
+    if d.dimension is not None:
+        lines.append(f"    branch of the contact manifold: {d.manifold_dimension} free sensor "
+                     f"coordinate(s); {d.observed} independent observable function(s)")
+        lines.append("    parameters: " + ", ".join(f"{k} {v.value.split('_')[0]}"
+                                                  for k, v in d.parameters.items()))
+        for q, info in d.quantities.items():
+            extra = f" (direction {info['direction']})" if "direction" in info else ""
+            lines.append(f"    quantity {q}: {info['verdict']}{extra}")
+        for vec in d.free_directions:
+            lines.append("    free direction: " + ", ".join(f"d{k} = {v}" for k, v in vec.items()))
+        for s in d.symmetries:
+            lines.append(f"    same zero set under {s['map']} "
+                         f"({'proved' if s['proved'] else 'not proved'})")
+        lines.append(f"    nu = {d.nu}; certificate {', '.join(d.certificate)}; second point "
+                     f"agrees: {d.second_point.get('agrees')}")
+    verdict = "agrees with" if d.agrees else "differs from"
+    lines.append(f"    {verdict} the coefficient test" + ("" if d.agrees else ":"))
+    lines += [f"    - {reason}" for reason in d.reasons]
+    return lines
+
+
+def format_data_distinguishability(d) -> list[str]:
+    """The data-level block (Definition 1) of a distinguishability result, as text lines."""
+    lines = [f"  data level (what sensor paths tell): {d.verdict.value}"]
+    for name, res in d.directions.items():
+        extra = ""
+        if res.certificate:
+            extra = f" certificate {{{', '.join(res.certificate)}}}"
+        elif res.witness:
+            extra = (" witness " + ", ".join(f"{k} = {v}" for k, v in res.witness.items())
+                     + (" (proved)" if res.witness_proved else " (not proved)"))
+        elif res.dimension is not None and res.dimension >= 0:
+            extra = (f" {res.solutions} solution(s)" if res.dimension == 0
+                     else f" a family of dimension {res.dimension}")
+        lines.append(f"    {name}: {res.verdict.value}{extra}")
+    verdict = "agrees with" if d.agrees else "differs from"
+    lines.append(f"    {verdict} the coefficient test" + ("" if d.agrees else ":"))
+    lines += [f"    - {reason}" for reason in d.reasons]
+    return lines
+
+
 def format_distinguishability(r) -> str:
-    lines = [f"{r.model_a} vs {r.model_b}: {r.verdict.value} (uniform: {r.uniform_verdict.value})"]
+    lines = [f"{r.model_a} vs {r.model_b}: {r.verdict.value} (uniform: {r.uniform_verdict.value}; "
+             "Taylor coefficients, Definition 3)"]
     for d, strengths in r.directions.items():
         for s, res in strengths.items():
             extra = ""
@@ -104,6 +168,8 @@ def format_distinguishability(r) -> str:
             lines.append(f"  {d} {s}: {res.verdict.value} at order {res.order}, nu={res.nu}{extra}")
     lines.append(f"  nu = {r.nu} (uniform), generic {r.nu_generic}; bounds {r.bounds}")
     lines += [f"  note: {n}" for n in r.notes]
+    if r.data is not None:
+        lines += format_data_distinguishability(r.data)
     return "\n".join(lines)
 
 

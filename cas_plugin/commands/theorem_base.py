@@ -96,7 +96,12 @@ def _ident_line(entry) -> str:
     data = json.loads(entry.result_json)
     count = (f"{data['solutions']} solution(s)" if data["dimension"] == 0
              else f"dimension {data['dimension']}")
-    return f"{entry.verdict} ({count})"
+    level = data.get("data")
+    if not level:
+        return f"{entry.verdict} ({count})"
+    dcount = (f"{level['solutions']} solution(s)" if level["dimension"] == 0
+              else f"dimension {level['dimension']}" if level["dimension"] is not None else "")
+    return f"{entry.verdict} ({count}); data: {level['verdict']}" + (f" ({dcount})" if dcount else "")
 
 
 def run_list(args) -> int:
@@ -133,6 +138,7 @@ def run_show(args) -> int:
                 row = tb.entry(args.name, other)
                 pairs.append({"with": other, "status": None if row is None else row.status,
                               "verdict": None if row is None else row.verdict,
+                              "data_verdict": _data_verdict(row),
                               "uniform_verdict": None if row is None else row.uniform_verdict,
                               "reason": None if row is None else row.reason})
         result = None if entry is None else entry.result()
@@ -143,7 +149,8 @@ def run_show(args) -> int:
                      else f"  identifiability: {_ident_line(entry)}")
         for p in pairs:
             if p["status"] == "ok":
-                lines.append(f"  vs {p['with']}: {p['verdict']} (uniform: {p['uniform_verdict']})")
+                lines.append(f"  vs {p['with']}: {p['verdict']} (uniform: {p['uniform_verdict']}; "
+                             f"data: {p['data_verdict']})")
             elif p["status"] == "skipped":
                 lines.append(f"  vs {p['with']}: not compared (different sensor sets)")
             else:
@@ -153,6 +160,15 @@ def run_show(args) -> int:
         emit({"model": info, "identifiability": None if entry is None else entry.to_dict(),
               "pairs": pairs}, args.json, "\n".join(lines))
     return EXIT_OK
+
+
+def _data_verdict(row):
+    """The data-level verdict stored in a pair row's result (None when absent)."""
+    if row is None or not row.result_json:
+        return None
+    import json
+
+    return (json.loads(row.result_json).get("data") or {}).get("verdict")
 
 
 def _model_info(tb, name):

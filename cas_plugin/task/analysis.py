@@ -97,7 +97,8 @@ class Evaluator:
             equations=[str(e) for e in model.equations],
             constraints=[str(h) for h in model.constraints],
             task_parameters=dict(cs.task_of), status=outcome.status, verdict=verdict,
-            identifiable=identifiable, reason=reason, evidence=evidence)
+            identifiable=identifiable, reason=reason, evidence=evidence,
+            coefficient_verdict=_coefficient(Identifiability, evidence))
 
     def pair_record(self, a: ComposedState, b: ComposedState, adjacent: bool) -> PairRecord:
         given = pair_given(a, b)
@@ -113,7 +114,13 @@ class Evaluator:
                           model_b=b.model.name, given=given, status=status, verdict=verdict,
                           uniform_verdict=uniform,
                           distinguishable=verdict is Distinguishability.DISTINGUISHABLE,
-                          reason=reason, evidence=evidence)
+                          reason=reason, evidence=evidence,
+                          coefficient_verdict=_coefficient(Distinguishability, evidence, verdict))
+
+
+def _coefficient(enum, evidence, default=None):
+    value = evidence.get("coefficient_verdict")
+    return enum(value) if value else default
 
 
 def decide_pair(source, a: ComposedState, b: ComposedState, given, count_observed=False):
@@ -130,11 +137,13 @@ def decide_pair(source, a: ComposedState, b: ComposedState, given, count_observe
         return (Distinguishability.DISTINGUISHABLE,
                 f"{na} and {nb} point contacts: the number of active contacts is assumed "
                 "observed", {"by_contact_count": True, "equations": [na, nb],
-                              "computed": False})
+                              "computed": False,
+                              "coefficient_verdict": Distinguishability.DISTINGUISHABLE.value})
     if source.digest(a.model) == source.digest(b.model) and all(
             k == v for k, v in given.items()):
         return (Distinguishability.INDISTINGUISHABLE, "the two states have the same model",
-                {"identical_models": True, "witness": "the identity map", "computed": False})
+                {"identical_models": True, "witness": "the identity map", "computed": False,
+                 "coefficient_verdict": Distinguishability.INDISTINGUISHABLE.value})
     for small, large in ((a, b), (b, a)):
         witness = nested_witness(small, large)
         if witness is not None:
@@ -143,7 +152,10 @@ def decide_pair(source, a: ComposedState, b: ComposedState, given, count_observe
                     f"parameters restricted, {large.name}'s data fit {small.name} (Definition "
                     "3 fails in that direction)",
                     {"nested": True, "smaller": small.name, "larger": large.name,
-                     "witness": witness, "computed": False})
+                     "witness": witness, "computed": False,
+                     # the smaller state's equations are some of the larger's: the zero set
+                     # of the larger lies in the smaller's, so the data level agrees
+                     "coefficient_verdict": Distinguishability.INDISTINGUISHABLE.value})
     return None
 
 
@@ -192,20 +204,46 @@ def _renamed_subset(small, large, mapping, matched) -> bool:
                    for g in large.model.constraints) for h in small.model.constraints)
 
 
+_DATA_STATE_KEYS = ("verdict", "solutions", "dimension", "manifold_dimension", "observed",
+                    "parameters", "quantities", "free_parameters", "free_directions",
+                    "certificate", "nu", "agrees", "reasons", "second_point")
+
+
 def state_verdict(outcome: Outcome):
-    """``(verdict, identifiable, reason, evidence)`` of an identifiability outcome."""
+    """``(verdict, identifiable, reason, evidence)`` of an identifiability outcome.
+
+    The decision follows the data level (Definition 2: what sensor paths on the contact
+    manifold tell); the paper's coefficient verdict (Definition 4) is kept in the evidence
+    as ``coefficient_verdict``, and the data-level evidence as ``data``.
+    """
     if outcome.status != "ok":
         return None, None, outcome.reason, {"computed": outcome.computed}
     r = outcome.data
-    verdict = Identifiability(r["verdict"])
+    coefficient = Identifiability(r["verdict"])
     keys = ("model", "solutions", "real_solutions", "dimension", "free_parameters",
             "parameters", "certificate", "order", "nu", "second_point", "seed", "backend",
             "notes", "seconds")
     evidence = {k: r.get(k) for k in keys}
     evidence.update(symmetries=len(r.get("symmetries") or []), computed=outcome.computed,
-                    source="theorem base")
-    identifiable = verdict in _IDENTIFIABLE
+                    source="theorem base", coefficient_verdict=coefficient.value)
+    data = r.get("data")
     reason = None
+    if data is None:
+        verdict = coefficient
+        reason = "no data-level verdict in this result (computed by an older engine)"
+        identifiable = None
+    else:
+        evidence["data"] = {k: data.get(k) for k in _DATA_STATE_KEYS}
+        evidence["coefficient_free_parameters"] = evidence["free_parameters"]
+        evidence["free_parameters"] = data.get("free_parameters") or []
+        verdict = Identifiability(data["verdict"])
+        identifiable = verdict in _IDENTIFIABLE
+        if verdict is Identifiability.INCONCLUSIVE:
+            identifiable, reason = None, "; ".join(data.get("reasons") or ["data level undecided"])
+        elif data.get("agrees") is False and data.get("reasons"):
+            reason = data["reasons"][0]
+        if (data.get("second_point") or {}).get("agrees") is False:
+            identifiable, reason = None, "the data-level test's two random points disagree"
     if (r.get("second_point") or {}).get("agrees") is False:
         identifiable, reason = None, "the engine's two random points disagree"
     return verdict, identifiable, reason, evidence
@@ -222,13 +260,32 @@ def pair_verdict(outcome: Outcome):
     evidence = {k: r.get(k) for k in keys}
     evidence["directions"] = {d: {s: res["verdict"] for s, res in v.items()}
                               for d, v in (r.get("directions") or {}).items()}
-    evidence.update(computed=outcome.computed, source="theorem base")
-    verdict = Distinguishability(r["verdict"])
+    coefficient = Distinguishability(r["verdict"])
+    evidence.update(computed=outcome.computed, source="theorem base",
+                    coefficient_verdict=coefficient.value)
     uniform = Distinguishability(r["uniform_verdict"]) if r.get("uniform_verdict") else None
+    data = r.get("data")
     reason = None
+    if data is None:
+        verdict = Distinguishability.INCONCLUSIVE
+        reason = "no data-level verdict in this result (computed by an older engine)"
+    else:
+        verdict = Distinguishability(data["verdict"])
+        evidence["data"] = {
+            "verdict": data["verdict"], "witness": data.get("witness"),
+            "agrees": data.get("agrees"), "reasons": data.get("reasons") or [],
+            "second_point": data.get("second_point"),
+            "directions": {d: {"verdict": v["verdict"], "solutions": v.get("solutions"),
+                               "dimension": v.get("dimension"), "certificate": v.get("certificate"),
+                               "witness": v.get("witness"),
+                               "witness_proved": v.get("witness_proved")}
+                           for d, v in (data.get("directions") or {}).items()}}
+        if data.get("agrees") is False and data.get("reasons"):
+            reason = data["reasons"][-1] if coefficient is Distinguishability.DISTINGUISHABLE \
+                else data["reasons"][0]
     if (r.get("second_point") or {}).get("agrees") is False and \
-            verdict is not Distinguishability.INCONCLUSIVE:
-        reason = (f"the engine's verdict {verdict.value} at the first random point is not "
+            coefficient is not Distinguishability.INCONCLUSIVE:
+        reason = (f"the engine's verdict {coefficient.value} at the first random point is not "
                   "confirmed at the second")
         verdict = Distinguishability.INCONCLUSIVE
     return verdict, uniform, reason, evidence

@@ -61,7 +61,13 @@ class ContactRecord(_Record):
 
 @dataclass(frozen=True)
 class StateRecord(_Record):
-    """A state, its model and its identifiability (Definition 4)."""
+    """A state, its model and its identifiability.
+
+    ``verdict`` and ``identifiable`` are the data-level decision (Definition 2: what sensor
+    paths on the state's contact manifold tell); ``coefficient_verdict`` is the paper's
+    Taylor-coefficient verdict (Definition 4); ``evidence["data"]`` holds the data level's
+    per-parameter and per-quantity verdicts, free directions and reasons.
+    """
 
     name: str
     title: str
@@ -80,14 +86,20 @@ class StateRecord(_Record):
     task_parameters: dict[str, str]  # name in the model -> task parameter
     status: str  # ok, inconclusive (budget), error
     verdict: Identifiability | None
-    identifiable: bool | None
+    identifiable: bool | None  # decided at the data level (Definition 2)
     reason: str | None
     evidence: dict[str, Any]
+    coefficient_verdict: Identifiability | None = None  # the paper's Definition 4
 
 
 @dataclass(frozen=True)
 class PairRecord(_Record):
-    """Distinguishability (Definition 3) of two states."""
+    """Distinguishability of two states.
+
+    ``verdict`` and ``distinguishable`` are the data-level decision (Definition 1);
+    ``coefficient_verdict`` and ``uniform_verdict`` are the paper's Definition 3 at the
+    generic and uniform strengths.
+    """
 
     a: str
     b: str
@@ -98,9 +110,10 @@ class PairRecord(_Record):
     status: str
     verdict: Distinguishability
     uniform_verdict: Distinguishability | None
-    distinguishable: bool
+    distinguishable: bool  # decided at the data level (Definition 1)
     reason: str | None
     evidence: dict[str, Any]
+    coefficient_verdict: Distinguishability | None = None  # the paper's Definition 3
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,531 @@
+"""The branch of a contact manifold through a point, and what functions on it can tell.
+
+A sensor path of a contact stays on the contact manifold ``M(p) = {s : F(p, s) = 0}``
+and, being connected, on its branch through the start point ``s0``.  What the data
+of such paths can tell about a function ``f(s) = sum_j c_j m_j(s)`` (``m_j`` sensor
+monomials, angles through ``cos``/``sin``) is whether it vanishes on that branch:
+``f`` vanishes there iff ``c`` is orthogonal to the *observable space*
+
+    W = span{ (m_1(s), ..., m_J(s)) : s on the branch near s0 },
+
+a subspace of ``Q^J``.  ``W`` is computed exactly from power series: near a smooth
+``s0`` the branch is a graph ``s_dep = g(s_ind)`` (implicit function theorem), and
+along a line ``s_ind = s0_ind + t v`` every sensor variable, hence every monomial,
+is a power series in ``t`` with rational coefficients (Newton iteration on
+``fmpq_series``; ``cos``/``sin`` of a series are exact).  The coefficients of the
+series of ``(m_j)`` span the values of the monomials on that curve; lines in random
+directions are added until one adds nothing.  Both stopping rules are the generic
+point arguments of the theory page: at a generic point of a curve the span of the
+derivatives up to order ``k`` grows until it is complete (Wronskian), and a random
+line misses the proper subset of directions along which a non-zero function of the
+branch vanishes identically.
+
+Points ``(p_hat, s0)`` are generic rational points of the incidence variety
+``F(p, s) = 0, H(p) = 0``: first a point of the constraint set with a sensor point
+solved on its manifold; when that has no rational solution (multiple contacts,
+whose common manifold fixes angles), the point is drawn jointly, eliminating the
+variables the equations are affine in and solving the remaining relations on
+circles.  The branch is always the one through that point; the other branches of
+the algebraic zero set (a flipped object, say) are never visited.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Mapping, Sequence
+
+import flint
+
+from .errors import ComputationError
+from .polys import PointValue, Ring, cos_name, sin_name
+from .sampling import Sampler, _solve_affine, _unit_sphere
+
+__all__ = ["Branch", "NotSmoothError", "incidence_point"]
+
+START_PRECISION = 12
+MAX_PRECISION = 96
+MAX_LINES = 64
+
+
+class NotSmoothError(ComputationError):
+    """The point is not a smooth point of the contact manifold (the chart does not exist)."""
+
+
+def _fq(v) -> flint.fmpq:
+    if isinstance(v, flint.fmpq):
+        return v
+    f = Fraction(v)
+    return flint.fmpq(f.numerator, f.denominator)
+
+
+@dataclass
+class _Chart:
+    independent: list[int]  # sensor positions (indices into sensors) kept free
+    dependent: list[int]  # sensor positions solved for
+    equations: list[int]  # equations whose Jacobian rows are independent
+
+
+class Branch:
+    """The branch through ``s0`` of ``{s : G(s) = 0}`` for polynomials ``G`` of a sensor ring.
+
+    Parameters
+    ----------
+    ring : Ring
+        The sensor ring (positions, and ``c_t``/``s_t`` per angle ``t``).
+    equations : sequence of fmpq_mpoly
+        ``F(p_hat, s)``, polynomials of ``ring``.
+    sensors, angles : sequence of str
+    point : mapping
+        ``s0``: a value per ring variable, with every equation vanishing there.
+    seed : int
+        Seed of the random line directions.
+
+    Examples
+    --------
+    >>> R = Ring(["x", "y"])
+    >>> x, y = R.gen("x"), R.gen("y")
+    >>> b = Branch(R, [x - y], ["x", "y"], [], {"x": 1, "y": 1}, seed=0)
+    >>> b.dimension
+    1
+    >>> W = b.observable_space([(0, 0), (1, 0), (0, 1)])   # 1, x, y on the line x = y
+    >>> W.rank
+    2
+    """
+
+    def __init__(self, ring: Ring, equations: Sequence, sensors: Sequence[str],
+                 angles: Sequence[str], point: Mapping[str, object], seed: int = 0):
+        self.ring = ring
+        self.sensors = list(sensors)
+        self.angles = set(angles)
+        self.point = {n: _fq(point[n]) for n in ring.names}
+        self.equations = [e for e in equations if not e.is_zero()]
+        self.rng = Sampler(seed + 4241)
+        at = PointValue(ring, self.point)
+        for i, e in enumerate(self.equations):
+            if at(e) != 0:
+                raise NotSmoothError(f"equation {i + 1} does not vanish at s0")
+        # the derivative of every equation by every sensor coordinate (angle: d/dtheta)
+        ops = [ring.derivative_operator(s, s in self.angles) for s in self.sensors]
+        self.jacobian = [[op(e) for op in ops] for e in self.equations]
+        self.chart = self._chart(at)
+        self.dimension = len(self.chart.independent)
+        self.lines: list[dict] = []
+
+    # -- the chart ---------------------------------------------------------------------------
+    def _chart(self, at) -> _Chart:
+        n = len(self.sensors)
+        rows = [[at(d) for d in row] for row in self.jacobian]
+        chosen, basis = [], []
+        for i, row in enumerate(rows):
+            trial = basis + [row]
+            if flint.fmpq_mat(len(trial), n, [c for r in trial for c in r]).rank() == len(trial):
+                chosen.append(i)
+                basis = trial
+        r = len(chosen)
+        if r == 0:
+            if self.equations:
+                raise NotSmoothError("every equation is singular at s0 (zero Jacobian)")
+            return _Chart(list(range(n)), [], [])
+        # positions first as dependent coordinates: they enter polynomially (cheaper series)
+        order = [k for k in range(n) if self.sensors[k] not in self.angles] + \
+                [k for k in range(n) if self.sensors[k] in self.angles]
+        dependent: list[int] = []
+        for k in order:
+            trial = dependent + [k]
+            sub = flint.fmpq_mat(r, len(trial), [basis[i][c] for i in range(r) for c in trial])
+            if sub.rank() == len(trial):
+                dependent = trial
+            if len(dependent) == r:
+                break
+        independent = [k for k in range(n) if k not in dependent]
+        return _Chart(independent, sorted(dependent), chosen)
+
+    # -- series along a line -----------------------------------------------------------------
+    def _variable_series(self, coords: dict, prec: int) -> list:
+        """Series of every ring variable from the series of the sensor coordinates."""
+        out = [None] * self.ring.nvars
+        for k, s in enumerate(self.sensors):
+            series = coords[k]
+            if s in self.angles:
+                c0, s0 = self.point[cos_name(s)], self.point[sin_name(s)]
+                cd, sd = series.cos(), series.sin()  # series = deviation from theta0
+                out[self.ring.index[cos_name(s)]] = cd * c0 - sd * s0
+                out[self.ring.index[sin_name(s)]] = cd * s0 + sd * c0
+            else:
+                out[self.ring.index[s]] = series
+        return out
+
+    @staticmethod
+    def _evaluate(poly, values, prec, powers):
+        total = flint.fmpq_series(0, prec=prec)
+        for exps, coeff in poly.terms():
+            term = None
+            for i, e in enumerate(exps):
+                if e:
+                    p = powers[i].get(e)
+                    if p is None:
+                        p = powers[i][e] = values[i] ** e
+                    term = p if term is None else term * p
+            total += (term * coeff) if term is not None else flint.fmpq_series(coeff, prec=prec)
+        return total
+
+    def _line(self, direction: list, prec: int) -> dict:
+        chart = self.chart
+        coords = {}
+        for k, v in zip(chart.independent, direction):
+            base = 0 if self.sensors[k] in self.angles else self.point[self.sensors[k]]
+            coords[k] = flint.fmpq_series([base, v], prec=prec)
+        for k in chart.dependent:
+            base = 0 if self.sensors[k] in self.angles else self.point[self.sensors[k]]
+            coords[k] = flint.fmpq_series([base], prec=prec)
+        eqs = [self.equations[i] for i in chart.equations]
+        jac = [[self.jacobian[i][k] for k in chart.dependent] for i in chart.equations]
+        # Newton's method: the error order doubles per step (exact series arithmetic)
+        for _ in range(2 * max(1, math.ceil(math.log2(prec))) + 4):
+            values = self._variable_series(coords, prec)
+            powers = [dict() for _ in values]
+            residual = [self._evaluate(e, values, prec, powers) for e in eqs]
+            if all(_is_zero(r) for r in residual):
+                break
+            matrix = [[self._evaluate(d, values, prec, powers) for d in row] for row in jac]
+            step = _solve_series(matrix, residual)
+            for k, dk in zip(chart.dependent, step):
+                coords[k] = coords[k] - dk
+        else:
+            raise NotSmoothError("Newton's method did not converge on the branch")
+        values = self._variable_series(coords, prec)
+        powers = [dict() for _ in values]
+        for i, e in enumerate(self.equations):
+            if i not in chart.equations and not _is_zero(self._evaluate(e, values, prec, powers)):
+                raise NotSmoothError(
+                    f"equation {i + 1} does not vanish on the branch cut out by the others: "
+                    "s0 is not a smooth point of the expected dimension")
+        return {"direction": direction, "prec": prec, "values": values, "powers": powers}
+
+    def _jets(self, line: dict, monomials: Sequence[tuple]) -> list[list]:
+        """Rows: the t^k coefficients (k < prec) of every monomial's series."""
+        prec, values, powers = line["prec"], line["values"], line["powers"]
+        cols = []
+        for exps in monomials:
+            term = None
+            for i, e in enumerate(exps):
+                if e:
+                    p = powers[i].get(e)
+                    if p is None:
+                        p = powers[i][e] = values[i] ** e
+                    term = p if term is None else term * p
+            coeffs = [flint.fmpq(1)] if term is None else list(term.coeffs())
+            cols.append(coeffs + [flint.fmpq(0)] * (prec - len(coeffs)))
+        return [[cols[j][k] for j in range(len(monomials))] for k in range(prec)]
+
+    def observable_space(self, monomials: Sequence[tuple]) -> "ObservableSpace":
+        """The span of the monomials' value vectors on the branch (see the module text)."""
+        J = len(monomials)
+        if J == 0:
+            return ObservableSpace([], 0, 0, 0, [])
+        if self.dimension == 0:
+            at = PointValue(self.ring, self.point)
+            row = [at(self.ring.ctx.term(coeff=flint.fmpq(1), exp_vec=m)) for m in monomials]
+            return ObservableSpace(_rref_rows([row]), 0, 1, 0, [1])
+        stacked: list[list] = []
+        rank, orders, i = 0, [], 0
+        while True:
+            if i >= MAX_LINES:
+                raise NotSmoothError(f"the observable space did not settle within {MAX_LINES} lines")
+            rows, used = self._line_jets(i, monomials)
+            orders.append(used)
+            stacked += rows
+            new_rank = flint.fmpq_mat(len(stacked), J, [c for r in stacked for c in r]).rank()
+            if new_rank == rank and i > 0:
+                break
+            rank = new_rank
+            i += 1
+            if rank == J:
+                break  # nothing can be added: every monomial is independent on the branch
+        basis = _rref_rows(stacked)
+        return ObservableSpace(basis, len(orders), rank, max(orders), orders)
+
+    def _line_jets(self, i: int, monomials) -> tuple[list[list], int]:
+        """Jets of line ``i`` up to the order where their span stops growing."""
+        while len(self.lines) <= i:
+            direction = [_fq(self.rng.rational()) for _ in self.chart.independent]
+            self.lines.append(self._line(direction, START_PRECISION))
+        J = len(monomials)
+        while True:
+            line = self.lines[i]
+            rows = self._jets(line, monomials)
+            prec = line["prec"]
+            # columns = orders: the pivots of the transpose are the orders that add rank
+            mat = flint.fmpq_mat(J, prec, [rows[k][j] for j in range(J) for k in range(prec)])
+            reduced, rank = mat.rref()
+            pivots = []
+            for r in range(rank):
+                pivots.append(next(c for c in range(prec) if reduced[r, c] != 0))
+            last = pivots[-1] if pivots else 0
+            if last <= prec - 3 or rank == J:
+                return rows[:last + 2], last + 1
+            if prec >= MAX_PRECISION:
+                raise NotSmoothError(f"the jets along a line did not settle by order {prec}")
+            self.lines[i] = self._line(line["direction"], 2 * prec)
+
+
+@dataclass(frozen=True)
+class ObservableSpace:
+    """``W`` in reduced row echelon form, with how it was obtained."""
+
+    basis: list  # rows (lists of fmpq) over the requested monomials
+    lines: int
+    rank: int
+    order: int  # highest order of a jet that added to W along a line
+    orders: list
+
+
+def _is_zero(series) -> bool:
+    return all(c == 0 for c in series.coeffs())
+
+
+def _solve_series(matrix, rhs):
+    """Solve ``matrix * x = rhs`` over power series (constant-term matrix invertible)."""
+    n = len(rhs)
+    a = [list(row) + [rhs[i]] for i, row in enumerate(matrix)]
+    for col in range(n):
+        piv = next(r for r in range(col, n) if a[r][col].coeffs() and a[r][col].coeffs()[0] != 0)
+        a[col], a[piv] = a[piv], a[col]
+        inv = 1 / a[col][col]
+        a[col] = [v * inv for v in a[col]]
+        for r in range(n):
+            if r != col and not _is_zero(a[r][col]):
+                f = a[r][col]
+                a[r] = [v - f * w for v, w in zip(a[r], a[col])]
+    return [a[r][n] for r in range(n)]
+
+
+def _rref_rows(rows) -> list[list]:
+    if not rows:
+        return []
+    J = len(rows[0])
+    mat, rank = flint.fmpq_mat(len(rows), J, [c for r in rows for c in r]).rref()
+    return [[mat[r, j] for j in range(J)] for r in range(rank)]
+
+
+# -- points of the incidence variety --------------------------------------------------------
+
+def incidence_point(ring: Ring, equations: Sequence, constraints: Sequence,
+                    params: Sequence[str], sensors: Sequence[str], angles: Sequence[str],
+                    seed: int, tries: int = 12) -> tuple[dict, dict] | None:
+    """A random rational ``(p_hat, s0)`` with ``H(p_hat) = 0`` and ``F(p_hat, s0) = 0``.
+
+    First a point of the constraint set and a sensor point solved on its manifold (the
+    coefficient test's point, so both tests start from the same data where they can); when
+    that has no rational solution, a joint point (see the module text).  ``None`` when no
+    rational point is found.
+    """
+    sampler = Sampler(seed)
+    p_hat = sampler.parameters(ring, constraints, params)
+    s0, on = sampler.sensor_point(ring, equations, sensors, angles, p_hat)
+    if on:
+        return p_hat, {k: v for k, v in s0.items() if k not in p_hat}
+    rng = Sampler(seed + 15485863)
+    for _ in range(tries):
+        found = _joint_point(ring, equations, constraints, params, sensors, angles, rng)
+        if found is not None:
+            values = found
+            return ({p: values[p] for p in params},
+                    {k: v for k, v in values.items() if k not in params})
+    return None
+
+
+def _circle_pairs(ring, constraints, angles):
+    pairs = [(cos_name(a), sin_name(a)) for a in angles]
+    for h in constraints:
+        sphere = _unit_sphere(ring, h)
+        if sphere and len(sphere) == 2:
+            pairs.append(tuple(sphere))
+    return pairs
+
+
+def _joint_point(ring, equations, constraints, params, sensors, angles, rng):
+    names = list(params) + [v for v in ring.names if v not in params]
+    pairs = _circle_pairs(ring, constraints, angles)
+    circle_vars = {v for pair in pairs for v in pair}
+    other_constraints = [h for h in constraints if not (_unit_sphere(ring, h) and
+                                                        len(_unit_sphere(ring, h)) == 2)]
+    constrained = {ring.names[i] for h in other_constraints
+                   for i, d in enumerate(h.degrees()) if d}
+    # variables the equations are jointly affine in (no product of two of them)
+    affine: list[str] = []
+    for v in names:
+        if v in circle_vars or v in constrained or v not in ring.index:
+            continue
+        i = ring.index[v]
+        ok = True
+        for e in equations:
+            for exps in e.monoms():
+                if exps[i] > 1 or (exps[i] and any(exps[ring.index[a]] for a in affine)):
+                    ok = False
+                    break
+            if not ok:
+                break
+        if ok and any(e.degrees()[i] for e in equations):
+            affine.append(v)
+    idx = [ring.index[a] for a in affine]
+    zero_affine = {a: 0 for a in affine}
+    # F = M a + f0 with M, f0 free of the affine variables; eliminate fraction-free
+    rows = []
+    for e in equations:
+        coeffs = [e.derivative(i) for i in idx]
+        f0 = e.compose(*[ring.zero() if k in idx else ring.gens[n]
+                         for k, n in enumerate(ring.names)], ctx=ring.ctx)
+        rows.append(coeffs + [f0])
+    residual = []
+    work = [list(r) for r in rows]
+    col_pivots = []
+    r0 = 0
+    for col in range(len(idx)):
+        piv = next((r for r in range(r0, len(work)) if not work[r][col].is_zero()), None)
+        if piv is None:
+            continue
+        work[r0], work[piv] = work[piv], work[r0]
+        for r in range(len(work)):
+            if r != r0 and not work[r][col].is_zero():
+                f, g = work[r0][col], work[r][col]
+                work[r] = [ring.reduce_trig(f * a - g * b) for a, b in zip(work[r], work[r0])]
+        col_pivots.append(col)
+        r0 += 1
+    for r in range(r0, len(work)):
+        if not work[r][-1].is_zero():
+            residual.append(work[r][-1])
+    values: dict[str, Fraction] = {}
+    for h in other_constraints:
+        try:
+            rng._satisfy(ring, h, values)
+        except ComputationError:
+            return None
+    for g in sorted(residual, key=lambda g: sum(1 for d in g.degrees() if d)):
+        if not _solve_residual(ring, g, values, pairs, rng):
+            return None
+    for u, v in pairs:
+        if u not in values and v not in values:
+            values[u], values[v] = rng.circle()
+        elif (u in values) != (v in values):
+            return None
+    for n in ring.names:
+        if n not in values and n not in affine:
+            values[n] = rng.rational()
+    # the affine variables: random values off the pivots, then a linear solve
+    for k, a in enumerate(affine):
+        if k not in col_pivots:
+            values[a] = rng.rational()
+    chosen = [affine[c] for c in col_pivots]
+    if chosen:
+        target = Ring.get(chosen)
+        from .polys import evaluate
+        lin_rows, rhs = [], []
+        for e in equations:
+            lin = evaluate(e, ring, values, target)
+            terms = lin.to_dict()
+            if any(sum(m) > 1 for m in terms):
+                return None
+            unit = [tuple(int(i == j) for i in range(len(chosen))) for j in range(len(chosen))]
+            lin_rows.append([terms.get(u, flint.fmpq(0)) for u in unit])
+            rhs.append(-terms.get((0,) * len(chosen), flint.fmpq(0)))
+        mat = flint.fmpq_mat(len(lin_rows), len(chosen), [c for r in lin_rows for c in r])
+        if mat.rank() < len(chosen):
+            return None
+        # least-squares-free: pick independent rows
+        pick, basis = [], []
+        for i, row in enumerate(lin_rows):
+            trial = basis + [row]
+            if flint.fmpq_mat(len(trial), len(chosen), [c for r in trial for c in r]).rank() == len(trial):
+                pick.append(i)
+                basis = trial
+        k = len(chosen)
+        sol = flint.fmpq_mat(k, k, [c for r in basis for c in r]).solve(
+            flint.fmpq_mat(k, 1, [rhs[i] for i in pick]))
+        for j, a in enumerate(chosen):
+            values[a] = Fraction(int(sol[j, 0].p), int(sol[j, 0].q))
+    at = PointValue(ring, values)
+    if any(at(e) != 0 for e in equations) or any(at(h) != 0 for h in constraints):
+        return None
+    return values
+
+
+def _solve_residual(ring, g, values, pairs, rng) -> bool:
+    """Satisfy one relation free of the affine variables: on a circle it is linear in."""
+    from .polys import evaluate
+    free = [ring.names[i] for i, d in enumerate(g.degrees()) if d and ring.names[i] not in values]
+    if not free:
+        return PointValue(ring, values)(g) == 0
+    for u, v in pairs:
+        if u not in free or v not in free:
+            continue
+        iu, iv = ring.index[u], ring.index[v]
+        if any(m[iu] + m[iv] > 1 for m in g.monoms()):
+            continue
+        for _ in range(8):
+            trial = dict(values)
+            for n in free:
+                if n in (u, v) or n in trial:
+                    continue
+                pair = next((p for p in pairs if n in p), None)
+                if pair is not None:
+                    trial[pair[0]], trial[pair[1]] = rng.circle()
+                else:
+                    trial[n] = rng.rational()
+            lin = evaluate(g, ring, trial, Ring.get([u, v])).to_dict()
+            a, b, e = (_fraction(lin.get(k, 0)) for k in ((1, 0), (0, 1), (0, 0)))
+            point = _circle_line(a, b, e, rng)
+            if point is not None:
+                trial[u], trial[v] = point
+                values.update(trial)
+                return True
+    for var in free:
+        if var in {x for p in pairs for x in p}:
+            continue
+        trial = dict(values)
+        for n in free:
+            if n != var and n not in trial:
+                pair = next((p for p in pairs if n in p), None)
+                if pair is not None:
+                    trial[pair[0]], trial[pair[1]] = rng.circle()
+                else:
+                    trial[n] = rng.rational()
+        solved = _solve_affine(ring, g, var, trial)
+        if solved is not None:
+            trial[var] = solved
+            values.update(trial)
+            return True
+    return False
+
+
+def _circle_line(a: Fraction, b: Fraction, e: Fraction, rng) -> tuple | None:
+    """A rational point of ``a u + b v + e = 0`` on ``u^2 + v^2 = 1``, if there is one."""
+    n2 = a * a + b * b
+    if n2 == 0:
+        return None
+    disc = n2 - e * e
+    if disc < 0:
+        return None
+    root = _rational_sqrt(disc)
+    if root is None:
+        return None
+    sign = 1 if rng.rng.random() < 0.5 else -1
+    u = (-a * e + sign * b * root) / n2
+    v = (-b * e - sign * a * root) / n2
+    return u, v
+
+
+def _fraction(v) -> Fraction:
+    if isinstance(v, flint.fmpq):
+        return Fraction(int(v.p), int(v.q))
+    return Fraction(v)
+
+
+def _rational_sqrt(x: Fraction) -> Fraction | None:
+    n, d = x.numerator, x.denominator
+    rn, rd = math.isqrt(n), math.isqrt(d)
+    if rn * rn == n and rd * rd == d:
+        return Fraction(rn, rd)
+    return None

@@ -1,0 +1,194 @@
+"""Data-level verdicts (paper Definitions 1-2) against hand-derived known answers.
+
+The table is ``tests/data/data_level/known_answers.yaml`` (derivations in its
+header).  Each entry also pins the paper's coefficient answer, which the data
+level must leave as it is.  Further tests check what the answers rest on: the
+branch through ``s0`` (never the flipped branch of the same zero set), the
+observable space's independence of how ``F`` is scaled or split, witnesses proved
+as zero-set inclusions, and an independent numeric check of the free directions.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from functools import lru_cache
+from pathlib import Path
+
+import flint
+import pytest
+import yaml
+
+from cas_plugin.distinguishability import distinguishability
+from cas_plugin.identifiability import identifiability
+from cas_plugin.manifold import Branch, incidence_point
+from cas_plugin.model import load_model, model_from_mapping
+from cas_plugin.polys import Ring, cos_name, evaluate, sin_name
+from cas_plugin.results import DataIdentifiability, IdentifiabilityResult
+from cas_plugin.taylor import model_ring, sensor_variables
+
+REPO = Path(__file__).resolve().parents[1]
+DATA = Path(__file__).resolve().parent / "data" / "data_level"
+TABLE = yaml.safe_load((DATA / "known_answers.yaml").read_text(encoding="utf-8"))
+
+
+@lru_cache(maxsize=None)
+def _identify(path):
+    return identifiability(load_model(REPO / path))
+
+
+@lru_cache(maxsize=None)
+def _distinguish(a, b, given):
+    return distinguishability(load_model(REPO / a), load_model(REPO / b), given=given)
+
+
+@pytest.mark.parametrize("entry", TABLE["identify"], ids=lambda e: e["id"])
+def test_identify_known_answer(entry):
+    r = _identify(entry["model"])
+    for key, want in entry["coefficient"].items():
+        got = getattr(r, key)
+        assert (got.value if hasattr(got, "value") else got) == want, key
+    d = r.data
+    want = entry["data"]
+    for key in ("verdict", "solutions", "dimension", "manifold_dimension", "agrees"):
+        if key in want:
+            got = getattr(d, key)
+            assert (got.value if hasattr(got, "value") else got) == want[key], key
+    for name, verdict in (want.get("parameters") or {}).items():
+        assert d.parameters[name].value == verdict, name
+    for name, verdict in (want.get("quantities") or {}).items():
+        assert d.quantities[name]["verdict"] == verdict, name
+    for name, verdict in (want.get("directions") or {}).items():
+        assert d.quantities[name]["direction"] == verdict, name
+    if "free_directions" in want:
+        assert len(d.free_directions) == want["free_directions"]
+    if "symmetry" in want:
+        assert any(s["map"] == want["symmetry"] and s["proved"] for s in d.symmetries), \
+            d.symmetries
+    if "reason" in want:
+        assert any(want["reason"] in text for text in d.reasons), d.reasons
+    assert d.second_point["agrees"] is True
+
+
+@pytest.mark.parametrize("entry", TABLE["distinguish"], ids=lambda e: e["id"])
+def test_distinguish_known_answer(entry):
+    r = _distinguish(entry["a"], entry["b"], entry.get("given"))
+    coef, want = entry["coefficient"], entry["data"]
+    assert r.verdict.value == coef["verdict"]
+    if "witness" in coef:
+        assert r.witness == coef["witness"]
+    d = r.data
+    assert d.verdict.value == want["verdict"]
+    for name, verdict in (want.get("directions") or {}).items():
+        assert d.directions[name].verdict.value == verdict, name
+    if "witness" in want:
+        assert {k: v for k, v in d.witness.items() if k in want["witness"]} == want["witness"]
+        assert any(x.witness_proved for x in d.directions.values())
+    if "agrees" in want:
+        assert d.agrees is want["agrees"]
+        assert d.reasons
+    assert d.second_point["agrees"] is True
+
+
+# ------------------------------------------------------------------ what the answers rest on
+
+def _branch(path, seed=0):
+    m = load_model(REPO / path)
+    R, _ = model_ring(m)
+    F = [R.from_sympy(e) for e in m.equations]
+    H = [R.from_sympy(h) for h in m.constraints]
+    p_hat, s0 = incidence_point(R, F, H, m.parameters, m.sensors, m.angles, seed)
+    svars = sensor_variables(m.sensors, m.angles)
+    S = Ring.get(svars, [(cos_name(a), sin_name(a)) for a in m.angles])
+    G = [evaluate(f, R, p_hat, S) for f in F]
+    return m, S, G, Branch(S, G, m.sensors, m.angles, {n: s0[n] for n in svars}, seed)
+
+
+def _monomial(S, **exps):
+    return tuple(exps.get(n, 0) for n in S.names)
+
+
+def test_branch_stays_on_the_branch_through_s0():
+    # two vertices on an edge: the zero set has two branches, theta0 and theta0 + pi (the
+    # flipped object); along the branch through s0, cos and sin of theta are constants
+    _, S, G, b = _branch("tests/data/data_level/two-vertices-edge.yaml")
+    assert b.dimension == 1
+    W = b.observable_space([_monomial(S), _monomial(S, c_theta=1), _monomial(S, s_theta=1)])
+    assert W.rank == 1
+    # the flipped angle is on the zero set too (x solved from the one remaining equation),
+    # where (1, cos, sin) takes an independent value: sampling the whole zero set would have
+    # given rank 2 and one more condition (dimension 1 instead of 2)
+    flipped = dict(b.point, c_theta=-b.point["c_theta"], s_theta=-b.point["s_theta"])
+    del flipped["x"]
+    line = [evaluate(g, S, flipped, Ring.get(["x"])) for g in G]
+    slope, const = line[0].to_dict()[(1,)], line[0].to_dict().get((0,), 0)
+    flipped["x"] = -const / slope
+    assert all(evaluate(g, S, flipped, Ring.get([])).is_zero() for g in G)
+    values = [[flint.fmpq(1), b.point["c_theta"], b.point["s_theta"]],
+              [flint.fmpq(1), flipped["c_theta"], flipped["s_theta"]]]
+    assert flint.fmpq_mat(2, 3, values[0] + values[1]).rank() == 2
+
+
+def test_observable_space_ignores_scale_sign_and_splitting():
+    base = "tests/data/data_level/two-vertices-edge.yaml"
+    spec = yaml.safe_load((REPO / base).read_text())
+    f1, f2 = spec["equations"]
+    variants = [
+        [f"3*({f1})", f"-({f2})"],  # scaled and negated
+        [f"({f1}) + ({f2})", f"({f1}) - ({f2})"],  # another splitting, same zero set
+    ]
+    want = _identify(base).data
+    for eqs in variants:
+        m = model_from_mapping({**spec, "name": "variant", "equations": eqs})
+        d = identifiability(m).data
+        assert (d.verdict, d.dimension, d.manifold_dimension) == \
+            (want.verdict, want.dimension, want.manifold_dimension)
+        assert {q: i["verdict"] for q, i in d.quantities.items()} == \
+            {q: i["verdict"] for q, i in want.quantities.items()}
+
+
+def test_free_directions_leave_every_path_fitted():
+    # independent check: moving the parameters along a reported free direction keeps
+    # F(p, s) = 0 at points of the branch to first order; exact derivative along s
+    m = load_model(REPO / "tests/data/data_level/two-vertices-edge.yaml")
+    d = _identify("tests/data/data_level/two-vertices-edge.yaml").data
+    p_hat = {k: Fraction(v) for k, v in d.point["p_hat"].items()}
+    s0 = {k: Fraction(v) for k, v in d.point["s0"].items()}
+    import sympy
+
+    syms = {n: sympy.Symbol(n) for n in m.parameters}
+    theta_c, theta_s = s0["c_theta"], s0["s_theta"]
+    for direction in d.free_directions:
+        vec = {k: Fraction(v) for k, v in direction.items()}
+        for eq in m.equations:
+            # along the branch theta is fixed and (x, y) moves on a line: sample two points
+            # of that line from the two equations' common solution set
+            e = eq.subs({sympy.cos(sympy.Symbol("theta")): theta_c,
+                         sympy.sin(sympy.Symbol("theta")): theta_s})
+            deriv = sum(sympy.diff(e, syms[k]) * v for k, v in vec.items())
+            for t in (0, 1, Fraction(7, 3)):
+                # points on the branch: x = x0 + t*n2', y = y0 - t*n1' with the edge direction
+                n1, n2 = p_hat["n1"], p_hat["n2"]
+                point = {"x": s0["x"] + t * n2, "y": s0["y"] - t * n1}
+                val = deriv.subs({**{syms[k]: v for k, v in p_hat.items()},
+                                  **{sympy.Symbol(k): v for k, v in point.items()}})
+                assert sympy.simplify(val) == 0
+
+
+def test_nested_contacts_fit_one_way():
+    # data of an edge on a line (two vertices) fit a single vertex-on-line model (its first
+    # vertex), but not conversely: indistinguishable, a_to_b contradiction
+    two = "tests/data/data_level/two-vertices-edge.yaml"
+    spec = yaml.safe_load((REPO / two).read_text())
+    one = model_from_mapping({**spec, "name": "one-vertex", "equations": spec["equations"][:1],
+                              "quantities": {}})
+    r = distinguishability(one, load_model(REPO / two))
+    assert r.data.directions["a_to_b"].verdict.value == "contradiction"
+    assert r.data.directions["b_to_a"].verdict.value in ("witness", "consistent")
+    assert r.data.verdict.value == "indistinguishable"
+
+
+def test_result_round_trips_json():
+    r = _identify("library/paper/A.yaml")
+    again = IdentifiabilityResult.from_json(r.to_json())
+    assert isinstance(again.data, DataIdentifiability)
+    assert again == r
