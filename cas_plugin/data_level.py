@@ -38,7 +38,7 @@ from .errors import ComputationError
 from .ideal import Ideal, radical_contains
 from .identifiability import (_family, _minimal_subset, _parameter_verdicts, _shortest_prefix,
                               _value_verdict)
-from .manifold import Branch, NotSmoothError, incidence_point
+from .manifold import NotSmoothError, observe
 from .polys import Ring, cos_name, evaluate, poly_text, sin_name, to_fmpz_primitive, value_at
 from .results import (DataDirection, DataDistinguishability, DataIdentifiability,
                       DirectionVerdict, Distinguishability, Identifiability)
@@ -53,24 +53,27 @@ METHOD = ("observable space of the branch of the contact manifold through s0: ex
           "series of the sensor monomials along random lines of its chart (implicit function "
           "theorem, Newton's method on series); parameters fit when every equation is "
           "orthogonal to it")
+METHOD_IDEAL = ("observable space from normal forms modulo the contact ideal at p_hat "
+                "(no smooth rational point of the manifold was found; its zero set was checked "
+                "to be irreducible over Q, so it is the branch); parameters fit when every "
+                "equation is orthogonal to it; no non-degeneracy condition (a point is needed)")
 AFFINE_SAMPLES_EXTRA = 2  # points beyond the number of source parameters + 1
 
 
 class _Observation:
-    """One model observed at one generic point: its branch and its coefficient vectors."""
+    """One model observed at one generic point: its branch (or contact ideal) at ``p_hat``."""
 
     def __init__(self, ring: Ring, equations, constraints, params, sensors, angles, seed):
         self.ring, self.params = ring, list(params)
-        point = incidence_point(ring, equations, constraints, params, sensors, angles, seed)
-        if point is None:
-            raise NotSmoothError("no rational point of the contact manifold was found "
-                                 "(neither a sensor point for a random p nor a joint point)")
-        self.p_hat, self.s0 = point
-        svars = sensor_variables(sensors, angles)
-        self.sensor_ring = Ring.get(svars, [(cos_name(a), sin_name(a)) for a in angles])
-        G = [evaluate(f, ring, self.p_hat, self.sensor_ring) for f in equations]
-        s_point = {n: self.s0[n] for n in svars}
-        self.branch = Branch(self.sensor_ring, G, sensors, angles, s_point, seed)
+        self.p_hat, s0, self.branch = observe(ring, equations, constraints, params, sensors,
+                                              angles, seed)
+        self.s0 = s0 or {}
+        self.sensor_ring = self.branch.ring
+        self.chart_rank = (len(self.branch.chart.equations) if s0 is not None else 0)
+
+    @property
+    def method(self) -> str:
+        return METHOD if self.s0 else METHOD_IDEAL
 
 
 def _split(ring: Ring, equations, n_params: int):
@@ -139,7 +142,8 @@ def nondegeneracy(ring: Ring, equations, params: Sequence[str], sensors, angles,
     "non-vanishing condition" of the implicit-function formulation.
     """
     if rank == 0:
-        return None
+        # no point to hold the rank at: t is fixed to 1, so that it adds no dimension
+        return target.zctx.gen(target.index[NONDEG]) - 1
     ops = [ring.derivative_operator(x, x in angles) for x in sensors]
     J = [[evaluate(op(f), ring, values, target) for op in ops] for f in equations]
     A = [[_fq(rng.rational()) for _ in equations] for _ in range(rank)]
@@ -151,7 +155,7 @@ def nondegeneracy(ring: Ring, equations, params: Sequence[str], sensors, angles,
     det = _determinant([[_to_z(x, target) for x in row]
                         for row in M], target)
     if det.is_zero():
-        return None
+        return target.zctx.gen(target.index[NONDEG]) - 1
     return target.zctx.gen(target.index[NONDEG]) * det - 1
 
 
@@ -203,7 +207,7 @@ def _free_directions(polys, U: Ring, p_hat) -> list[dict[str, str]]:
     """Basis of the tangent space of the solution set at ``p_hat`` (kernel of the Jacobian)."""
     if not U.nvars:
         return []
-    point = {n: p_hat[n] for n in U.names}
+    point = {n: p_hat.get(n, 1) for n in U.names}
     rows = [[value_at(p.derivative(i), U, point) for i in range(U.nvars)] for p in polys]
     rows = [r for r in rows if any(v != 0 for v in r)]
     n = U.nvars
@@ -307,7 +311,8 @@ def data_identifiability(prep, coefficient=None, *, seed: int = 0, backend: str 
         symmetries=main.get("symmetries", []), nu=main.get("nu"),
         nu_prefix=main.get("prefix", []), certificate=main.get("certificate", []),
         certificate_minimum=main.get("certificate_minimum", False), order=main["order"],
-        equations=main.get("equations", []), method=METHOD, point=main["point"], seed=seed,
+        equations=main.get("equations", []), method=main["point"].get("method", METHOD),
+        point=main["point"], seed=seed,
         backend=backend, probability=_probability(seed), second_point=second, agrees=None,
         reasons=[], notes=notes)
     if coefficient is not None:
@@ -346,7 +351,7 @@ def _identify_at(prep, seed, backend, light):
     h_labels = [f"H{j + 1}" for j in range(len(hs))]
     values = {**known, **obs.s0}
     nondeg = nondegeneracy(R, prep.equations, model.parameters, model.sensors, model.angles, U,
-                           values, len(obs.branch.chart.equations), Sampler(seed + 3571))
+                           values, obs.chart_rank, Sampler(seed + 3571))
     if nondeg is not None:
         hs.append(nondeg)
         h_labels.append("N")
@@ -368,9 +373,10 @@ def _identify_at(prep, seed, backend, light):
            "order": space.order, "notes": [],
            "point": {"p_hat": {k: _fmt(v) for k, v in p_hat.items()},
                      "s0": {k: _fmt(v) for k, v in obs.s0.items()},
-                     "lines": space.lines,
-                     "chart": {"free": [model.sensors[k] for k in obs.branch.chart.independent],
-                               "solved": [model.sensors[k] for k in obs.branch.chart.dependent]}}}
+                     "lines": space.lines, "method": obs.method,
+                     "chart": None if not obs.s0 else {
+                         "free": [model.sensors[k] for k in obs.branch.chart.independent],
+                         "solved": [model.sensors[k] for k in obs.branch.chart.dependent]}}}
     if light:
         return out
     n_prefix = _shortest_prefix(U, eqs, hs, full, backend, seed)
@@ -476,15 +482,16 @@ def compare_identifiability(data: DataIdentifiability, coef, model) -> DataIdent
         else:
             reasons.append(f"the data give {data.verdict.value} where the coefficients give "
                            f"{coef.verdict.value}")
-    if unobservable and observable:
-        reasons.append("observable: " + ", ".join(
-            q + (" (direction only)" if q in directions else "") for q in observable + directions
-            if q in observable or q in directions)
-            + "; not observable: " + ", ".join(q for q in unobservable if q not in directions)
-            + (", ".join([""] + [q + " (beyond its direction)" for q in directions])
-               if directions else ""))
-    elif directions:
-        reasons.append("observable only as directions: " + ", ".join(directions))
+    hidden = [q for q in unobservable if q not in directions]
+    parts = []
+    if observable:
+        parts.append("observable: " + ", ".join(observable))
+    if directions:
+        parts.append("observable as a direction only (up to scale): " + ", ".join(directions))
+    if hidden and (observable or directions):
+        parts.append("not observable: " + ", ".join(hidden))
+    if len(parts) > 1 or (parts and directions):
+        reasons.append("; ".join(parts))
     return dataclasses.replace(data, agrees=same, reasons=reasons)
 
 
@@ -500,7 +507,13 @@ def data_distinguishability(pair, coefficient=None, *, seed: int = 0, backend: s
     """
     directions, notes = {}, []
     for name, src, dst in (("a_to_b", pair.a, pair.b), ("b_to_a", pair.b, pair.a)):
-        directions[name] = _direction(pair, src, dst, name, seed, backend, light=not evidence)
+        hint = None
+        if coefficient is not None:
+            res = coefficient.directions[name]["generic"]
+            if res.witness_proved and res.witness:
+                hint = _ring_map(src, dst, res.witness)
+        directions[name] = _direction(pair, src, dst, name, seed, backend, light=not evidence,
+                                      hint=hint)
     verdict = _overall(directions)
     second = {}
     if second_point:
@@ -536,20 +549,102 @@ def _overall(directions) -> Distinguishability:
     return Distinguishability.INCONCLUSIVE
 
 
-class _Unit:
-    """``1 in ideal`` for subsets (the coefficient test's certificate search calls it)."""
+CERTIFICATE_SECONDS = 3.0  # total time of the nu and certificate trials of one direction
 
-    undecided = 0
+
+class _Unit:
+    """``1 in ideal`` for subsets: True, False or None (undecided).
+
+    Consistent trial systems are the expensive Gröbner bases: with many unknowns each
+    trial gets the coefficient test's time limit, and all trials of one direction share
+    :data:`CERTIFICATE_SECONDS`; an undecided trial keeps its equation (the certificate is
+    still proved contradictory, but may not be minimal).
+    """
 
     def __init__(self, ring, backend):
+        import time
+
+        from .distinguishability import TRIAL_FORK_UNKNOWNS, TRIAL_SECONDS
+
         self.ring, self.backend = ring, backend
+        # data-level rings carry the Rabinowitsch variable: fork one unknown earlier
+        self.limit = TRIAL_SECONDS if ring.nvars > TRIAL_FORK_UNKNOWNS - 4 else None
+        self.deadline = time.monotonic() + CERTIFICATE_SECONDS
+        self.undecided = 0
 
     def __call__(self, polys):
-        return Ideal(self.ring, polys, self.backend).is_unit
+        import time
+
+        from .ideal import unit_within
+
+        left = self.deadline - time.monotonic()
+        if left <= 0:
+            self.undecided += 1
+            return None
+        seconds = None if self.limit is None else min(self.limit, max(left, 0.05))
+        answer = unit_within(Ideal(self.ring, polys, self.backend), seconds)
+        self.undecided += answer is None
+        return answer
 
 
-def _direction(pair, src, dst, name, seed, backend, light) -> DataDirection:
-    from .distinguishability import _shortest_contradiction, _smallest_contradiction
+def _ring_map(src, dst, pretty) -> dict[str, str]:
+    """A witness in the models' names (as results show it) in the pair ring's names."""
+    from .witness import parse_affine
+    out = {}
+    for k, v in pretty.items():
+        coeffs = {(src.rename.get(n, n) if n != "1" else "1"): c
+                  for n, c in parse_affine(v).items()}
+        out[dst.rename[k]] = affine_text(coeffs)
+    return out
+
+
+VISIT_LIMIT = 4000  # subsets visited (tried or skipped) by the minimum-certificate search
+TRY_LIMIT = 200  # Gröbner bases among them
+
+
+def _smallest_contradiction(is_unit, polys, labels) -> tuple[list[str], bool]:
+    """A contradictory subset of ``polys`` (all of them are) and whether it is a minimum.
+
+    A deletion filter gives an irredundant subset; smaller subsets are then searched
+    exhaustively within :data:`VISIT_LIMIT` subsets and :data:`TRY_LIMIT` bases (data-level
+    systems have many rows: one per observable function and equation).
+    """
+    from itertools import combinations
+
+    keep = list(range(len(polys)))
+    consistent: list[frozenset] = []
+    for i in reversed(range(len(polys))):
+        trial = [k for k in keep if k != i]
+        answer = is_unit([polys[k] for k in trial])
+        if answer:
+            keep = trial
+        elif answer is False:
+            consistent.append(frozenset(trial))
+    if len(keep) == 1:
+        return [labels[k] for k in keep], True
+    if is_unit.undecided:
+        return [labels[k] for k in keep], False
+    visited = tried = 0
+    for size in range(1, len(keep)):
+        for combo in combinations(range(len(polys)), size):
+            visited += 1
+            if visited > VISIT_LIMIT or tried > TRY_LIMIT:
+                return [labels[k] for k in keep], False
+            chosen = frozenset(combo)
+            if any(chosen <= known for known in consistent):
+                continue
+            tried += 1
+            answer = is_unit([polys[k] for k in combo])
+            if answer:
+                return [labels[k] for k in combo], True
+            if answer is None:
+                return [labels[k] for k in keep], False
+            consistent.append(chosen)
+    return [labels[k] for k in keep], True
+
+
+def _direction(pair, src, dst, name, seed, backend, light, hint=None) -> DataDirection:
+    from .distinguishability import _shortest_contradiction
 
     a_first = src is pair.a
     try:
@@ -560,6 +655,7 @@ def _direction(pair, src, dst, name, seed, backend, light) -> DataDirection:
                              False, "", [f"not decided: {exc}"])
     system = _direction_system(pair, src, dst, obs, seed, backend)
     U, eqs, labels, base, base_labels, full, known_vals = system
+    method_note = [] if obs.s0 else [f"{src.model.name} observed through {METHOD_IDEAL}"]
     if full.is_unit:
         if light:
             return DataDirection(name, DirectionVerdict.CONTRADICTION, None, -1, None, [], [],
@@ -567,17 +663,24 @@ def _direction(pair, src, dst, name, seed, backend, light) -> DataDirection:
         is_unit = _Unit(U, backend)
         n, _ = _shortest_contradiction(is_unit, base, eqs)
         cert, minimum = _smallest_contradiction(is_unit, base + eqs[:n], base_labels + labels[:n])
+        if not minimum:
+            notes_cert = ["the certificate is proved contradictory but may not be minimal: the "
+                          f"search for a smaller one stopped (at most {VISIT_LIMIT} subsets and "
+                          f"{CERTIFICATE_SECONDS:g} s of trials)"]
+        else:
+            notes_cert = []
         beta = len(dst.constraints)
         return DataDirection(name, DirectionVerdict.CONTRADICTION, None, -1, n + beta,
-                             labels[:n] + base_labels, cert, minimum, None, False, "")
+                             labels[:n] + base_labels, cert, minimum, None, False, "",
+                             method_note + notes_cert)
     dim = full.dimension
     count = full.count_solutions(seed) if dim == 0 else None
-    notes = [f"the data of generic paths of {src.model.name} are fitted by parameters of "
+    notes = method_note + [f"the data of generic paths of {src.model.name} are fitted by parameters of "
              f"{dst.model.name} ({'%d solution(s)' % count if dim == 0 else 'a family of dimension %d' % dim})"]
     if light:
         return DataDirection(name, DirectionVerdict.CONSISTENT, count, dim, None, [], [], False,
                              None, False, "", notes)
-    witness, proved, proof = _witness(pair, src, dst, full, obs, seed, backend, known_vals)
+    witness, proved, proof = _witness(pair, src, dst, full, obs, seed, backend, known_vals, hint)
     verdict = DirectionVerdict.WITNESS if proved else DirectionVerdict.CONSISTENT
     if witness and not proved:
         notes.append(f"a map fits at the generic point but was not proved for every parameter: {proof}")
@@ -593,10 +696,13 @@ def _direction_system(pair, src, dst, obs, seed, backend):
         dst_point = Sampler(seed + 7).parameters(dst.ring, dst.constraints, dst.params)
         known_vals = {k: dst_point[k] for k in known_names}
     unknowns = [p for p in dst.params if p not in known_vals]
-    U = Ring.get(unknowns)
+    U = Ring.get((NONDEG,) + tuple(unknowns))
     polys, labels, _, _, _ = observation_system(dst.ring, dst.equations, dst.params, U,
                                                 known_vals, obs.branch.observable_space)
     base, base_labels = [], []
+    rank = _generic_rank(pair, dst, seed) if obs.s0 else 0
+    nondeg = nondegeneracy(dst.ring, dst.equations, dst.params, pair.sensors, pair.angles, U,
+                           {**known_vals, **obs.s0}, rank, Sampler(seed + 3571))
     for j, h in enumerate(dst.constraints):
         fixed = evaluate(h, dst.ring, known_vals, U)
         if not fixed.is_zero():
@@ -609,10 +715,26 @@ def _direction_system(pair, src, dst, obs, seed, backend):
             base.append(U.gen(d_name) - U.constant(obs.p_hat[s_name]))
             base_labels.append(_given_label(pair, a_name, b_name))
     base = [to_fmpz_primitive(b, U) for b in base]
+    if nondeg is not None:
+        base.append(nondeg)
+        base_labels.append(f"N_{dst.tag}")
     eqs = [to_fmpz_primitive(e, U) for e in polys]
     labels = [f"{lab}[{dst.tag}]" for lab in labels]
     full = Ideal(U, base + eqs, backend)
     return U, eqs, labels, base, base_labels, full, known_vals
+
+
+def _generic_rank(pair, side, seed) -> int:
+    """The rank of a model's contact manifold at its own generic point (its chart's rows)."""
+    ranks = pair.__dict__.setdefault("_data_ranks", {})
+    if side.tag not in ranks:
+        try:
+            obs = _Observation(side.ring, side.equations, side.constraints, side.params,
+                               pair.sensors, pair.angles, seed)
+            ranks[side.tag] = obs.chart_rank
+        except NotSmoothError:
+            ranks[side.tag] = 0  # no point of its own: no rank condition
+    return ranks[side.tag]
 
 
 def _preferred(src, dst) -> dict:
@@ -626,17 +748,20 @@ def _preferred(src, dst) -> dict:
     return out
 
 
-def _witness(pair, src, dst, full, obs, seed, backend, known_vals):
-    """A map ``q = phi(p)`` through the generic solutions, proved for every ``p``."""
+def _witness(pair, src, dst, full, obs, seed, backend, known_vals, hint=None):
+    """A map ``q = phi(p)`` through the generic solutions, proved for every ``p``.
+
+    The coefficient test's proved witness comes first: equal functions have equal zero sets.
+    """
     if known_vals:
         return None, False, "known parameters of the destination are constants"
+    if hint is not None:
+        ok, proof = _prove(pair, src, dst, hint, backend)
+        if ok:
+            return _pretty(src, dst, hint), True, proof
     unknowns = [p for p in dst.params]
     src_vals = {p: obs.p_hat[p] for p in src.params}
-    candidates = []
-    if full.dimension == 0 and set(full.ring.names) == set(unknowns):
-        candidates += find_signed_maps(full, unknowns, src_vals, _preferred(src, dst), limit=4)
-    elif full.dimension > 0:
-        candidates += find_signed_maps(full, unknowns, src_vals, _preferred(src, dst), limit=4)
+    candidates = find_signed_maps(full, unknowns, src_vals, _preferred(src, dst), limit=4)
     tried = 0
     last = "no map of the form q = +-p, 0, +-1 fits"
     for mapping in candidates:
@@ -675,7 +800,8 @@ def _affine_candidates(pair, src, dst, full, obs, seed, backend, src_vals):
         if not pts:
             return []
         samples.append(({p: other.p_hat[p] for p in src.params}, pts))
-    return find_affine_maps(samples, list(src.params), list(full.ring.names))
+    return find_affine_maps(samples, list(src.params),
+                            [n for n in full.ring.names if n != NONDEG])
 
 
 def _prove(pair, src, dst, mapping, backend):

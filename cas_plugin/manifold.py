@@ -42,7 +42,7 @@ from .errors import ComputationError
 from .polys import PointValue, Ring, cos_name, sin_name
 from .sampling import Sampler, _solve_affine, _unit_sphere
 
-__all__ = ["Branch", "NotSmoothError", "incidence_point"]
+__all__ = ["Branch", "ContactIdeal", "NotSmoothError", "incidence_point", "observe"]
 
 START_PRECISION = 12
 MAX_PRECISION = 96
@@ -310,6 +310,138 @@ def _rref_rows(rows) -> list[list]:
     return [[mat[r, j] for j in range(J)] for r in range(rank)]
 
 
+class ContactIdeal:
+    """The contact manifold as an ideal, when it has no smooth rational point to expand at.
+
+    ``W`` is then read from normal forms: ``sum_j c_j m_j`` vanishes on the zero set of
+    ``I = (G(s), cos^2 + sin^2 - 1)`` iff it lies in ``I`` (the ideal is checked to be the ideal
+    of one irreducible component over Q, so the zero set *is* the branch: see
+    :meth:`irreducible`), i.e. iff ``sum_j c_j NF(m_j) = 0``; the rows of the matrix of the
+    normal forms span ``W``.  A component is the whole zero set only when the zero set does
+    not split over Q; a split one (flipped branches) is refused, since mixing branches would
+    report too few free directions.
+
+    Examples
+    --------
+    >>> R = Ring(["x", "y"])
+    >>> x, y = R.gen("x"), R.gen("y")
+    >>> c = ContactIdeal(R, [x**2 - 2*y**2 - 1], seed=0)   # a conic without chart at a point
+    >>> c.dimension, c.irreducible()
+    (1, True)
+    >>> c.observable_space([(0, 0), (2, 0), (0, 2)]).rank   # 1, x^2, y^2: one relation
+    2
+    """
+
+    def __init__(self, ring: Ring, equations: Sequence, seed: int = 0):
+        from .ideal import Ideal
+
+        self.ring = ring
+        trig = [ring.gen(ring.names[c]) ** 2 + ring.gen(ring.names[s]) ** 2 - ring.one()
+                for c, s in ring.trig]
+        self.ideal = Ideal(ring, [e for e in equations if not e.is_zero()] + trig)
+        self.seed = seed
+        if self.ideal.is_unit:
+            raise NotSmoothError("the contact manifold is empty (even over the complex numbers)")
+        # each trig pair is one coordinate: its relation is in the ideal
+        self.dimension = self.ideal.dimension
+
+    def irreducible(self) -> bool:
+        """Whether the zero set is one component over Q (with high probability).
+
+        The variables of a maximal independent set are given random rational values: the
+        fibre is finite, and by Hilbert's irreducibility theorem it stays irreducible over Q
+        for almost every value when the variety is, so its points form one Galois orbit: the
+        minimal polynomial of a random linear form on them (squarefree part) is irreducible.
+        Two components over Q give two factors.
+        """
+        from .ideal import Ideal
+        from .polys import evaluate
+
+        rng = Sampler(self.seed + 9973)
+        ring = self.ring
+        free = [ring.names[i] for i in self.ideal.independent_set]
+        values = {n: rng.rational() for n in free}
+        rest = Ring.get([n for n in ring.names if n not in values])
+        fibre = Ideal(rest, [evaluate(g, ring, values, rest) for g in self.ideal.basis])
+        if fibre.dimension != 0:
+            return False
+        form = rest.zero()
+        for k, n in enumerate(rest.names):
+            form = form + rest.gen(n) * (rng.rng.randint(1, 97) + k)
+        factors = fibre.value_polynomial(form).factor()[1]
+        return len(factors) == 1
+
+    def observable_space(self, monomials: Sequence[tuple]) -> "ObservableSpace":
+        if not monomials:
+            return ObservableSpace([], 0, 0, 0, [])
+        ring = self.ring
+        forms = [self.ideal.normal_form(ring.ctx.term(coeff=flint.fmpq(1), exp_vec=m))
+                 for m in monomials]
+        support: dict[tuple, int] = {}
+        for f in forms:
+            for m in f.monoms():
+                support.setdefault(m, len(support))
+        rows = [[flint.fmpq(0)] * len(monomials) for _ in support]
+        for j, f in enumerate(forms):
+            for m, c in f.terms():
+                rows[support[m]][j] = c
+        basis = _rref_rows(rows) if rows else []
+        return ObservableSpace(basis, 0, len(basis), 0, [])
+
+
+def observe(ring: Ring, equations: Sequence, constraints: Sequence, params: Sequence[str],
+            sensors: Sequence[str], angles: Sequence[str], seed: int):
+    """A generic observation of a model: ``(p_hat, s0 or None, branch or contact ideal)``.
+
+    A smooth rational point gives the :class:`Branch` through it (exact series); a joint
+    point is accepted only when its branch has the manifold's generic dimension (a point
+    solved on a degenerate configuration, e.g. an edge of length zero, is refused).  With
+    no such point, the :class:`ContactIdeal` at a random ``p_hat`` is used when its zero set
+    is irreducible over Q; otherwise :class:`NotSmoothError`.
+    """
+    from .polys import evaluate
+    from .taylor import sensor_variables
+
+    svars = sensor_variables(sensors, angles)
+    S = Ring.get(svars, [(cos_name(a), sin_name(a)) for a in angles])
+    sampler = Sampler(seed)
+    p_hat = sampler.parameters(ring, constraints, params)
+    s0, on = sampler.sensor_point(ring, equations, sensors, angles, p_hat)
+
+    def branch_at(p, s):
+        G = [evaluate(f, ring, p, S) for f in equations]
+        return Branch(S, G, sensors, angles, {n: s[n] for n in svars}, seed)
+
+    if on:
+        s0 = {k: v for k, v in s0.items() if k not in p_hat}
+        return p_hat, s0, branch_at(p_hat, s0)
+    generic = ContactIdeal(S, [evaluate(f, ring, p_hat, S) for f in equations], seed)
+    rng = Sampler(seed + 15485863)
+    exclude: set = set()
+    for _ in range(12):
+        try:
+            found = _joint_point(ring, equations, constraints, params, sensors, angles, rng,
+                                 frozenset(exclude))
+        except _Degenerate as exc:
+            exclude |= set(exc.names)
+            continue
+        if found is None:
+            continue
+        joint_p = {p: found[p] for p in params}
+        joint_s = {k: v for k, v in found.items() if k not in params}
+        try:
+            branch = branch_at(joint_p, joint_s)
+        except NotSmoothError:
+            continue
+        if branch.dimension == generic.dimension:
+            return joint_p, joint_s, branch
+    if not generic.irreducible():
+        raise NotSmoothError(
+            "no smooth rational point of the contact manifold was found and its zero set splits "
+            "over Q into several components (e.g. flipped branches), which must not be mixed")
+    return p_hat, None, generic
+
+
 # -- points of the incidence variety --------------------------------------------------------
 
 def incidence_point(ring: Ring, equations: Sequence, constraints: Sequence,
@@ -328,8 +460,14 @@ def incidence_point(ring: Ring, equations: Sequence, constraints: Sequence,
     if on:
         return p_hat, {k: v for k, v in s0.items() if k not in p_hat}
     rng = Sampler(seed + 15485863)
+    exclude: set = set()
     for _ in range(tries):
-        found = _joint_point(ring, equations, constraints, params, sensors, angles, rng)
+        try:
+            found = _joint_point(ring, equations, constraints, params, sensors, angles, rng,
+                                 frozenset(exclude))
+        except _Degenerate as exc:
+            exclude |= set(exc.names)
+            continue
         if found is not None:
             values = found
             return ({p: values[p] for p in params},
@@ -346,7 +484,7 @@ def _circle_pairs(ring, constraints, angles):
     return pairs
 
 
-def _joint_point(ring, equations, constraints, params, sensors, angles, rng):
+def _joint_point(ring, equations, constraints, params, sensors, angles, rng, exclude=frozenset()):
     names = list(params) + [v for v in ring.names if v not in params]
     pairs = _circle_pairs(ring, constraints, angles)
     circle_vars = {v for pair in pairs for v in pair}
@@ -357,7 +495,7 @@ def _joint_point(ring, equations, constraints, params, sensors, angles, rng):
     # variables the equations are jointly affine in (no product of two of them)
     affine: list[str] = []
     for v in names:
-        if v in circle_vars or v in constrained or v not in ring.index:
+        if v in circle_vars or v in constrained or v not in ring.index or v in exclude:
             continue
         i = ring.index[v]
         ok = True
@@ -449,7 +587,17 @@ def _joint_point(ring, equations, constraints, params, sensors, angles, rng):
     at = PointValue(ring, values)
     if any(at(e) != 0 for e in equations) or any(at(h) != 0 for h in constraints):
         return None
+    zero = [a for a in chosen if values[a] == 0]
+    if zero:
+        # solved to 0: a factor of an equation (an edge of length 0), a degenerate point;
+        # the caller retries with it among the other variables
+        raise _Degenerate(zero)
     return values
+
+
+class _Degenerate(Exception):
+    def __init__(self, names):
+        self.names = names
 
 
 def _solve_residual(ring, g, values, pairs, rng) -> bool:
@@ -484,6 +632,9 @@ def _solve_residual(ring, g, values, pairs, rng) -> bool:
     for var in free:
         if var in {x for p in pairs for x in p}:
             continue
+        i = ring.index[var]
+        if all(m[i] for m in g.monoms()):
+            continue  # a factor: its root 0 is a degenerate configuration (edge of length 0)
         trial = dict(values)
         for n in free:
             if n != var and n not in trial:

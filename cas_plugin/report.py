@@ -44,10 +44,14 @@ __all__ = [
     "TexSafe",
     "compile_pdf",
     "convert_html",
+    "data_distinguishability_block",
+    "data_identifiability_block",
     "default_job",
     "default_task_path",
+    "distinguishability_sentence",
     "graph_layout",
     "html_environment",
+    "identifiability_sentence",
     "latex_environment",
     "paper_report",
     "parse_formats",
@@ -694,7 +698,8 @@ def _list_lines(pieces: Sequence[str], budget: int = LINE_BUDGET) -> tuple[str, 
 
 
 def _label_tex(label: str) -> str:
-    """Engine labels as math: ``a12`` -> ``a_{12}``, ``a3.2`` -> ``a_{3.2}``, ``H_b1`` -> ``H^{b}_{1}``."""
+    """Engine labels as math: ``a12`` -> ``a_{12}``, ``a3.2`` -> ``a_{3.2}``, ``H_b1`` -> ``H^{b}_{1}``,
+    ``d4[b]`` -> ``d^{b}_{4}`` (a data-level equation of model B)."""
     if label == "0":
         return "0"
     m = re.match(r"^H_?([ab]?)(\d+)$", label)
@@ -703,6 +708,9 @@ def _label_tex(label: str) -> str:
     m = re.match(r"^([a-z])(\d+(?:\.\d+)?)$", label)
     if m:
         return f"{m.group(1)}_{{{m.group(2)}}}"
+    m = re.match(r"^([a-z])(\d+(?:\.\d+)?)\[([ab])\]$", label)  # data level: d4[b]
+    if m:
+        return f"{m.group(1)}^{{{m.group(3)}}}_{{{m.group(2)}}}"
     return r"\mathrm{" + re.sub(r"[^A-Za-z0-9]", "", label) + "}"
 
 
@@ -999,8 +1007,10 @@ def identifiability_block(b: _Builder, model, result, origin: str = "engine",
                                                      for c in info["components"]) + r"\right)")}
                   for q, info in result.quantities.items()]
     b.evidence.append(_evidence(f"identifiability of {model.name}", result, origin, notation))
+    data = data_identifiability_block(b, model, result, origin)
     return {
         "kind": "identifiability", "name": model.name, "verdict": result.verdict.value,
+        "data": data,
         "system": system, "prefix": _m(_set_tex(_label_tex(x) for x in result.nu_prefix)),
         "certificate": _m(_set_tex(_label_tex(x) for x in result.certificate)),
         "certificate_minimum": result.certificate_minimum, "nu": result.nu,
@@ -1012,6 +1022,213 @@ def identifiability_block(b: _Builder, model, result, origin: str = "engine",
         "parameters": parameters, "quantities": quantities, "symmetries": symmetries,
         "bounds": dict(result.bounds), "notes": list(result.notes), "origin": origin,
         "known": [_m(_symbol_tex(k)) for k in model.known],
+    }
+
+
+# --------------------------------------------------------------------------- the data level
+
+def _expression_tex(notation: Notation, text, rename=None) -> str:
+    """An engine expression (or rational) as math, through the whitelisted parser.
+
+    ``rename`` maps parsed names to ring names of ``notation`` (B's clashing parameters).
+    Text that does not parse is set upright as escaped text, never as TeX.
+    """
+    try:
+        terms = notation.parse(str(text))
+    except (ModelError, ValueError, TypeError, ArithmeticError):
+        return r"\text{" + tex_escape(text) + "}"
+    if rename:
+        terms = {tuple(sorted((rename.get(n, n), e) for n, e in m)): c for m, c in terms.items()}
+    return notation.inline(terms)
+
+
+def _count_words(n, noun: str) -> str:
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
+def _data_evidence(what: str, data, origin: str, notation: Notation | None) -> dict:
+    """An evidence entry (Appendix B) of a data-level result: sample point, seeds, method."""
+    from . import __version__
+
+    point = getattr(data, "point", None) or {}
+    displays = []
+    if notation is not None and point.get("p_hat"):
+        displays.append(("sample parameters", _point_display(point["p_hat"], notation, "hat")))
+    if notation is not None and point.get("s0"):
+        displays.append(("sample sensor point", _point_display(point["s0"], notation, None)))
+    chart = point.get("chart") or {}
+    notes = [f"Method: {data.method}."] if data.method else []
+    if chart.get("free"):
+        notes.append("Chart of the branch: free sensor coordinates " + ", ".join(chart["free"])
+                     + (", solved " + ", ".join(chart["solved"]) if chart.get("solved") else "")
+                     + (f"; {point['lines']} random lines through s0" if point.get("lines")
+                        else "") + ".")
+    second = data.second_point or {}
+    return {"what": what, "origin": origin, "mode": "data level", "backend": data.backend,
+            "seed": data.seed, "engine": f"cas_plugin {__version__}",
+            "second_seed": second.get("seed"), "second_agrees": second.get("agrees"),
+            "probability": data.probability, "points": displays,
+            "notes": notes + list(data.notes)}
+
+
+def data_identifiability_block(b: _Builder, model, result, origin: str = "engine") -> dict | None:
+    """What sensor data can tell about one model (Definition 2), beside the coefficient test.
+
+    The view of ``result.data`` (:class:`~cas_plugin.results.DataIdentifiability`): the
+    data verdict with its solutions or dimension, the branch of the contact manifold, the
+    per-parameter and per-quantity verdicts (with the coefficient verdicts beside them),
+    the free directions, the symmetries with the same zero set and, where the two tests
+    differ, the reasons.  ``None`` when the result has no data level (an older engine).
+
+    Examples
+    --------
+    >>> from cas_plugin.identifiability import identifiability
+    >>> from cas_plugin.model import model_from_mapping
+    >>> m = model_from_mapping({"name": "line", "sensors": ["x", "y"], "parameters": ["a"],
+    ...                         "equations": ["a*x - y"]})
+    >>> block = data_identifiability_block(_Builder(), m, identifiability(m))
+    >>> block["verdict"], block["solutions"], block["agrees"]
+    ('globally_identifiable', 1, True)
+    """
+    d = getattr(result, "data", None)
+    if d is None:
+        return None
+    notation = _model_notation(model)
+    plain = _model_notation(model, at_zero=False)
+    decided = d.dimension is not None
+    coef_params = result.parameters or {}
+    parameters = [{"math": _m(_symbol_tex(p)), "verdict": v.value,
+                   "count": d.parameter_values.get(p),
+                   "coefficient": getattr(coef_params.get(p), "value", None)}
+                  for p, v in sorted(d.parameters.items(), key=lambda kv: _natural(kv[0]))]
+    quantities = []
+    for q, info in d.quantities.items():
+        comps = r",\ ".join(_expression_tex(notation, c) for c in info.get("components") or [])
+        quantities.append({"name": q, "verdict": info["verdict"], "count": info.get("values"),
+                           "direction": info.get("direction"),
+                           "coefficient": (result.quantities.get(q) or {}).get("verdict"),
+                           "math": _m(r"\left(" + comps + r"\right)")})
+    directions = []
+    for vec in d.free_directions:
+        items = sorted(vec.items(), key=lambda kv: _natural(kv[0]))
+        directions.append(_m(r",\ ".join(f"\\delta {_symbol_tex(k)} = "
+                                          f"{_expression_tex(notation, v)}" for k, v in items)))
+    symmetries = []
+    for sym in d.symmetries:
+        maps = [f"{_symbol_tex(k)} \\mapsto {_expression_tex(notation, v)}"
+                for k, v in sorted(sym["map"].items(), key=lambda kv: _natural(kv[0]))]
+        symmetries.append({"math": _m(r",\quad ".join(maps)), "proved": bool(sym.get("proved")),
+                           "proof": sym.get("proof") or ""})
+    equations = None
+    if d.equations:
+        rows = []
+        for eq in d.equations:
+            lines = typeset(notation.parse(eq["expression"]), notation) \
+                if _parses(notation, eq["expression"]) else (_expression_tex(notation,
+                                                                             eq["expression"]),)
+            pivot = _expression_tex(plain, eq.get("pivot") or "1")
+            rows.append(Row(f"{_label_tex(eq['label'])}\\colon", lines[:-1] + (
+                f"{lines[-1]} = 0 \\qquad ({pivot})",), rel=""))
+        equations = Display(tuple(rows), None)
+    b.evidence.append(_data_evidence(f"data-level identifiability of {model.name} (Definition 2)",
+                                     d, origin, notation))
+    return {
+        "kind": "data_identifiability", "name": model.name, "verdict": d.verdict.value,
+        "coefficient_verdict": result.verdict.value, "decided": decided,
+        "solutions": d.solutions, "real_solutions": d.real_solutions, "dimension": d.dimension,
+        "manifold_dimension": d.manifold_dimension, "observed": d.observed,
+        "coefficient_solutions": result.solutions, "coefficient_dimension": result.dimension,
+        "free": [_m(_symbol_tex(f)) for f in d.free_parameters], "directions": directions,
+        "parameters": parameters, "quantities": quantities, "symmetries": symmetries,
+        "nu": d.nu, "certificate": _m(_set_tex(_label_tex(x) for x in d.certificate))
+        if d.certificate else None, "certificate_minimum": d.certificate_minimum,
+        "equations": equations, "agrees": d.agrees, "reasons": list(d.reasons),
+        "second_agrees": (d.second_point or {}).get("agrees"), "notes": list(d.notes),
+        "sentence": _data_ident_sentence(model.name, result),
+    }
+
+
+def _parses(notation: Notation, text) -> bool:
+    try:
+        notation.parse(str(text))
+    except (ModelError, ValueError, TypeError, ArithmeticError):
+        return False
+    return True
+
+
+_DATA_DIRECTIONS = (("a_to_b", "do generic sensor paths of A fit some parameters q of B?"),
+                    ("b_to_a", "do generic sensor paths of B fit some parameters p of A?"))
+_DATA_OUTCOMES = {"contradiction": "no parameters fit (contradiction)",
+                  "witness": "a proved parameter map fits every path",
+                  "consistent": "parameters fit (no closed-form map proved)",
+                  "open": "undecided"}
+
+
+def data_distinguishability_block(b: _Builder, model_a, model_b, result, origin: str = "engine",
+                                  pair: "_Pair | None" = None) -> dict | None:
+    """What sensor data can tell about two models (Definition 1), beside the coefficient test.
+
+    The view of ``result.data`` (:class:`~cas_plugin.results.DataDistinguishability`): the
+    data verdict and, per direction, whether generic paths of one model fit the other (a
+    certificate of contradiction, or a witness map with its proof) and, where the two tests
+    differ, the reasons.  ``None`` when the result has no data level.
+
+    Examples
+    --------
+    >>> from cas_plugin.distinguishability import distinguishability
+    >>> from cas_plugin.model import model_from_mapping
+    >>> a = model_from_mapping({"name": "a", "sensors": ["x", "y"], "parameters": ["p"],
+    ...                         "equations": ["y - p*x"]})
+    >>> c = model_from_mapping({"name": "c", "sensors": ["x", "y"], "parameters": ["q"],
+    ...                         "equations": ["2*y - 2*q*x"]})
+    >>> block = data_distinguishability_block(_Builder(), a, c, distinguishability(a, c))
+    >>> block["verdict"], [d["verdict"] for d in block["directions"]]
+    ('indistinguishable', ['witness', 'witness'])
+    """
+    d = getattr(result, "data", None)
+    if d is None:
+        return None
+    if pair is None:
+        if result.model_a == model_b.name and result.model_b == model_a.name != model_b.name:
+            model_a, model_b = model_b, model_a
+        pair = _Pair(b, model_a, model_b, result)
+    n = pair.notation
+    rename_b = {q: pair.b_name(q) for q in model_b.parameters}
+    directions = []
+    for name, question in _DATA_DIRECTIONS:
+        r = d.directions.get(name)
+        if r is None:
+            continue
+        witness = None
+        if r.witness:
+            pieces = []
+            for key, value in sorted(r.witness.items(), key=lambda kv: _natural(kv[0])):
+                if name == "a_to_b":  # q = phi(p)
+                    pieces.append(f"{pair.b_tex(key)} = {_expression_tex(n, value)}")
+                else:  # p = psi(q)
+                    pieces.append(f"{_symbol_tex(key)} = {_expression_tex(n, value, rename_b)}")
+            witness = Display((Row("", _list_lines(pieces), rel=""),), None)
+        coefficient = (result.directions.get(name) or {}).get("generic")
+        directions.append({
+            "direction": name, "question": question, "verdict": r.verdict.value,
+            "outcome": _DATA_OUTCOMES.get(r.verdict.value, r.verdict.value),
+            "solutions": r.solutions, "dimension": r.dimension, "nu": r.nu,
+            "certificate": _m(_set_tex(pair.item_tex(x) for x in r.certificate))
+            if r.certificate else None, "certificate_minimum": r.certificate_minimum,
+            "witness": witness, "witness_proved": r.witness_proved, "proof": r.proof or "",
+            "notes": list(r.notes),
+            "coefficient": coefficient.verdict.value if coefficient is not None else None})
+    shown = {f"{r.direction}: {note}" for r in d.directions.values() for note in r.notes}
+    b.evidence.append(_data_evidence(f"data-level distinguishability of {model_a.name} and "
+                                     f"{model_b.name} (Definition 1)", d, origin, None))
+    return {
+        "kind": "data_distinguishability", "a": model_a.name, "b": model_b.name,
+        "verdict": d.verdict.value, "coefficient_verdict": result.verdict.value,
+        "uniform_verdict": result.uniform_verdict.value, "directions": directions,
+        "agrees": d.agrees, "reasons": list(d.reasons),
+        "second_agrees": (d.second_point or {}).get("agrees"),
+        "notes": [note for note in d.notes if note not in shown],
+        "sentence": _data_dist_sentence(result),
     }
 
 
@@ -1168,7 +1385,9 @@ def distinguishability_block(b: _Builder, model_a, model_b, result,
                                 + (" given " + ", ".join(f"{k}={v}" for k, v in
                                                          result.given.items())
                                    if result.given else ""), result, origin, n))
+    data = data_distinguishability_block(b, model_a, model_b, result, origin, pair)
     return {
+        "data": data,
         "kind": "distinguishability", "a": model_a.name, "b": model_b.name,
         "a_title": model_a.title, "b_title": model_b.title,
         "verdict": result.verdict.value, "uniform_verdict": result.uniform_verdict.value,
@@ -1236,16 +1455,53 @@ def bounds_block(caption: str, columns, rows: Mapping[str, Mapping]) -> dict:
             "columns": [{"key": k, "math": _m(t)} for k, t in columns], "rows": out}
 
 
-def _ident_sentence(name: str, r) -> str:
+def identifiability_sentence(name: str, r, data: bool = True) -> str:
+    """The verdict of an identifiability result in words: the coefficient test (Definition 4)
+    and, with ``data``, what sensor data can tell (Definition 2) with the reasons they differ.
+
+    Examples
+    --------
+    >>> from cas_plugin.identifiability import identifiability
+    >>> from cas_plugin.model import model_from_mapping
+    >>> m = model_from_mapping({"name": "sq", "sensors": ["x"], "parameters": ["a"],
+    ...                         "equations": ["a**2*x - 1"]})
+    >>> print(identifiability_sentence("sq", identifiability(m), data=False))
+    sq is locally identifiable: (11) has 2 solutions for p, found with nu = 1 equations up to order 0.
+    """
     if r.dimension > 0:
-        return (f"{name} is {_verdict_words(r.verdict)}: the solutions of (11) form a set of "
+        text = (f"{name} is {_verdict_words(r.verdict)}: the solutions of (11) form a set of "
                 f"dimension {r.dimension} (free: {', '.join(r.free_parameters)}).")
-    return (f"{name} is {_verdict_words(r.verdict)}: (11) has {r.solutions} solution"
-            f"{'s' if r.solutions != 1 else ''} for p, found with nu = {r.nu} equations up to "
-            f"order {r.order}.")
+    else:
+        text = (f"{name} is {_verdict_words(r.verdict)}: (11) has {r.solutions} solution"
+                f"{'s' if r.solutions != 1 else ''} for p, found with nu = {r.nu} equations up "
+                f"to order {r.order}.")
+    extra = _data_ident_sentence(name, r) if data else ""
+    return f"{text} {extra}" if extra else text
 
 
-def _dist_sentence(a: str, b: str, r) -> str:
+def _data_ident_sentence(name: str, r) -> str:
+    """What sensor data can tell (Definition 2), in one or two sentences ("" without data)."""
+    d = getattr(r, "data", None)
+    if d is None:
+        return ""
+    if d.dimension is None:
+        text = f"From sensor data (Definition 2) the test could not decide for {name}"
+    elif d.dimension > 0:
+        text = (f"From sensor data (Definition 2), {name} is {_verdict_words(d.verdict)}: the "
+                f"parameters that fit every sensor path form a set of dimension {d.dimension}")
+    else:
+        text = (f"From sensor data (Definition 2), {name} is {_verdict_words(d.verdict)}: "
+                f"{_count_words(d.solutions, 'solution')} fit every sensor path")
+    if d.agrees is False and d.reasons:
+        return text + ". Where the two tests differ: " + "; ".join(d.reasons) + "."
+    if d.agrees:
+        return text + "; the two tests agree."
+    return text + "."
+
+
+def distinguishability_sentence(a: str, b: str, r, data: bool = True) -> str:
+    """The verdict of a distinguishability result in words: the coefficient test
+    (Definition 3) and, with ``data``, what sensor data can tell (Definition 1)."""
     text = f"{a} and {b} are {_verdict_words(r.verdict)}"
     if r.verdict.value == "distinguishable":
         text += (f": a contradiction appears at Taylor order {r.order}"
@@ -1253,7 +1509,26 @@ def _dist_sentence(a: str, b: str, r) -> str:
                     if r.nu is not None else f" (nu = {r.nu_generic} at a generic point)"))
     elif r.witness:
         text += ": a parameter map that fits for every parameter value was proved"
+    text += "."
+    extra = _data_dist_sentence(r) if data else ""
+    return f"{text} {extra}" if extra else text
+
+
+def _data_dist_sentence(r) -> str:
+    """What sensor data can tell about a pair (Definition 1), in words ("" without data)."""
+    d = getattr(r, "data", None)
+    if d is None:
+        return ""
+    text = f"From sensor data (Definition 1) they are {_verdict_words(d.verdict)}"
+    if d.agrees is False and d.reasons:
+        return text + ". Where the two tests differ: " + "; ".join(d.reasons) + "."
+    if d.agrees:
+        return text + "; the two tests agree."
     return text + "."
+
+
+_ident_sentence = identifiability_sentence  # the names used before the data level
+_dist_sentence = distinguishability_sentence
 
 
 def _paper_data(seed: int) -> tuple[dict, str]:
@@ -1359,11 +1634,12 @@ def paper_report(seed: int = 0, data: dict | None = None) -> dict:
                     "C' (eq. 23):"),
               model_block(b, models["Cprime"], "a", "Model C'"),
               identifiability_block(b, models["Cprime"], ex3r, origin),
-              _text(_ident_sentence("Model C'", ex3r)
+              _text(_ident_sentence("Model C'", ex3r, data=False)
                     + (" Its solutions differ by the proved sign symmetry listed above, which "
                        "leaves the face normal unchanged: the face normal is "
                        f"{_verdict_words(ex3r.quantities['face_normal']['verdict'])}."
-                       if ex3r.symmetries and "face_normal" in ex3r.quantities else ""))]
+                       if ex3r.symmetries and "face_normal" in ex3r.quantities else "")
+                    + (" " + _data_ident_sentence("Model C'", ex3r) if ex3r.data else ""))]
     sections.append({"id": "example-3", "blocks": blocks,
                      "title": "Example 3: identifiability of the polyhedral vertex-face model"})
 
@@ -1376,7 +1652,9 @@ def paper_report(seed: int = 0, data: dict | None = None) -> dict:
               _text(_dist_sentence("C'", "D", ex4)),
               _text(f"With the orientation angle about the front face known (eq. 28: {given}):"),
               distinguishability_block(b, models["Cprime"], models["D"], ex4k, origin),
-              _text(_dist_sentence("C'", "D", ex4k).rstrip(".") + f" once {given} is known.")]
+              _text(_dist_sentence("C'", "D", ex4k, data=False).rstrip(".")
+                    + f" once {given} is known."
+                    + (" " + _data_dist_sentence(ex4k) if ex4k.data else ""))]
     sections.append({"id": "example-4", "blocks": blocks,
                      "title": "Example 4: distinguishability of polyhedral vertex-face models"})
 
@@ -1836,7 +2114,11 @@ def _svg(layout, states, transitions, confusable) -> str:
     for s in states:
         x, y, w = nodes[s["name"]]
         ok = s.get("identifiable")
-        parts.append(f'<g><title>{esc(s["name"])}: {esc(s.get("verdict") or "no verdict")}'
+        coefficient = s.get("coefficient")
+        extra = (f" (coefficients: {_verdict_words(coefficient)})"
+                 if coefficient and coefficient != s.get("verdict") else "")
+        parts.append(f'<g><title>{esc(s["name"])}: '
+                     f'{esc(_verdict_words(s.get("verdict") or "no verdict"))}{esc(extra)}'
                      f'</title><rect x="{round(x - w / 2, 1)}" y="{round(y - _NODE_H / 2, 1)}" '
                      f'width="{w}" height="{_NODE_H}" rx="8" fill="{_FILL[ok]}" '
                      f'stroke="{_STROKE[ok]}" stroke-width="1.5"/><text x="{x}" y="{y + 4.5}" '
@@ -1892,29 +2174,102 @@ def _contact_text(c) -> str:
 
 
 def _state_detail(s) -> str:
+    """The data-level detail of a state (Definition 2): solutions or dimension and free
+    parameters; the coefficient test's detail is :func:`_coefficient_detail`."""
     e = s.evidence or {}
     if s.status != "ok":
         return s.reason or s.status
+    data = e.get("data")
+    if data is None:
+        return s.reason or "no data-level result"
+    if data.get("dimension"):
+        free = data.get("free_parameters") or []
+        text = f"dimension {data['dimension']}" + (f", free {', '.join(free)}" if free else "")
+    elif data.get("solutions") is not None:
+        text = _count_words(data["solutions"], "solution")
+    else:
+        text = ""
+    reasons = data.get("reasons") or []
+    if s.reason and s.reason not in reasons and s.reason != "; ".join(reasons):
+        text += ("; " if text else "") + s.reason
+    return text
+
+
+def _coefficient_detail(s) -> str:
+    """The coefficient test's detail of a state (Definition 4)."""
+    e = s.evidence or {}
+    if s.status != "ok":
+        return ""
+    free = e.get("coefficient_free_parameters", e.get("free_parameters")) or []
     if e.get("dimension"):
-        return f"dimension {e['dimension']}, free {', '.join(e.get('free_parameters') or [])}"
-    text = f"{e.get('solutions')} solution{'s' if e.get('solutions') != 1 else ''}"
-    return text + (f"; {s.reason}" if s.reason else "")
+        return f"dimension {e['dimension']}" + (f", free {', '.join(free)}" if free else "")
+    if e.get("solutions") is None:
+        return ""
+    return _count_words(e["solutions"], "solution")
+
+
+def _value(v):
+    return getattr(v, "value", v)
+
+
+def _state_levels(s) -> dict:
+    """The two levels of a state: data verdict (Definition 2), coefficient verdict
+    (Definition 4), and the data reasons where they differ."""
+    e = s.evidence or {}
+    data = e.get("data")
+    coefficient = _value(s.coefficient_verdict) or e.get("coefficient_verdict")
+    if s.status != "ok":
+        verdict = s.status
+    elif data is None:
+        verdict, coefficient = "not_computed", coefficient or _value(s.verdict)
+    else:
+        verdict = _value(s.verdict) or s.status
+    differs = data is not None and data.get("agrees") is False
+    return {"verdict": verdict, "coefficient": coefficient, "differs": differs,
+            "reasons": list(data.get("reasons") or []) if differs else []}
+
+
+def _pair_levels(p) -> dict:
+    """The two levels of a pair: data verdict (Definition 1), the coefficient verdict
+    (Definition 3, generic and uniform) and the data reasons where they differ."""
+    e = p.evidence or {}
+    data = e.get("data")
+    coefficient = _value(p.coefficient_verdict) or e.get("coefficient_verdict")
+    differs = (data.get("agrees") is False) if data is not None else False
+    return {"coefficient": coefficient, "uniform": _value(p.uniform_verdict),
+            "differs": differs, "computed_data": data is not None,
+            "reasons": list(data.get("reasons") or []) if differs else []}
 
 
 def _matrix_block(analysis) -> dict:
     names = [s.name for s in analysis.states]
-    rows = []
+    pairs = {}
+    for p in analysis.pairs:
+        pairs[(p.a, p.b)] = pairs[(p.b, p.a)] = p
+    rows, starred = [], False
     for a in names:
         cells = []
         for b in names:
             value = "self" if a == b else analysis.matrix[a][b]
-            cells.append({"value": value, "symbol": "\u2014" if a == b else _SYMBOL.get(value, "?"),
-                          "title": f"{a} / {b}: {value.replace('_', ' ')}"})
+            p = pairs.get((a, b)) if a != b else None
+            coefficient = _pair_levels(p)["coefficient"] if p is not None else None
+            differs = coefficient is not None and value in _SYMBOL and coefficient != value \
+                and value != "not_checked"
+            starred = starred or differs
+            title = f"{a} / {b}: {value.replace('_', ' ')}"
+            if differs:
+                title += f" (coefficients: {coefficient.replace('_', ' ')})"
+            cells.append({"value": value, "title": title, "differs": differs,
+                          "symbol": "\u2014" if a == b else _SYMBOL.get(value, "?")
+                          + ("*" if differs else "")})
         rows.append({"name": a, "short": _short(a, 24), "cells": cells})
-    legend = ("D: distinguishable, I: indistinguishable, ?: inconclusive, \u00b7: not tested"
+    legend = ("Sensor data (Definition 1): D distinguishable, I indistinguishable, ? inconclusive, "
+              "\u00b7 not tested"
               + (" (only transitions are tested)" if analysis.pairs_scope.value == "adjacent"
+                 else "")
+              + ("; *: the coefficient test (Definition 3) gives another verdict" if starred
                  else "") + ". States: " + ", ".join(f"{i} {n}" for i, n in
-                                                    enumerate(names, 1)) + ".")
+                                                     enumerate(names, 1)) + ".")
     return {"kind": "matrix", "states": names, "rows": rows, "legend": legend}
 
 
@@ -1947,10 +2302,16 @@ def _pair_row(p, result, pair: "_Pair | None") -> dict:
                                      if v.lstrip('-') not in pair.a.parameters else
                                      f"{pair.b_tex(k)} = {'-' if v.startswith('-') else ''}"
                                      f"{_symbol_tex(v.lstrip('-'))}" for k, v in items))
+    levels = _pair_levels(p)
+    reason = p.reason or ("same model: the identity map is a witness"
+                          if (p.evidence or {}).get("identical_models") else None)
+    if reason in levels["reasons"]:
+        reason = None  # shown with the other reasons below the row
     return {"a": p.a, "b": p.b, "adjacent": p.adjacent, "verdict": p.verdict.value,
+            "coefficient": levels["coefficient"], "uniform": levels["uniform"],
+            "differs": levels["differs"], "reasons": levels["reasons"],
             "order": order, "nu": nu, "certificate": certificate, "witness": witness,
-            "reason": p.reason or ("same model: the identity map is a witness"
-                                   if (p.evidence or {}).get("identical_models") else None)}
+            "reason": reason}
 
 
 def _outcome_result(outcome, cls):
@@ -2018,8 +2379,15 @@ def task_report(task, seed: int = 0, *, source=None, pairs: str = "all") -> dict
                       f" tested for distinguishability ({len(analysis.pairs)} "
                       f"pair{'s' if len(analysis.pairs) != 1 else ''})."
                       + (f" Source: {task.source}." if task.source else "")),
+                _text("Decisions in this report \u2014 feasibility, the colours of the graph, the "
+                      "matrix and the remedies \u2014 follow the data-level tests: what sensor data "
+                      "can tell (Definitions 1-2: which parameters fit every sensor path on a "
+                      "state's contact manifold, and whether the paths of one state fit another). "
+                      "The paper's Taylor-coefficient verdicts (Definitions 3-4) are shown beside "
+                      "them, with the reasons where the two levels differ."),
                 graph_block([{"name": s.name, "identifiable": s.identifiable,
-                              "verdict": s.verdict.value if s.verdict else s.status}
+                              "verdict": s.verdict.value if s.verdict else s.status,
+                              "coefficient": _state_levels(s)["coefficient"]}
                              for s in analysis.states], analysis.transitions,
                             [(p.a, p.b) for p in analysis.pairs if not p.distinguishable]),
                 _feasibility_block(analysis)]
@@ -2028,7 +2396,8 @@ def task_report(task, seed: int = 0, *, source=None, pairs: str = "all") -> dict
 
     state_blocks = [{"kind": "states", "rows": [
         {"name": s.name, "contacts": [_contact_text(c) for c in s.contacts],
-         "verdict": s.verdict.value if s.verdict else s.status, "detail": _state_detail(s)}
+         **_state_levels(s), "detail": _state_detail(s),
+         "coefficient_detail": _coefficient_detail(s)}
         for s in analysis.states]}]
     bound_rows = {}
     for s in analysis.states:
@@ -2086,9 +2455,10 @@ def task_report(task, seed: int = 0, *, source=None, pairs: str = "all") -> dict
                      "blocks": pair_section})
     abstract = [_text(f"Design report for the task {task.name}: can a contact-state estimator "
                       "work with these contact models and sensors? Each state's model is tested "
-                      "for identifiability (the paper's Definition 4) and the states for "
-                      "distinguishability (Definition 3); numbers in parentheses are equation "
-                      "numbers of this report.")]
+                      "for identifiability and the states for distinguishability at two levels: "
+                      "from sensor data (the paper's Definitions 2 and 1), which decides, and "
+                      "from Taylor coefficients (Definitions 4 and 3); numbers in parentheses "
+                      "are equation numbers of this report.")]
     title = task.title or f"Task {task.name}"
     view = _finish(b, title, abstract, sections, seed, graph=True, kind="task", stem=task.name)
     view["meta_lines"].append("Verdicts: the shipped theorem base, then the user base; a result "

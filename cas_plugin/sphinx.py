@@ -61,6 +61,9 @@ _CSS = """<style>
 .cas-plugin .v-infeasible{color:#9b1c1c}
 .cas-plugin .v-inconclusive,.cas-plugin .v-locally_identifiable{color:#8a5a00}
 .cas-plugin .note{font-style:italic;color:#444}
+.cas-plugin .data-level{border-left:3px solid #7a9cc6;padding-left:.9rem;margin:1rem 0}
+.cas-plugin .differs-box,.cas-plugin tr.differs td{background:#fff4dc}
+.cas-plugin .differs-box{border:1px solid #e0b85a;padding:.2rem .8rem}
 </style>"""
 
 
@@ -108,12 +111,23 @@ def _evidence_paragraph(result, origin: str) -> dict:
     agrees = ""
     if second.get("seed") is not None:
         agrees = f"; second point (seed {second['seed']}) agrees: {second.get('agrees')}"
-    return _paragraph(f"Evidence: {origin}; mode {result.mode}, backend {result.backend}, "
-                      f"seed {result.seed}{agrees}. {result.probability}")
+    text = (f"Evidence: {origin}; mode {result.mode}, backend {result.backend}, "
+            f"seed {result.seed}{agrees}. {result.probability}")
+    data = getattr(result, "data", None)
+    if data is not None:  # the data level (Definitions 1-2) has its own random points
+        second = data.second_point or {}
+        text += (f" Data level: backend {data.backend}, seed {data.seed}"
+                 + (f"; second point (seed {second['seed']}) agrees: {second.get('agrees')}"
+                    if second.get("seed") is not None else "") + f". {data.probability}")
+    return _paragraph(text)
 
 
 def model_blocks(env, model, result, origin: str, derivation: bool) -> list[dict]:
     """View blocks of ``.. cas-plugin-model::``: equations, verdict and the bound table.
+
+    The verdict is shown at both levels: the paper's Taylor-coefficient test (Definition 4)
+    and what sensor data can tell (Definition 2, a ``data_identifiability`` block), with the
+    reasons where the two differ.  A stored result without a data level shows only the first.
 
     Parameters
     ----------
@@ -136,11 +150,12 @@ def model_blocks(env, model, result, origin: str, derivation: bool) -> list[dict
     >>> blocks = model_blocks(SimpleNamespace(temp_data={}), m, identifiability(m), "engine",
     ...                       derivation=False)
     >>> [b["kind"] for b in blocks]
-    ['heading', 'paragraph', 'display', 'verdict', 'parameters', 'bounds']
-    >>> blocks[3]["verdict"]
-    'locally_identifiable'
-    >>> "Verdict: locally identifiable" in render_html(blocks)
-    True
+    ['heading', 'paragraph', 'display', 'verdict', 'parameters', 'data_identifiability', 'bounds']
+    >>> blocks[3]["verdict"], blocks[5]["verdict"]
+    ('locally_identifiable', 'locally_identifiable')
+    >>> page = render_html(blocks)
+    >>> "Verdict: locally identifiable" in page, "Sensor data: locally identifiable" in page
+    (True, True)
     """
     r = _report()
     b = _view_builder(env)
@@ -160,14 +175,22 @@ def model_blocks(env, model, result, origin: str, derivation: bool) -> list[dict
     else:
         ident_params = {"kind": "parameters", "rows": ident["parameters"] + ident["quantities"]}
         blocks += [_verdict_paragraph(result.verdict.value,
-                                      _report()._ident_sentence(model.name, result)),
+                                      r.identifiability_sentence(model.name, result)),
                    ident_params]
+        if ident.get("data") is not None:  # what sensor data can tell (Definition 2)
+            blocks.append(ident["data"])
+    if ident.get("data") is None:
+        blocks.append(_paragraph(NO_DATA_NOTE))
     row = dict(result.bounds, nu=result.nu, nu_certificate=result.nu_certificate)
     blocks.append(r.bounds_block(f"Bounds of the number of equations for {model.name} "
                                  "(paper Section 5, Table 1 columns)",
                                  _columns(1),
                                  {model.name: {"ours": row, "paper": None}}))
     return blocks
+
+
+NO_DATA_NOTE = ("The theorem base holds no data-level verdict for this result (it was stored by an "
+                "older engine): only the Taylor-coefficient test is shown.")
 
 
 def _model_intro(block: dict) -> list:
@@ -192,6 +215,10 @@ def _verdict_paragraph(verdict: str, sentence: str) -> dict:
 def theorem_blocks(env, model_a, model_b, result, origin: str, derivation: bool) -> list[dict]:
     """View blocks of ``.. cas-plugin-theorem::``: system (10), certificates or witness, verdict.
 
+    The distinguishability block carries the data level (Definition 1) beside the coefficient
+    test (Definition 3): per direction a certificate or a witness map with its proof, and the
+    reasons where the two tests differ.
+
     The parameters are those of :func:`model_blocks`, with the two models and their
     :class:`~cas_plugin.results.DistinguishabilityResult`; ``derivation`` adds both
     models (equations and Taylor coefficients) and the evidence.
@@ -202,7 +229,10 @@ def theorem_blocks(env, model_a, model_b, result, origin: str, derivation: bool)
     if derivation:
         blocks += [r.model_block(b, model_a, "a", "Model A"),
                    r.model_block(b, model_b, "b", "Model B")]
-    blocks.append(r.distinguishability_block(b, model_a, model_b, result, origin))
+    block = r.distinguishability_block(b, model_a, model_b, result, origin)
+    blocks.append(block)
+    if block.get("data") is None:
+        blocks.append(_paragraph(NO_DATA_NOTE))
     row = dict(result.bounds, nu=result.nu, nu_certificate=result.nu_certificate)
     blocks.append(r.bounds_block(f"Bounds of the number of equations for {model_a.name} / "
                                  f"{model_b.name} (paper Section 5, Table 2 columns)",
@@ -400,14 +430,23 @@ def task_blocks(path: Path, tb, pairs: str, cache: Path | None = None) -> list[d
                                           if x)))
     blocks.append({"kind": "graph", "states": states,
                    "edges": [tuple(e) for e in data["transitions"]]})
+    blocks.append(_paragraph(LEVELS_NOTE))
     blocks.append({"kind": "states", "rows": [
         {"name": s["name"], "models": ", ".join(s.get("models", [])),
-         "verdict": s.get("identifiability")} for s in data["states"]]})
+         "verdict": s.get("identifiability"), "coefficient": s.get("coefficient")}
+        for s in data["states"]]})
     blocks.append({"kind": "matrix", "states": states, "cells": data["matrix"]})
+    if data.get("differences"):
+        blocks.append({"kind": "differences", "rows": data["differences"]})
     blocks.append(_verdict_paragraph(data["feasibility"], _task_sentence(data)))
     if data.get("remedies"):
         blocks.append({"kind": "remedies", "rows": data["remedies"]})
     return blocks
+
+
+LEVELS_NOTE = ("Decisions (feasibility, the matrix and the remedies) follow what sensor data can "
+               "tell (the paper's Definitions 1-2); the Taylor-coefficient verdicts "
+               "(Definitions 3-4) are shown beside them, with the reasons where they differ.")
 
 
 def _task_sentence(data: dict) -> str:
@@ -429,9 +468,12 @@ def _task_analysis(path: Path, tb, pairs: str, cache: Path | None) -> dict:
     (default: the user theorem base), never in ``tb``.
 
     Returns a mapping with ``name``, ``title``, ``description``, ``states``
-    (``name``, ``models``, ``identifiability``), ``transitions`` (pairs of state
-    names), ``matrix`` (state -> state -> verdict or ``None``), ``classes``,
-    ``feasibility`` and ``remedies`` (``target``, ``text``).
+    (``name``, ``models``, ``identifiability`` -- the data level, Definition 2 --
+    and ``coefficient``, Definition 4), ``transitions`` (pairs of state names),
+    ``matrix`` (state -> state -> data-level verdict or ``None``), ``classes``,
+    ``feasibility``, ``remedies`` (``target``, ``text``) and ``differences``
+    (``target``, ``data``, ``coefficient``, ``reasons``: the states and pairs where
+    the two levels differ).
     """
     from .task.analysis import analyse_task
     from .task.spec import load_task
@@ -447,9 +489,29 @@ def _task_analysis(path: Path, tb, pairs: str, cache: Path | None) -> dict:
 
 def _normalise_task(d: dict) -> dict:
     """Map a :class:`~cas_plugin.task.results.TaskAnalysis` dict onto the fields shown."""
-    states = [{"name": s["name"], "models": [c["model"] for c in s["contacts"]],
-               "identifiability": s["verdict"] if s["status"] == "ok" else s["status"]}
-              for s in d["states"]]
+    states, differences = [], []
+    for s in d["states"]:
+        evidence = s.get("evidence") or {}
+        data = evidence.get("data")
+        coefficient = s.get("coefficient_verdict") or evidence.get("coefficient_verdict")
+        verdict = s["verdict"] if s["status"] == "ok" else s["status"]
+        if s["status"] == "ok" and data is None:
+            verdict, coefficient = None, coefficient or s["verdict"]  # an older engine's row
+        states.append({"name": s["name"], "models": [c["model"] for c in s["contacts"]],
+                       "identifiability": verdict,
+                       "coefficient": coefficient if s["status"] == "ok" else None})
+        if data is not None and data.get("agrees") is False:
+            differences.append({"target": f"state {s['name']}", "data": verdict,
+                                "coefficient": coefficient,
+                                "reasons": list(data.get("reasons") or [])})
+    for p in d.get("pairs", []):
+        evidence = p.get("evidence") or {}
+        data = evidence.get("data")
+        if data is not None and data.get("agrees") is False:
+            differences.append({"target": f"pair {p['a']} | {p['b']}", "data": p["verdict"],
+                                "coefficient": p.get("coefficient_verdict")
+                                or evidence.get("coefficient_verdict"),
+                                "reasons": list(data.get("reasons") or [])})
     remedies = []
     for f in d["failures"]:
         for r in f["remedies"]:
@@ -466,7 +528,7 @@ def _normalise_task(d: dict) -> dict:
     return {"name": d["task"], "title": d.get("title"), "description": d.get("description"),
             "states": states, "transitions": [tuple(t[:2]) for t in d["transitions"]],
             "matrix": d["matrix"], "classes": d["classes"], "feasibility": d["feasibility"],
-            "reasons": d.get("reasons", []), "remedies": remedies}
+            "reasons": d.get("reasons", []), "remedies": remedies, "differences": differences}
 
 
 # --------------------------------------------------------------------------- rendering
@@ -492,8 +554,9 @@ def render_html(blocks: list[dict]) -> str:
     """HTML of view blocks through the report's HTML partials (``templates/html/_KIND.html.j2``).
 
     The blocks this extension adds (``display``, ``verdict``, ``parameters``,
-    ``graph``, ``states``, ``matrix``, ``remedies``) are rendered by small
-    templates below, in the same autoescaping environment.
+    ``graph``, ``states``, ``matrix``, ``differences``, ``remedies``) are rendered
+    by small templates below, in the same autoescaping environment; the data-level
+    blocks (``data_identifiability``, ``data_distinguishability``) by the report's.
 
     Examples
     --------
@@ -525,11 +588,19 @@ _HTML_EXTRA = {
                   '</thead><tbody>{% for q in block.rows %}<tr><td>{{ math(q.math) }}</td>'
                   '<td class="v-{{ q.verdict }}">{{ q.verdict|verdict }}</td>'
                   '<td>{{ q.count }}</td></tr>{% endfor %}</tbody></table>',
-    "states": '<table><thead><tr><th>state</th><th>contact models</th><th>identifiability</th>'
+    "states": '<table><thead><tr><th>state</th><th>contact models</th>'
+              '<th>sensor data (Def. 2)</th><th>coefficients (Def. 4)</th>'
               '</tr></thead><tbody>{% for s in block.rows %}<tr><th>{{ s.name }}</th>'
               '<td>{{ s.models }}</td><td class="v-{{ s.verdict }}">{{ s.verdict|verdict }}'
-              '</td></tr>{% endfor %}</tbody></table>',
-    "matrix": '<table><caption>Pairwise distinguishability</caption><thead><tr><th></th>'
+              '</td><td class="v-{{ s.coefficient }}">{{ s.coefficient|verdict }}</td></tr>'
+              '{% endfor %}</tbody></table>',
+    "differences": '<div class="differs-box"><p><strong>Where the two tests differ:</strong></p>'
+                   '<ul>{% for r in block.rows %}<li>{{ r.target }}: sensor data '
+                   '{{ r.data|verdict }}, coefficients {{ r.coefficient|verdict }}: '
+                   '{% for x in r.reasons %}{{ x }}{% if not loop.last %}; {% endif %}'
+                   '{% endfor %}.</li>{% endfor %}</ul></div>',
+    "matrix": '<table><caption>Pairwise distinguishability (sensor data, Definition 1)</caption>'
+              '<thead><tr><th></th>'
               '{% for s in block.states %}<th>{{ s }}</th>{% endfor %}</tr></thead><tbody>'
               '{% for a in block.states %}<tr><th>{{ a }}</th>{% for b in block.states %}'
               '{% set v = block.cells.get(a, {}).get(b) %}<td class="v-{{ v }}">'
@@ -670,7 +741,85 @@ def _node_identifiability(block):
     for s in block["symmetries"]:
         out.append(_para("Symmetry ", s["math"], " (proved)." if s["proved"] else " (not proved)."))
     out += _node_parameters({"rows": block["parameters"] + block["quantities"]})
+    if block.get("data") is not None:
+        out += _node_data_identifiability(block["data"])
     return out
+
+
+def _reasons_nodes(block) -> list:
+    """The reasons of a data-level block: "Where the two tests differ" when they do."""
+    if not block["reasons"]:
+        return [_para("The two tests agree.")] if block["agrees"] else []
+    items = nodes.bullet_list()
+    for reason in block["reasons"]:
+        item = nodes.list_item()
+        item += _para(reason)
+        items += item
+    if block["agrees"] is False:
+        head = nodes.paragraph()
+        head += nodes.strong("", "Where the two tests differ:")
+        return [head, items]
+    return [_para("The two tests agree. What the data show:" if block["agrees"] else
+                  "What the data show:"), items]
+
+
+def _node_data_identifiability(block):
+    """What sensor data can tell (Definition 2), for non-HTML builders."""
+    out = [nodes.rubric("", "What sensor data can tell (Definition 2)")]
+    verdict = f"Sensor data: {_verdict_words(block['verdict'])}"
+    if not block["decided"]:
+        out.append(_para(verdict + "."))
+    elif block["dimension"] > 0:
+        out.append(_para(verdict + f"; the parameters that fit every path form a set of dimension "
+                         f"{block['dimension']}" + (", free " if block["free"] else ""),
+                         *block["free"], "."))
+    else:
+        out.append(_para(verdict + f": {block['solutions']} complex solutions fit every path "
+                         f"({block['real_solutions']} real)."))
+    out.append(_para(f"Coefficients (Definition 4): "
+                     f"{_verdict_words(block['coefficient_verdict'])}."))
+    if block["decided"]:
+        out.append(_para(f"Along the branch of the contact manifold the sensors have "
+                         f"{block['manifold_dimension']} free coordinates; the data determine "
+                         f"{block['observed']} independent observable functions."))
+    rows = [[q["math"], _verdict_words(q["verdict"]), q["count"],
+             _verdict_words(q["coefficient"]) if q["coefficient"] else None]
+            for q in block["parameters"]]
+    rows += [[q["math"], _verdict_words(q["verdict"]) + f" ({q['name']}"
+              + (f"; direction {q['direction']}" if q["direction"] else "") + ")", q["count"],
+              _verdict_words(q["coefficient"]) if q["coefficient"] else None]
+             for q in block["quantities"]]
+    if rows:
+        out.append(_table(["parameter", "sensor data (Def. 2)", "values",
+                           "coefficients (Def. 4)"], rows))
+    for v in block["directions"]:
+        out.append(_para("Free direction: ", v, "."))
+    for s in block["symmetries"]:
+        out.append(_para("Same zero set under ", s["math"],
+                         f" (proved: {s['proof']})." if s["proved"] else " (not proved)."))
+    return out + _reasons_nodes(block)
+
+
+def _node_data_distinguishability(block):
+    """What sensor data can tell about a pair (Definition 1), for non-HTML builders."""
+    out = [nodes.rubric("", "What sensor data can tell (Definition 1)"),
+           _para(f"Sensor data: {_verdict_words(block['verdict'])}. Coefficients (Definition 3): "
+                 f"{_verdict_words(block['coefficient_verdict'])} (uniform strength: "
+                 f"{_verdict_words(block['uniform_verdict'])}).")]
+    out.append(_table(["direction", "sensor data (Def. 1)", "coefficients (Def. 3, generic)"],
+                      [[f"{d['direction'].replace('_', ' ')}: {d['question']}", d["outcome"],
+                        _verdict_words(d["coefficient"]) if d["coefficient"] else None]
+                       for d in block["directions"]]))
+    for d in block["directions"]:
+        where = f"{d['direction'].replace('_', ' ')}, sensor data: "
+        if d["certificate"] is not None:
+            out.append(_para(where + "the data-level equations ", d["certificate"],
+                             " have no common solution."))
+        if d["witness"] is not None:
+            out.append(_para(where + "every path fits with the map" + (
+                f" (proved: {d['proof']}):" if d["witness_proved"] else " (not proved):")))
+            out += _display_node(d["witness"])
+    return out + _reasons_nodes(block)
 
 
 def _node_parameters(block):
@@ -701,6 +850,8 @@ def _node_distinguishability(block):
         out += _display_node(w)
     out.append(_para(f"Verdict: {_verdict_words(block['verdict'])} (uniform strength: "
                      f"{_verdict_words(block['uniform_verdict'])})."))
+    if block.get("data") is not None:
+        out += _node_data_distinguishability(block["data"])
     return out
 
 
@@ -720,9 +871,23 @@ def _node_graph(block):
 
 
 def _node_states(block):
-    return [_table(["state", "contact models", "identifiability"],
+    return [_table(["state", "contact models", "sensor data (Def. 2)", "coefficients (Def. 4)"],
                    [[s["name"], s["models"], _verdict_words(s["verdict"]) if s["verdict"]
+                     else None, _verdict_words(s["coefficient"]) if s.get("coefficient")
                      else None] for s in block["rows"]])]
+
+
+def _node_differences(block):
+    items = nodes.bullet_list()
+    for r in block["rows"]:
+        item = nodes.list_item()
+        words = [_verdict_words(v) if v else "\u2014" for v in (r["data"], r["coefficient"])]
+        item += _para(f"{r['target']}: sensor data {words[0]}, coefficients {words[1]}: "
+                      + "; ".join(r["reasons"]) + ".")
+        items += item
+    head = nodes.paragraph()
+    head += nodes.strong("", "Where the two tests differ:")
+    return [head, items]
 
 
 def _node_matrix(block):
@@ -730,7 +895,8 @@ def _node_matrix(block):
     rows = [[a] + ["" if a == b else (_verdict_words(block["cells"].get(a, {}).get(b))
                                       if block["cells"].get(a, {}).get(b) else "not checked")
                    for b in states] for a in states]
-    return [nodes.rubric("", "Pairwise distinguishability"), _table([""] + states, rows)]
+    return [nodes.rubric("", "Pairwise distinguishability (sensor data, Definition 1)"),
+            _table([""] + states, rows)]
 
 
 def _node_remedies(block):
@@ -752,6 +918,9 @@ _NODE_RENDERERS = {
     "model_ref": _node_model_ref,
     "identifiability": _node_identifiability,
     "distinguishability": _node_distinguishability,
+    "data_identifiability": _node_data_identifiability,
+    "data_distinguishability": _node_data_distinguishability,
+    "differences": _node_differences,
     "bounds": _node_bounds,
     "graph": _node_graph,
     "states": _node_states,
@@ -791,5 +960,5 @@ def setup(app):
     app.connect("doctree-resolved", _resolve)
     # env_version: bump whenever the shape of the stored view blocks changes, so that Sphinx
     # discards environments pickled by an older version instead of rendering stale blocks
-    return {"version": __version__, "env_version": 2, "parallel_read_safe": True,
+    return {"version": __version__, "env_version": 3, "parallel_read_safe": True,
             "parallel_write_safe": True}

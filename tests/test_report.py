@@ -470,3 +470,229 @@ def test_cli_rejects_a_bad_task_file(cli, tmp_path):
     assert r.returncode == 2
     assert str(bad) in r.stderr and "dimension" in r.stderr
     assert not (tmp_path / "out").exists()
+
+
+# --------------------------------------------------------------------------- the data level beside the coefficients
+
+def _visible(page: str) -> str:
+    """The visible text of an HTML page (MathML annotations and tags removed)."""
+    import html as _html
+
+    page = re.sub(r"<annotation.*?</annotation>", "", page, flags=re.S)
+    return re.sub(r"\s+", " ", _html.unescape(re.sub(r"<[^>]+>", " ", page)))
+
+
+def _one_block_view(b, blocks, title="data level"):
+    return R._finish(b, title, [], [{"id": "s", "title": title, "blocks": blocks}], 0,
+                     stem="data")
+
+
+@pytest.fixture(scope="module")
+def model_a_ident(paper_model):
+    from cas_plugin import identify
+
+    return identify(paper_model("A"))
+
+
+def test_model_a_shows_both_levels(paper_model, model_a_ident):
+    """Model A: globally identifiable from its coefficients (Example 2), but F and -F have the
+    same zero set, so sensor data leave 2 solutions (p1, p2, p5 -> -p1, -p2, -p5)."""
+    b = R._Builder()
+    block = R.identifiability_block(b, paper_model("A"), model_a_ident)
+    assert block["verdict"] == "globally_identifiable" and block["solutions"] == 1
+    data = block["data"]
+    assert data["verdict"] == "locally_identifiable" and data["solutions"] == 2
+    assert data["dimension"] == 0 and data["manifold_dimension"] == 2 and data["observed"] == 4
+    assert data["agrees"] is False and any("same zero set" in r for r in data["reasons"])
+    verdicts = {p["math"].tex: (p["verdict"], p["coefficient"]) for p in data["parameters"]}
+    assert verdicts["p_{1}"] == ("locally_identifiable", "globally_identifiable")
+    assert verdicts["p_{3}"] == ("globally_identifiable", "globally_identifiable")
+    normal = next(q for q in data["quantities"] if q["name"] == "edge_normal")
+    assert normal["direction"] == "identifiable" and normal["count"] == 2
+    assert [s["proved"] for s in data["symmetries"]] == [True]
+    assert data["symmetries"][0]["math"].tex == \
+        r"p_{1} \mapsto - p_{1},\quad p_{2} \mapsto - p_{2},\quad p_{5} \mapsto - p_{5}"
+    view = _one_block_view(b, [block])
+    for text in (_visible(R.render(view, "html")), R.render(view, "tex")):
+        assert "Verdict: globally identifiable" in text  # the coefficient block is unchanged
+        assert "What sensor data can tell (Definition" in text
+        assert "Sensor data: locally identifiable" in text
+        assert "Where the two tests differ:" in text and "same zero set" in text
+    sentence = R.identifiability_sentence("Model A", model_a_ident)
+    assert sentence.startswith("Model A is globally identifiable: (11) has 1 solution")
+    assert "From sensor data (Definition 2), Model A is locally identifiable: 2 solutions" \
+        in sentence and "same zero set" in sentence
+
+
+def test_paper_report_keeps_the_coefficient_verdicts(paper_view):
+    """Examples 1-4 keep the paper's verdicts; the data level is added beside them."""
+    html_text = R.render(paper_view, "html")
+    sections = {m.group(1): m.group(2) for m in re.finditer(
+        r'<section id="([^"]+)">(.*?)</section>', html_text, re.S)}
+    ex2 = _visible(sections["example-2"])
+    assert "Verdict: globally identifiable" in ex2 and "Model A is globally identifiable" in ex2
+    assert "Sensor data: locally identifiable" in ex2 and "same zero set" in ex2
+    ex4 = _visible(sections["example-4"])
+    assert "Verdict: indistinguishable" in ex4 and "Verdict: distinguishable" in ex4
+    assert "Sensor data: indistinguishable" in ex4 and "Sensor data: distinguishable" in ex4
+    assert "once p3 = q3, p4 = q4 is known" in ex4
+    ex1 = _visible(sections["example-1"])
+    assert "Sensor data: distinguishable" in ex1 and "have no common solution" in ex1
+    assert "The two tests agree." in ex1
+    tables = _visible(sections["tables"])
+    assert "Table 1" in tables and "Table 2" in tables and "What sensor data" not in tables
+
+
+def test_face_on_plane_data_level(data_dir):
+    """Three vertices of a held face on a plane: the three contacts are never observed apart,
+    so the data leave a 7-dimensional family although the coefficients identify all ten."""
+    from cas_plugin import identify
+    from cas_plugin.model import load_model
+
+    model = load_model(data_dir / "data_level" / "face-on-plane.yaml")
+    result = identify(model)
+    b = R._Builder()
+    block = R.identifiability_block(b, model, result)
+    data = block["data"]
+    assert block["verdict"] == "globally_identifiable"
+    assert data["verdict"] == "unidentifiable" and data["dimension"] == 7
+    assert data["manifold_dimension"] == 3 and data["observed"] == 1
+    assert len(data["free"]) == 7 and len(data["directions"]) == 7
+    assert data["agrees"] is False
+    assert any("never observed apart" in r for r in data["reasons"])
+    normal = next(q for q in data["quantities"] if q["name"] == "face_normal")
+    assert normal["verdict"] == "unidentifiable" and normal["direction"] == "identifiable"
+    view = _one_block_view(b, [block])
+    html_text = _visible(R.render(view, "html"))
+    tex = R.render(view, "tex")
+    for text in (html_text, tex):
+        assert "Sensor data: unidentifiable" in text
+        assert "set of dimension 7" in text and "never observed apart" in text
+        assert "Free directions" in text
+    assert r"\delta d = 1" in tex
+    assert compile_ok(tex).startswith(b"%PDF")
+
+
+def test_pair_data_level_witness_where_coefficients_differ(paper_model, data_dir):
+    """F and 2F: the coefficients differ (distinguishable) but every sensor path of one is a
+    path of the other, with the proved identity map (indistinguishable from data)."""
+    from cas_plugin import distinguish
+    from cas_plugin.model import load_model
+
+    a, doubled = paper_model("A"), load_model(data_dir / "data_level" / "paper-A-doubled.yaml")
+    result = distinguish(a, doubled)
+    b = R._Builder()
+    block = R.distinguishability_block(b, a, doubled, result)
+    assert block["verdict"] == "distinguishable"
+    data = block["data"]
+    assert data["verdict"] == "indistinguishable" and data["agrees"] is False
+    assert [d["verdict"] for d in data["directions"]] == ["witness", "witness"]
+    assert all(d["witness_proved"] and d["proof"] for d in data["directions"])
+    # B's parameters share A's names: the witness writes them with a bar
+    assert r"\bar{p}_{1} = p_{1}" in data["directions"][0]["witness"].tex
+    view = _one_block_view(b, [block])
+    for text in (_visible(R.render(view, "html")), R.render(view, "tex")):
+        assert "Verdict: distinguishable" in text and "Sensor data: indistinguishable" in text
+        assert "Where the two tests differ:" in text and "proved map" in text
+    sentence = R.distinguishability_sentence("A", "2A", result)
+    assert sentence.startswith("A and 2A are distinguishable: a contradiction appears")
+    assert "From sensor data (Definition 1) they are indistinguishable. Where the two tests " \
+           "differ: " in sentence
+
+
+def test_results_without_a_data_level_render_as_before(paper_model, model_a_ident):
+    """Rows stored by an older engine have no ``data``: the coefficient block alone."""
+    import dataclasses
+
+    old = dataclasses.replace(model_a_ident, data=None)
+    b = R._Builder()
+    block = R.identifiability_block(b, paper_model("A"), old)
+    assert block["data"] is None and R.data_identifiability_block(b, paper_model("A"), old) is None
+    text = R.render(_one_block_view(b, [block]), "html")
+    assert "Verdict: globally identifiable" in _visible(text) and "Sensor data" not in text
+    assert R.identifiability_sentence("A", old) == R.identifiability_sentence("A", old, False)
+
+
+def test_hostile_data_level_strings_are_escaped(paper_model, model_a_ident):
+    import dataclasses
+
+    data = dataclasses.replace(model_a_ident.data, agrees=False,
+                               reasons=[HOSTILE_TITLE, HOSTILE_TEXT])
+    result = dataclasses.replace(model_a_ident, data=data)
+    b = R._Builder()
+    view = _one_block_view(b, [R.identifiability_block(b, paper_model("A"), result)],
+                           title=HOSTILE_TITLE)
+    html_text = R.render(view, "html")
+    assert "<script>" not in html_text
+    assert html_text.count("&lt;/h1&gt;&lt;script&gt;alert(1)&lt;/script&gt;") >= 3
+    assert "p1 -&gt; -p1" not in html_text  # these reasons replaced the engine's
+    tex = R.render(view, "tex")
+    assert r"\input{/etc/passwd}" not in tex
+    assert r"\item 50\% \textbackslash{}input\{/etc/passwd\}" in tex
+    assert compile_ok(tex).startswith(b"%PDF")
+
+
+def test_state_and_pair_levels_of_old_rows():
+    """Task rows without ``data`` (an older engine): the coefficient verdict, no reasons."""
+    from types import SimpleNamespace
+
+    from cas_plugin.results import Distinguishability, Identifiability
+
+    state = SimpleNamespace(status="ok", verdict=Identifiability.GLOBALLY,
+                            coefficient_verdict=None, reason="no data-level verdict",
+                            evidence={"solutions": 1, "dimension": 0, "free_parameters": [],
+                                      "coefficient_verdict": "globally_identifiable"})
+    levels = R._state_levels(state)
+    assert levels == {"verdict": "not_computed", "coefficient": "globally_identifiable",
+                      "differs": False, "reasons": []}
+    assert R._state_detail(state) == "no data-level verdict"
+    assert R._coefficient_detail(state) == "1 solution"
+    pair = SimpleNamespace(coefficient_verdict=Distinguishability.DISTINGUISHABLE,
+                           uniform_verdict=None, evidence={})
+    assert R._pair_levels(pair)["coefficient"] == "distinguishable"
+    assert R._pair_levels(pair)["differs"] is False
+
+
+DIFF_TASK = {
+    "name": "two-writings", "dimension": 2, "models": [],
+    "states": [{"name": "single", "contacts": [{"model": "paper-A"}]},
+               {"name": "doubled", "contacts": [{"model": "paper-A-doubled"}]}],
+    "transitions": [["single", "doubled"]]}
+
+
+@pytest.fixture(scope="module")
+def diff_task_view(user_base, tmp_path_factory, data_dir):
+    import yaml
+
+    path = tmp_path_factory.mktemp("diff-task") / "task.yaml"
+    path.write_text(yaml.safe_dump(dict(DIFF_TASK, models=[str(data_dir / "data_level")])),
+                    encoding="utf-8")
+    return R.task_report(path)
+
+
+def test_task_report_shows_both_levels(diff_task_view):
+    """States A and 2A: decided at the data level (indistinguishable, locally identifiable);
+    the coefficient verdicts (distinguishable, globally identifiable) stand beside them."""
+    view = diff_task_view
+    rows = next(b for s in view["sections"] for b in s["blocks"] if b["kind"] == "states")["rows"]
+    assert [(r["verdict"], r["coefficient"], r["differs"]) for r in rows] == \
+        [("locally_identifiable", "globally_identifiable", True)] * 2
+    assert all("same zero set" in r["reasons"][0] for r in rows)
+    assert rows[0]["detail"] == "2 solutions" and rows[0]["coefficient_detail"] == "1 solution"
+    pairs = next(b for s in view["sections"] for b in s["blocks"] if b["kind"] == "pairs")["rows"]
+    assert [(p["verdict"], p["coefficient"], p["differs"]) for p in pairs] == \
+        [("indistinguishable", "distinguishable", True)]
+    matrix = next(b for s in view["sections"] for b in s["blocks"] if b["kind"] == "matrix")
+    assert matrix["rows"][0]["cells"][1]["symbol"] == "I*"
+    assert "coefficients: distinguishable" in matrix["rows"][0]["cells"][1]["title"]
+    html_text = R.render(view, "html")
+    text = _visible(html_text)
+    assert "Feasibility: infeasible" in text
+    assert text.index("follow the data-level tests") < text.index("Feasibility: infeasible")
+    assert "sensor data (Def. 2)" in text and "coefficients (Def. 4)" in text
+    assert "sensor data (Def. 1)" in text and "coefficients (Def. 3)" in text
+    assert text.count("Where the two tests differ:") >= 3 + 2  # table rows, then the blocks
+    assert "(coefficients: globally identifiable)" in html_text  # the graph's node titles
+    tex = R.render(view, "tex")
+    assert r"\multicolumn{4}" in tex and r"\multicolumn{6}" in tex
+    assert compile_ok(tex).startswith(b"%PDF")

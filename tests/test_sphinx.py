@@ -240,3 +240,82 @@ def test_latex_builder_gets_math_not_html(project):
     assert "\\begin{split}" in tex  # displays as math_block
     assert "Verdict: distinguishable" in tex and "Verdict: indistinguishable" in tex
     assert "\\(p_{1}\\)" in tex  # inline math nodes
+
+
+# --------------------------------------------------------------------------- the data level
+
+def test_model_page_shows_the_data_level_beside_the_coefficients(project, html_build):
+    """Model A: the coefficients identify it globally (Example 2), sensor data only locally:
+    F and -F have the same zero set (the proved symmetry p1, p2, p5 -> -p1, -p2, -p5)."""
+    text = _text(project / "out" / "html" / "models.html")
+    assert "Verdict: globally identifiable" in text
+    assert "What sensor data can tell (Definition 2)" in text
+    assert "Sensor data: locally identifiable" in text
+    assert "2 complex solutions fit every path" in text
+    assert "From sensor data (Definition 2), paper-A is locally identifiable" in text
+    differ = text[text.index("Where the two tests differ:"):]
+    assert "same zero set" in differ[:400]
+    assert text.index("Verdict: globally identifiable") < text.index("Sensor data:")
+
+
+def test_theorem_page_shows_the_data_level(project, html_build):
+    text = _text(project / "out" / "html" / "theorems.html")
+    ab, cd = text.split("Distinguishability of paper-Cprime and paper-D")
+    assert "Sensor data: distinguishable" in ab and "have no common solution" in ab
+    assert "Sensor data: indistinguishable" in cd
+    assert "every path fits with the map (proved" in cd
+    assert "The two tests agree." in ab and "The two tests agree." in cd
+
+
+def test_task_page_shows_both_levels(project, html_build):
+    import cas_plugin.sphinx as ext
+
+    text = _text(project / "out" / "html" / "task_page.html")
+    assert ext.LEVELS_NOTE.split(";")[0] in text
+    assert "sensor data (Def. 2)" in text and "coefficients (Def. 4)" in text
+    assert "Pairwise distinguishability (sensor data, Definition 1)" in text
+    # paper-A is locally identifiable from data but globally from its coefficients
+    assert re.search(r"vertex-edge paper-A locally identifiable globally identifiable", text), text
+    differ = text[text.index("Where the two tests differ:"):]
+    assert "state vertex-edge: sensor data locally identifiable, coefficients globally " \
+           "identifiable" in differ and "same zero set" in differ
+
+
+def test_old_rows_without_a_data_level():
+    """A task analysis stored by an older engine (no ``data``): coefficient verdicts only."""
+    from cas_plugin.sphinx import _normalise_task
+
+    d = {"task": "t", "states": [{"name": "s", "contacts": [{"model": "m"}], "status": "ok",
+                                  "verdict": "globally_identifiable", "evidence": {}}],
+         "pairs": [], "transitions": [], "matrix": {}, "classes": [], "feasibility": "feasible",
+         "failures": []}
+    out = _normalise_task(d)
+    assert out["states"][0]["identifiability"] is None
+    assert out["states"][0]["coefficient"] == "globally_identifiable"
+    assert out["differences"] == []
+
+
+def test_latex_builder_gets_the_data_level(project):
+    _build(project, "latex", fresh=True)
+    tex = next((project / "out" / "latex").glob("*.tex")).read_text()
+    assert "What sensor data can tell (Definition 2)" in tex
+    assert "Sensor data: locally identifiable" in tex and "Sensor data: indistinguishable" in tex
+    assert "Where the two tests differ:" in tex and "<div" not in tex
+
+
+def test_a_stored_result_without_data_says_so(paper_model):
+    """A base row of an older engine: the coefficient verdict, and a note instead of the data."""
+    import dataclasses
+    from types import SimpleNamespace
+
+    import cas_plugin.sphinx as ext
+    from cas_plugin import identify
+
+    old = dataclasses.replace(identify(paper_model("A")), data=None)
+    blocks = ext.model_blocks(SimpleNamespace(temp_data={}), paper_model("A"), old, "base",
+                              derivation=False)
+    kinds = [b["kind"] for b in blocks]
+    assert "data_identifiability" not in kinds
+    page = ext.render_html(blocks)
+    assert "Verdict: globally identifiable" in page and "Sensor data" not in page
+    assert "no data-level verdict" in page

@@ -167,6 +167,7 @@ def compose_state(task: Task, state: StateSpec, known_task: set[str] | None = No
     held = held_parameters(task)
     hold = _hold_rule(task, held)
     equations, constraints, quantities = [], [], []
+    touching = []  # (feature label, frame, components) of each touching held vertex
     params, task_of, origin, known, spans = [], {}, {}, set(), []
     for k, (c, m, names) in enumerate(zip(state.contacts, models, maps)):
         spans.append((len(equations), len(equations) + len(m.equations)))
@@ -181,6 +182,9 @@ def compose_state(task: Task, state: StateSpec, known_task: set[str] | None = No
             _add_constraint(constraints, sub(h), where, c)
         for q, comps in m.quantities:
             _add_quantity(quantities, q, tuple(sub(x) for x in comps), k, len(models))
+            if q.startswith("obj_vertex_in_"):
+                touching.append((_feature_label(c, k), q[len("obj_vertex_in_"):],
+                                 tuple(sub(x) for x in comps)))
         for p, n in names.items():
             if n not in params:
                 params.append(n)
@@ -204,6 +208,8 @@ def compose_state(task: Task, state: StateSpec, known_task: set[str] | None = No
                 known.add(n)
             if len(names) == 2:
                 constraints.append(sympy.Symbol(names[0]) ** 2 + sympy.Symbol(names[1]) ** 2 - 1)
+    for name, comps in _held_geometry(touching):
+        _add_quantity(quantities, name, comps, 0, len(models))
     sensors = [s for s in SENSORS[task.dimension]
                if s in task.sensors and any(s in m.sensors for m in models)]
     model = _state_model(task, state, models, maps, sensors, params, equations, constraints,
@@ -284,6 +290,41 @@ def _add_constraint(out: list, h, where, contact) -> None:
                          hint=f"the constraint becomes {h_exp} = 0")
     if all(sympy.expand(g - h_exp) != 0 for g in out):
         out.append(h_exp if contact.fixed else h)
+
+
+def _feature_label(contact, k) -> str:
+    """A short name-safe label of a contact's held vertex (``cube.a`` -> ``a``)."""
+    text = str(contact.features.get("vertex", "")).rpartition(".")[2]
+    text = "".join(ch if ch.isalnum() else "_" for ch in text).strip("_")
+    return text if text and text[0].isalpha() else f"v{k + 1}"
+
+
+def _held_geometry(touching) -> list[tuple[str, tuple]]:
+    """What several touching vertices of the held object span, as quantities.
+
+    Several contacts of one state are never observed apart (the sensor path stays on their
+    common manifold), so what the data can fix is often the geometry the vertices span
+    rather than the vertices: the direction of the edge through two of them, the normal of
+    the plane through three (identifiable as directions, up to scale).
+    """
+    points, seen = [], set()
+    for label, frame, comps in touching:
+        key = tuple(str(sympy.expand(c)) for c in comps)
+        if key not in seen:
+            seen.add(key)
+            points.append((label, frame, comps))
+    if len(points) < 2 or len({frame for _, frame, _ in points}) != 1:
+        return []
+    frame = points[0][1]
+    (la, _, a), (lb, _, b) = points[0], points[1]
+    u = tuple(y - x for x, y in zip(a, b))
+    out = [(f"obj_edge_{la}_{lb}_direction_in_{frame}", u)]
+    if len(points) >= 3 and len(a) == 3:
+        lc, _, c = points[2]
+        v = tuple(y - x for x, y in zip(a, c))
+        normal = (u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
+        out.append((f"obj_plane_{la}_{lb}_{lc}_normal_in_{frame}", normal))
+    return out
 
 
 def _add_quantity(out: list, name, comps, k, n_contacts) -> None:
