@@ -57,6 +57,11 @@ METHOD_IDEAL = ("observable space from normal forms modulo the contact ideal at 
                 "(no smooth rational point of the manifold was found; its zero set was checked "
                 "to be irreducible over Q, so it is the branch); parameters fit when every "
                 "equation is orthogonal to it; no non-degeneracy condition (a point is needed)")
+METHOD_REAL = ("observable space of the branch through a real point s0 (no smooth rational "
+               "point exists and the zero set splits over Q, so the branch is one of its "
+               "components): power series along random lines in 1000-bit arithmetic, the "
+               "rational reduced basis recovered exactly and checked on a further line; no "
+               "non-degeneracy condition (s0 is irrational)")
 AFFINE_SAMPLES_EXTRA = 2  # points beyond the number of source parameters + 1
 
 
@@ -73,6 +78,10 @@ class _Observation:
 
     @property
     def method(self) -> str:
+        from .manifold import RealBranch
+
+        if isinstance(self.branch, RealBranch):
+            return METHOD_REAL
         return METHOD if self.s0 else METHOD_IDEAL
 
 
@@ -655,7 +664,7 @@ def _direction(pair, src, dst, name, seed, backend, light, hint=None) -> DataDir
                              False, "", [f"not decided: {exc}"])
     system = _direction_system(pair, src, dst, obs, seed, backend)
     U, eqs, labels, base, base_labels, full, known_vals = system
-    method_note = [] if obs.s0 else [f"{src.model.name} observed through {METHOD_IDEAL}"]
+    method_note = [] if obs.s0 else [f"{src.model.name} observed through {obs.method}"]
     if full.is_unit:
         if light:
             return DataDirection(name, DirectionVerdict.CONTRADICTION, None, -1, None, [], [],

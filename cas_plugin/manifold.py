@@ -42,7 +42,8 @@ from .errors import ComputationError
 from .polys import PointValue, Ring, cos_name, sin_name
 from .sampling import Sampler, _solve_affine, _unit_sphere
 
-__all__ = ["Branch", "ContactIdeal", "NotSmoothError", "incidence_point", "observe"]
+__all__ = ["Branch", "ContactIdeal", "NotSmoothError", "RealBranch", "incidence_point",
+           "observe", "real_point"]
 
 START_PRECISION = 12
 MAX_PRECISION = 96
@@ -58,6 +59,142 @@ def _fq(v) -> flint.fmpq:
         return v
     f = Fraction(v)
     return flint.fmpq(f.numerator, f.denominator)
+
+
+class _Rationals:
+    """Exact arithmetic of the branch: rational series and matrices."""
+
+    exact = True
+
+    @staticmethod
+    def series(coeffs, prec):
+        return flint.fmpq_series(coeffs, prec=prec)
+
+    @staticmethod
+    def number(v):
+        return _fq(v)
+
+    @staticmethod
+    def zero(c) -> bool:
+        return c == 0
+
+    @staticmethod
+    def rank(rows, ncols) -> int:
+        return flint.fmpq_mat(len(rows), ncols, [c for r in rows for c in r]).rank() if rows else 0
+
+    @staticmethod
+    def pivots(rows, ncols) -> list[int]:
+        """Pivot columns of the row echelon form (the columns that add rank, left to right)."""
+        if not rows:
+            return []
+        mat, rank = flint.fmpq_mat(len(rows), ncols, [c for r in rows for c in r]).rref()
+        return [next(c for c in range(ncols) if mat[r, c] != 0) for r in range(rank)]
+
+    @staticmethod
+    def basis(rows) -> list[list]:
+        return _rref_rows(rows)
+
+
+REAL_BITS = 1000  # working precision of a real branch
+_TOLERANCE_EXPONENT = -300  # |x| < 2^this (relative to the row scale) counts as zero
+RECONSTRUCTION_DENOMINATOR = 10 ** 60
+
+
+def _arb(v):
+    if isinstance(v, flint.arb):
+        return v
+    if isinstance(v, Fraction):
+        v = flint.fmpq(v.numerator, v.denominator)
+    return flint.arb(v)
+
+
+def _mid_fraction(x) -> Fraction:
+    mant, exp = x.mid().man_exp()
+    mant, exp = int(mant), int(exp)
+    return Fraction(mant * 2 ** exp) if exp >= 0 else Fraction(mant, 2 ** -exp)
+
+
+class _Reals:
+    """High-precision real arithmetic of a branch through an irrational point.
+
+    Ranks and pivots come from Gaussian elimination with partial pivoting on rows scaled to
+    unit maximum, an entry below ``2^-300`` of its row's scale counting as zero (the working
+    precision is ``REAL_BITS``, and the point is exact to it); the reduced basis of ``W`` is
+    rational whenever the branch is defined over Q, and is recovered entry by entry
+    (best approximations with denominators below ``10^60``, each within ``10^-180``).
+    """
+
+    exact = False
+
+    @staticmethod
+    def series(coeffs, prec):
+        return flint.arb_series([_arb(c) for c in coeffs], prec=prec)
+
+    @staticmethod
+    def number(v):
+        return _arb(v)
+
+    @staticmethod
+    def zero(c) -> bool:
+        return abs(_mid_fraction(c)) < Fraction(2) ** _TOLERANCE_EXPONENT
+
+    @staticmethod
+    def _echelon(rows, ncols):
+        tol = Fraction(2) ** _TOLERANCE_EXPONENT
+        work = []
+        for r in rows:
+            r = [_mid_fraction(c) if isinstance(c, flint.arb) else Fraction(c) for c in r]
+            scale = max((abs(c) for c in r), default=Fraction(0))
+            if scale > 0:
+                work.append([c / scale for c in r])
+        # floats of the midpoints would lose the precision: use Fractions of them (exact
+        # arithmetic on the rounded values keeps the elimination's error at the input's)
+        pivots, row = [], 0
+        for col in range(ncols):
+            if row >= len(work):
+                break
+            best = max(range(row, len(work)), key=lambda k: abs(work[k][col]))
+            if abs(work[best][col]) <= tol:
+                for k in range(row, len(work)):
+                    work[k][col] = Fraction(0)
+                continue
+            work[row], work[best] = work[best], work[row]
+            piv = work[row][col]
+            work[row] = [c / piv for c in work[row]]
+            for k in range(len(work)):
+                if k != row and work[k][col] != 0:
+                    f = work[k][col]
+                    work[k] = [a - f * b for a, b in zip(work[k], work[row])]
+                    work[k][col] = Fraction(0)
+            pivots.append(col)
+            row += 1
+        return pivots, work[:len(pivots)]
+
+    @classmethod
+    def rank(cls, rows, ncols) -> int:
+        return len(cls._echelon(rows, ncols)[0])
+
+    @classmethod
+    def pivots(cls, rows, ncols) -> list[int]:
+        return cls._echelon(rows, ncols)[0]
+
+    @classmethod
+    def basis(cls, rows) -> list[list]:
+        if not rows:
+            return []
+        pivots, reduced = cls._echelon(rows, len(rows[0]))
+        out = []
+        bound = Fraction(1, 10 ** 180)
+        for r in reduced:
+            exact = []
+            for c in r:
+                q = c.limit_denominator(RECONSTRUCTION_DENOMINATOR)
+                if abs(q - c) > bound:
+                    raise NotSmoothError("the observable space of the branch is not rational: "
+                                         "its branch is not defined over Q")
+                exact.append(flint.fmpq(q.numerator, q.denominator))
+            out.append(exact)
+        return out
 
 
 @dataclass
@@ -94,17 +231,20 @@ class Branch:
     2
     """
 
+    field = _Rationals
+
     def __init__(self, ring: Ring, equations: Sequence, sensors: Sequence[str],
                  angles: Sequence[str], point: Mapping[str, object], seed: int = 0):
         self.ring = ring
         self.sensors = list(sensors)
         self.angles = set(angles)
-        self.point = {n: _fq(point[n]) for n in ring.names}
+        F = self.field
+        self.point = {n: F.number(point[n]) for n in ring.names}
         self.equations = [e for e in equations if not e.is_zero()]
         self.rng = Sampler(seed + 4241)
-        at = PointValue(ring, self.point)
+        at = self._at_point()
         for i, e in enumerate(self.equations):
-            if at(e) != 0:
+            if not F.zero(at(e)):
                 raise NotSmoothError(f"equation {i + 1} does not vanish at s0")
         # the derivative of every equation by every sensor coordinate (angle: d/dtheta)
         ops = [ring.derivative_operator(s, s in self.angles) for s in self.sensors]
@@ -113,14 +253,21 @@ class Branch:
         self.dimension = len(self.chart.independent)
         self.lines: list[dict] = []
 
+    def _at_point(self):
+        return PointValue(self.ring, self.point)
+
+    def _is_zero(self, series) -> bool:
+        return all(self.field.zero(c) for c in series.coeffs())
+
     # -- the chart ---------------------------------------------------------------------------
     def _chart(self, at) -> _Chart:
         n = len(self.sensors)
+        F = self.field
         rows = [[at(d) for d in row] for row in self.jacobian]
         chosen, basis = [], []
         for i, row in enumerate(rows):
             trial = basis + [row]
-            if flint.fmpq_mat(len(trial), n, [c for r in trial for c in r]).rank() == len(trial):
+            if F.rank(trial, n) == len(trial):
                 chosen.append(i)
                 basis = trial
         r = len(chosen)
@@ -134,8 +281,8 @@ class Branch:
         dependent: list[int] = []
         for k in order:
             trial = dependent + [k]
-            sub = flint.fmpq_mat(r, len(trial), [basis[i][c] for i in range(r) for c in trial])
-            if sub.rank() == len(trial):
+            sub = [[basis[i][c] for c in trial] for i in range(r)]
+            if F.rank(sub, len(trial)) == len(trial):
                 dependent = trial
             if len(dependent) == r:
                 break
@@ -157,10 +304,11 @@ class Branch:
                 out[self.ring.index[s]] = series
         return out
 
-    @staticmethod
-    def _evaluate(poly, values, prec, powers):
-        total = flint.fmpq_series(0, prec=prec)
+    def _evaluate(self, poly, values, prec, powers):
+        series, number = self.field.series, self.field.number
+        total = series([0], prec)
         for exps, coeff in poly.terms():
+            coeff = number(coeff)
             term = None
             for i, e in enumerate(exps):
                 if e:
@@ -168,7 +316,7 @@ class Branch:
                     if p is None:
                         p = powers[i][e] = values[i] ** e
                     term = p if term is None else term * p
-            total += (term * coeff) if term is not None else flint.fmpq_series(coeff, prec=prec)
+            total += (term * coeff) if term is not None else series([coeff], prec)
         return total
 
     def _line(self, direction: list, prec: int) -> dict:
@@ -176,10 +324,10 @@ class Branch:
         coords = {}
         for k, v in zip(chart.independent, direction):
             base = 0 if self.sensors[k] in self.angles else self.point[self.sensors[k]]
-            coords[k] = flint.fmpq_series([base, v], prec=prec)
+            coords[k] = self.field.series([base, v], prec)
         for k in chart.dependent:
             base = 0 if self.sensors[k] in self.angles else self.point[self.sensors[k]]
-            coords[k] = flint.fmpq_series([base], prec=prec)
+            coords[k] = self.field.series([base], prec)
         eqs = [self.equations[i] for i in chart.equations]
         jac = [[self.jacobian[i][k] for k in chart.dependent] for i in chart.equations]
         # Newton's method: the error order doubles per step (exact series arithmetic)
@@ -187,10 +335,10 @@ class Branch:
             values = self._variable_series(coords, prec)
             powers = [dict() for _ in values]
             residual = [self._evaluate(e, values, prec, powers) for e in eqs]
-            if all(_is_zero(r) for r in residual):
+            if all(self._is_zero(r) for r in residual):
                 break
             matrix = [[self._evaluate(d, values, prec, powers) for d in row] for row in jac]
-            step = _solve_series(matrix, residual)
+            step = _solve_series(matrix, residual, self.field.zero)
             for k, dk in zip(chart.dependent, step):
                 coords[k] = coords[k] - dk
         else:
@@ -198,7 +346,8 @@ class Branch:
         values = self._variable_series(coords, prec)
         powers = [dict() for _ in values]
         for i, e in enumerate(self.equations):
-            if i not in chart.equations and not _is_zero(self._evaluate(e, values, prec, powers)):
+            if i not in chart.equations and not self._is_zero(self._evaluate(e, values, prec,
+                                                                             powers)):
                 raise NotSmoothError(
                     f"equation {i + 1} does not vanish on the branch cut out by the others: "
                     "s0 is not a smooth point of the expected dimension")
@@ -216,8 +365,9 @@ class Branch:
                     if p is None:
                         p = powers[i][e] = values[i] ** e
                     term = p if term is None else term * p
-            coeffs = [flint.fmpq(1)] if term is None else list(term.coeffs())
-            cols.append(coeffs + [flint.fmpq(0)] * (prec - len(coeffs)))
+            number = self.field.number
+            coeffs = [number(1)] if term is None else list(term.coeffs())
+            cols.append(coeffs + [number(0)] * (prec - len(coeffs)))
         return [[cols[j][k] for j in range(len(monomials))] for k in range(prec)]
 
     def observable_space(self, monomials: Sequence[tuple]) -> "ObservableSpace":
@@ -225,10 +375,11 @@ class Branch:
         J = len(monomials)
         if J == 0:
             return ObservableSpace([], 0, 0, 0, [])
+        F = self.field
         if self.dimension == 0:
-            at = PointValue(self.ring, self.point)
+            at = self._at_point()
             row = [at(self.ring.ctx.term(coeff=flint.fmpq(1), exp_vec=m)) for m in monomials]
-            return ObservableSpace(_rref_rows([row]), 0, 1, 0, [1])
+            return ObservableSpace(F.basis([row]), 0, 1, 0, [1])
         stacked: list[list] = []
         rank, orders, i = 0, [], 0
         while True:
@@ -237,14 +388,14 @@ class Branch:
             rows, used = self._line_jets(i, monomials)
             orders.append(used)
             stacked += rows
-            new_rank = flint.fmpq_mat(len(stacked), J, [c for r in stacked for c in r]).rank()
+            new_rank = F.rank(stacked, J)
             if new_rank == rank and i > 0:
                 break
             rank = new_rank
             i += 1
             if rank == J:
                 break  # nothing can be added: every monomial is independent on the branch
-        basis = _rref_rows(stacked)
+        basis = F.basis(stacked)
         return ObservableSpace(basis, len(orders), rank, max(orders), orders)
 
     def _line_jets(self, i: int, monomials) -> tuple[list[list], int]:
@@ -258,17 +409,151 @@ class Branch:
             rows = self._jets(line, monomials)
             prec = line["prec"]
             # columns = orders: the pivots of the transpose are the orders that add rank
-            mat = flint.fmpq_mat(J, prec, [rows[k][j] for j in range(J) for k in range(prec)])
-            reduced, rank = mat.rref()
-            pivots = []
-            for r in range(rank):
-                pivots.append(next(c for c in range(prec) if reduced[r, c] != 0))
+            pivots = self.field.pivots([[rows[k][j] for k in range(prec)] for j in range(J)],
+                                       prec)
+            rank = len(pivots)
             last = pivots[-1] if pivots else 0
             if last <= prec - 3 or rank == J:
                 return rows[:last + 2], last + 1
             if prec >= MAX_PRECISION:
                 raise NotSmoothError(f"the jets along a line did not settle by order {prec}")
             self.lines[i] = self._line(line["direction"], 2 * prec)
+
+
+class RealBranch(Branch):
+    """The branch through a real, irrational point, in :data:`REAL_BITS`-bit arithmetic.
+
+    Used when the contact manifold has no smooth rational point and its zero set splits over
+    Q (a face that can lie on a plane either way up): the branch through a real point is
+    then still one component, and its observable space, rational since the component is
+    defined over Q, is recovered exactly from the high-precision jets (see :class:`_Reals`).
+    """
+
+    field = _Reals
+
+    def __init__(self, *args, **kwargs):
+        old = flint.ctx.prec
+        flint.ctx.prec = REAL_BITS
+        try:
+            super().__init__(*args, **kwargs)
+        finally:
+            flint.ctx.prec = old
+
+    def observable_space(self, monomials):
+        old = flint.ctx.prec
+        flint.ctx.prec = REAL_BITS
+        try:
+            space = super().observable_space(monomials)
+            # check: a further random line's jets lie in the recovered rational space
+            if space.basis and self.dimension:
+                direction = [_fq(self.rng.rational()) for _ in self.chart.independent]
+                line = self._line(direction, START_PRECISION)
+                extra = self._jets(line, monomials)
+                stacked = [[_arb(c) for c in r] for r in space.basis] + extra
+                if self.field.rank(stacked, len(monomials)) != space.rank:
+                    raise NotSmoothError("the recovered observable space does not contain a "
+                                         "further line's jets: the branch is not rational")
+            return space
+        finally:
+            flint.ctx.prec = old
+
+    def _at_point(self):
+        point = [self.point[n] for n in self.ring.names]
+
+        def value(poly):
+            total = flint.arb(0)
+            for exps, coeff in poly.terms():
+                term = _arb(coeff)
+                for v, e in zip(point, exps):
+                    if e:
+                        term = term * v ** e
+                total += term
+            return total
+
+        return value
+
+
+def real_point(ring: Ring, equations: Sequence, sensors: Sequence[str], angles: Sequence[str],
+               seed: int, tries: int = 24) -> dict | None:
+    """A real point of ``G = 0`` (values of the ring variables), by Gauss-Newton steps.
+
+    From random starts in the sensor coordinates (angles as angles) the minimum-norm
+    Newton step ``-J^T (J J^T)^-1 G`` converges quadratically to a nearby point of the
+    manifold when one exists; the point is then polished to :data:`REAL_BITS` bits.
+    """
+    import random
+
+    rng = random.Random(seed + 7777)
+    old = flint.ctx.prec
+    flint.ctx.prec = REAL_BITS
+    try:
+        ops = [ring.derivative_operator(x, x in angles) for x in sensors]
+        jac = [[op(e) for op in ops] for e in equations]
+        for _ in range(tries):
+            sigma = [flint.arb(rng.uniform(-1.5, 1.5)) for _ in sensors]
+            for step in range(80):
+                values = _ring_values(ring, sensors, angles, sigma)
+                g = [_eval_arb(e, ring, values) for e in equations]
+                norm = max((abs(_mid_fraction(x)) for x in g), default=Fraction(0))
+                if norm < Fraction(2) ** (-(REAL_BITS * 7 // 10)):
+                    return values
+                if norm > 10 ** 8 or step == 79:
+                    break
+                J = [[_eval_arb(d, ring, values) for d in row] for row in jac]
+                delta = _min_norm_step(J, g)
+                if delta is None:
+                    break
+                sigma = [x - d for x, d in zip(sigma, delta)]
+        return None
+    finally:
+        flint.ctx.prec = old
+
+
+def _ring_values(ring, sensors, angles, sigma) -> dict:
+    values = {}
+    for name, x in zip(sensors, sigma):
+        if name in angles:
+            values[cos_name(name)], values[sin_name(name)] = x.cos(), x.sin()
+        else:
+            values[name] = x
+    return values
+
+
+def _eval_arb(poly, ring, values):
+    point = [values[n] for n in ring.names]
+    total = flint.arb(0)
+    for exps, coeff in poly.terms():
+        term = _arb(coeff)
+        for v, e in zip(point, exps):
+            if e:
+                term = term * v ** e
+        total += term
+    return total
+
+
+def _min_norm_step(J, g):
+    """``J^T (J J^T)^-1 g`` for the rows of ``J`` that are independent (None if none)."""
+    rows = [i for i in range(len(J))]
+    m = flint.arb_mat(len(J), len(J[0]), [c for r in J for c in r])
+    JJt = m * m.transpose()
+    try:
+        y = JJt.solve(flint.arb_mat(len(g), 1, g))
+    except (ZeroDivisionError, ValueError):
+        # dependent rows: drop rows one by one until the Gram matrix is invertible
+        for drop in rows:
+            keep = [i for i in rows if i != drop]
+            if not keep:
+                return None
+            sub = flint.arb_mat(len(keep), len(J[0]), [c for i in keep for c in J[i]])
+            try:
+                y = (sub * sub.transpose()).solve(flint.arb_mat(len(keep), 1, [g[i] for i in keep]))
+            except (ZeroDivisionError, ValueError):
+                continue
+            step = sub.transpose() * y
+            return [step[k, 0] for k in range(len(J[0]))]
+        return None
+    step = m.transpose() * y
+    return [step[k, 0] for k in range(len(J[0]))]
 
 
 @dataclass(frozen=True)
@@ -282,21 +567,19 @@ class ObservableSpace:
     orders: list
 
 
-def _is_zero(series) -> bool:
-    return all(c == 0 for c in series.coeffs())
-
-
-def _solve_series(matrix, rhs):
+def _solve_series(matrix, rhs, zero=lambda c: c == 0):
     """Solve ``matrix * x = rhs`` over power series (constant-term matrix invertible)."""
     n = len(rhs)
     a = [list(row) + [rhs[i]] for i, row in enumerate(matrix)]
+    is_zero = lambda ser: all(zero(c) for c in ser.coeffs())
     for col in range(n):
-        piv = next(r for r in range(col, n) if a[r][col].coeffs() and a[r][col].coeffs()[0] != 0)
+        piv = next(r for r in range(col, n) if a[r][col].coeffs()
+                   and not zero(a[r][col].coeffs()[0]))
         a[col], a[piv] = a[piv], a[col]
         inv = 1 / a[col][col]
         a[col] = [v * inv for v in a[col]]
         for r in range(n):
-            if r != col and not _is_zero(a[r][col]):
+            if r != col and not is_zero(a[r][col]):
                 f = a[r][col]
                 a[r] = [v - f * w for v, w in zip(a[r], a[col])]
     return [a[r][n] for r in range(n)]
@@ -435,11 +718,20 @@ def observe(ring: Ring, equations: Sequence, constraints: Sequence, params: Sequ
             continue
         if branch.dimension == generic.dimension:
             return joint_p, joint_s, branch
-    if not generic.irreducible():
+    if generic.irreducible():
+        return p_hat, None, generic
+    # several components over Q: the branch through a real point is one of them
+    G = [evaluate(f, ring, p_hat, S) for f in equations]
+    point = real_point(S, G, sensors, angles, seed)
+    if point is None:
         raise NotSmoothError(
-            "no smooth rational point of the contact manifold was found and its zero set splits "
-            "over Q into several components (e.g. flipped branches), which must not be mixed")
-    return p_hat, None, generic
+            "no smooth rational point of the contact manifold was found, its zero set splits "
+            "over Q into several components (e.g. flipped branches), which must not be mixed, "
+            "and no real point was found to expand at")
+    branch = RealBranch(S, G, sensors, angles, point, seed)
+    if branch.dimension != generic.dimension:
+        raise NotSmoothError("the real point found is not a smooth point of the manifold")
+    return p_hat, None, branch
 
 
 # -- points of the incidence variety --------------------------------------------------------

@@ -66,6 +66,8 @@ def test_identify_known_answer(entry):
             d.symmetries
     if "reason" in want:
         assert any(want["reason"] in text for text in d.reasons), d.reasons
+    if "method" in want:
+        assert d.method.startswith(want["method"]), d.method
     assert d.second_point["agrees"] is True
 
 

@@ -74,6 +74,15 @@ identify:
                         n1: unidentifiable, m1: unidentifiable},
            quantities: {corner: globally_identifiable, vertex: globally_identifiable,
                         normal_1: unidentifiable, normal_2: unidentifiable}}
+  - id: face-face-formation-real-branch
+    # a face held flat on a face of unknown normal (catalogue): no smooth rational point exists
+    # and the zero set splits over Q (the face either way up); the branch through a real point
+    # gives the plane (normal 2, offset 1 combination): 6 unknowns - 3 = dimension 3
+    model: library/principal_contacts/3d-face-face-env2t-obj0t.yaml
+    coefficient: {verdict: locally_identifiable, solutions: 2}
+    data: {verdict: unidentifiable, dimension: 3, manifold_dimension: 3,
+           method: observable space of the branch through a real point, agrees: false,
+           reason: never observed apart}
   - id: finite-constraint-set
     model: tests/data/data_level/finite-constraint.yaml
     coefficient: {verdict: globally_identifiable, solutions: 1}
