@@ -3,8 +3,9 @@
 The layers, bottom to top: polynomials and Gröbner backends (``polys``,
 ``backends``, ``ideal``), Taylor coefficients (``taylor``), model files
 (``model``, ``expressions``), the tests of the paper's Definitions 3 and 4
-(``identifiability``, ``distinguishability``, ``bounds``) and the command line
-(``cli``).  Names are imported lazily (PEP 562) so that light entry points,
+(``identifiability``, ``distinguishability``, ``bounds``), the data-level tests of
+Definitions 1 and 2 (``manifold``, ``data_level``: what sensor paths on the contact
+manifold tell, attached to every result as ``.data``) and the command line (``cli``).  Names are imported lazily (PEP 562) so that light entry points,
 such as theorem-base queries, never load SymPy.
 """
 
@@ -17,6 +18,9 @@ _EXPORTS = {
     "CasPluginError": "errors",
     "ComputationError": "errors",
     "ContactModel": "model",
+    "DataDirection": "results",
+    "DataDistinguishability": "results",
+    "DataIdentifiability": "results",
     "DirectionResult": "results",
     "DirectionVerdict": "results",
     "Distinguishability": "results",

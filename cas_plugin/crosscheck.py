@@ -244,7 +244,10 @@ def _symbolic_summary(r: IdentifiabilityResult) -> dict:
             "parameters": {k: v.value for k, v in r.parameters.items()},
             "quantities": {k: v["verdict"] for k, v in r.quantities.items()},
             "free_parameters": list(r.free_parameters), "seed": r.seed,
-            "p_hat": dict(r.point.get("p_hat", {}))}
+            "p_hat": dict(r.point.get("p_hat", {})),
+            "data": None if r.data is None else {
+                "verdict": r.data.verdict.value, "solutions": r.data.solutions,
+                "real_solutions": r.data.real_solutions, "dimension": r.data.dimension}}
 
 
 def _symbolic_point(model: ContactModel, r: IdentifiabilityResult):
@@ -406,9 +409,12 @@ def _identifiability_findings(name, sym: IdentifiabilityResult,
             twins=num.twins[:5], excess=num.excess)
     base = num.baseline
     rule = base["rule_verdict"]
-    sym_ok = sym.verdict is not Identifiability.UNIDENTIFIABLE
+    # the rule judges what data tell: compare it with the data level when there is one
+    judged = sym.data.verdict if sym.data is not None and sym.data.dimension is not None \
+        else sym.verdict
+    sym_ok = judged is not Identifiability.UNIDENTIFIABLE
     if (rule == Identifiability.LOCALLY.value) != sym_ok:
-        add("ref. [5] rule", BASELINE, sym.verdict.value,
+        add("ref. [5] rule", BASELINE, judged.value,
             f"{rule} (condition number {_fmt_cond(base['condition_number'])})",
             "the local condition-number rule misjudges this model (it depends on units and "
             "scaling, and cannot see other solutions)",
@@ -501,7 +507,10 @@ _EXPECT = {DirectionVerdict.CONTRADICTION: "cannot_fit", DirectionVerdict.WITNES
 def _pair_summary(r: DistinguishabilityResult) -> dict:
     return {"verdict": r.verdict.value, "uniform_verdict": r.uniform_verdict.value,
             "directions": {d: v["generic"].verdict.value for d, v in r.directions.items()},
-            "witness": r.witness, "order": r.order, "seed": r.seed, "given": dict(r.given)}
+            "witness": r.witness, "order": r.order, "seed": r.seed, "given": dict(r.given),
+            "data": None if r.data is None else {
+                "verdict": r.data.verdict.value,
+                "directions": {d: v.verdict.value for d, v in r.data.directions.items()}}}
 
 
 def check_distinguishability(model_a: ContactModel, model_b: ContactModel, *, given=None,
@@ -628,7 +637,16 @@ def _pair_findings(sym: DistinguishabilityResult, num: NumericDistinguishability
         if level is not None and level.verdict is not DirectionVerdict.OPEN:
             want = "cannot_fit" if level.verdict is DirectionVerdict.CONTRADICTION else "fits"
             got_data = nd.verdict if nd.verdict != "degenerate" else "cannot_fit"
-            if got_data != want:
+            complex_only = want == "fits" and got_data == "cannot_fit" and \
+                (nd.complex_fit or {}).get("found") and nd.complex_fit["max_imaginary"] > 1e-6
+            if complex_only:
+                out.append(Finding(
+                    subject, f"data-level direction {d}", REAL, level.verdict.value, nd.verdict,
+                    "no real parameters fit the data, complex ones do (max |Im| "
+                    f"{nd.complex_fit['max_imaginary']:.3g}): the data-level test admits complex "
+                    "solutions, a real estimator cannot", {**numbers,
+                                                            "complex_fit": nd.complex_fit}))
+            elif got_data != want:
                 out.append(Finding(
                     subject, f"data-level direction {d}", DISAGREEMENT, level.verdict.value,
                     nd.verdict, "the symbolic data-level test and the numeric fits to sensor "

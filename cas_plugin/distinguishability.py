@@ -183,8 +183,10 @@ def distinguishability(model_a: ContactModel, model_b: ContactModel, *,
     >>> b = model_from_mapping({"name": "b", "sensors": ["x"], "parameters": ["q"],
     ...                         "equations": ["x**2 - q"]})
     >>> r = distinguishability(a, b)
-    >>> r.verdict.value, r.data.verdict.value
-    ('distinguishable', 'distinguishable')
+    >>> r.verdict.value          # the functions x - p and x**2 - q differ for every p, q
+    'distinguishable'
+    >>> r.data.verdict.value     # but the only sensor stays at x = p: q = p**2 fits that path
+    'indistinguishable'
     """
     start = time.perf_counter()
     given_names = parse_given(given, model_a, model_b) if not isinstance(given, dict) else dict(given)

@@ -140,35 +140,34 @@ class _Reals:
 
     @staticmethod
     def _echelon(rows, ncols):
-        tol = Fraction(2) ** _TOLERANCE_EXPONENT
+        """Gauss-Jordan elimination with partial pivoting on the balls' midpoints (in C)."""
+        tol = flint.arb(2) ** _TOLERANCE_EXPONENT
         work = []
         for r in rows:
-            r = [_mid_fraction(c) if isinstance(c, flint.arb) else Fraction(c) for c in r]
-            scale = max((abs(c) for c in r), default=Fraction(0))
-            if scale > 0:
-                work.append([c / scale for c in r])
-        # floats of the midpoints would lose the precision: use Fractions of them (exact
-        # arithmetic on the rounded values keeps the elimination's error at the input's)
+            r = [_arb(c).mid() for c in r]
+            scale = max((abs(c) for c in r), key=_mid_fraction, default=flint.arb(0))
+            if not scale.is_zero():
+                work.append([(c / scale).mid() for c in r])
         pivots, row = [], 0
         for col in range(ncols):
             if row >= len(work):
                 break
-            best = max(range(row, len(work)), key=lambda k: abs(work[k][col]))
-            if abs(work[best][col]) <= tol:
+            best = max(range(row, len(work)), key=lambda k: _mid_fraction(abs(work[k][col])))
+            if abs(work[best][col]) < tol:
                 for k in range(row, len(work)):
-                    work[k][col] = Fraction(0)
+                    work[k][col] = flint.arb(0)
                 continue
             work[row], work[best] = work[best], work[row]
-            piv = work[row][col]
-            work[row] = [c / piv for c in work[row]]
+            inv = 1 / work[row][col]
+            work[row] = [(c * inv).mid() for c in work[row]]
             for k in range(len(work)):
-                if k != row and work[k][col] != 0:
+                if k != row and not work[k][col].is_zero():
                     f = work[k][col]
-                    work[k] = [a - f * b for a, b in zip(work[k], work[row])]
-                    work[k][col] = Fraction(0)
+                    work[k] = [(a - f * b).mid() for a, b in zip(work[k], work[row])]
+                    work[k][col] = flint.arb(0)
             pivots.append(col)
             row += 1
-        return pivots, work[:len(pivots)]
+        return pivots, [[_mid_fraction(c) for c in r] for r in work[:len(pivots)]]
 
     @classmethod
     def rank(cls, rows, ncols) -> int:
@@ -458,19 +457,7 @@ class RealBranch(Branch):
             flint.ctx.prec = old
 
     def _at_point(self):
-        point = [self.point[n] for n in self.ring.names]
-
-        def value(poly):
-            total = flint.arb(0)
-            for exps, coeff in poly.terms():
-                term = _arb(coeff)
-                for v, e in zip(point, exps):
-                    if e:
-                        term = term * v ** e
-                total += term
-            return total
-
-        return value
+        return lambda poly: _eval_arb(poly, self.ring, self.point)
 
 
 def real_point(ring: Ring, equations: Sequence, sensors: Sequence[str], angles: Sequence[str],
@@ -698,7 +685,13 @@ def observe(ring: Ring, equations: Sequence, constraints: Sequence, params: Sequ
     if on:
         s0 = {k: v for k, v in s0.items() if k not in p_hat}
         return p_hat, s0, branch_at(p_hat, s0)
-    generic = ContactIdeal(S, [evaluate(f, ring, p_hat, S) for f in equations], seed)
+    try:
+        generic = ContactIdeal(S, [evaluate(f, ring, p_hat, S) for f in equations], seed)
+    except NotSmoothError:
+        # empty at a random p: the contact itself constrains the parameters (a face on the
+        # floor and a face on a wall need the held faces' angle to match the corner's), so
+        # only joint points of the incidence variety are generic
+        generic = None
     rng = Sampler(seed + 15485863)
     exclude: set = set()
     for _ in range(12):
@@ -716,8 +709,14 @@ def observe(ring: Ring, equations: Sequence, constraints: Sequence, params: Sequ
             branch = branch_at(joint_p, joint_s)
         except NotSmoothError:
             continue
-        if branch.dimension == generic.dimension:
+        expected = generic.dimension if generic is not None else ContactIdeal(
+            S, [evaluate(f, ring, joint_p, S) for f in equations], seed).dimension
+        if branch.dimension == expected:
             return joint_p, joint_s, branch
+    if generic is None:
+        raise NotSmoothError(
+            "the contact manifold is empty at a random p (the contact constrains the parameters "
+            "themselves) and no smooth joint point of parameters and sensors was found")
     if generic.irreducible():
         return p_hat, None, generic
     # several components over Q: the branch through a real point is one of them

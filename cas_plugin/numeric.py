@@ -307,7 +307,40 @@ def _regular(cm: CompiledModel, p, s) -> bool:
     return float(np.max(np.abs(cm.f(p, s[None, :])))) <= 1e-10 * (1 + sv[0] * (1 + np.abs(s).max()))
 
 
-def _place(cm: CompiledModel, p, s, plans, rng):
+ESCAPE = 1e6  # fitted parameters this many times the source's scale have escaped to infinity
+PATH_STEP = 1.0  # standard deviation of a path step (position units and radians) ...
+PATH_SUBSTEPS = 5  # ... walked in this many substeps, each solved from the last
+
+
+def _continue(cm: CompiledModel, p, prev, plans, rng):
+    """The next path point: a random step from ``prev``, followed along the manifold.
+
+    The step is walked in :data:`PATH_SUBSTEPS` substeps, each solved for the start's
+    sensors from the previous substep's values, so that the point stays on the branch of
+    ``prev`` (a substep whose solution jumps, e.g. to the flipped root pi away, is refused)
+    while the path still spreads as far as independent points would.
+    """
+    target = prev + rng.normal(0.0, PATH_STEP, cm.n_sensors)
+    cur, plan = prev, None
+    limit = 4 * PATH_STEP / PATH_SUBSTEPS
+    for j in range(1, PATH_SUBSTEPS + 1):
+        s = prev + (target - prev) * (j / PATH_SUBSTEPS)
+        point, plan = _place(cm, p, s, plans, rng, restarts=False)
+        if point is None or np.max(np.abs(_wrapped(cm, point - cur))) > limit:
+            return None, None
+        cur = point
+    return cur, plan
+
+
+def _wrapped(cm: CompiledModel, delta):
+    """Differences with angles taken modulo 2 pi (in [-pi, pi))."""
+    out = np.array(delta, dtype=float)
+    for i in cm.angle_index:
+        out[i] = (out[i] + np.pi) % (2 * np.pi) - np.pi
+    return out
+
+
+def _place(cm: CompiledModel, p, s, plans, rng, restarts: bool = True):
     for combo, affine in plans:
         idx = list(combo)
         trial = s.copy()
@@ -330,7 +363,7 @@ def _place(cm: CompiledModel, p, s, plans, rng):
                 return cm.f_s(p, t[None, :])[0][:, idx]
 
             span = np.array([np.pi if i in cm.angle_index else POSITION_RANGE for i in idx])
-            for attempt in range(4):
+            for attempt in range(4 if restarts else 1):
                 x0 = trial[idx] if attempt == 0 else rng.uniform(-span, span)
                 sol = least_squares(res, x0, jac=jac, method="lm", xtol=1e-15, ftol=1e-15,
                                     gtol=1e-15)
@@ -349,13 +382,18 @@ def _place(cm: CompiledModel, p, s, plans, rng):
 
 def simulate_path(model: ContactModel, p_hat: Mapping[str, float], length: int, *, seed: int = 0,
                   sensors=None, angles=None, compiled: CompiledModel | None = None) -> SensorPath:
-    """``length`` random, non-degenerate sensor points with ``F(p_hat, s) = 0``.
+    """``length`` non-degenerate sensor points with ``F(p_hat, s) = 0``, on one branch.
 
-    Free sensors are drawn at random (positions in ``[-2, 2]``, angles away from
-    multiples of 90 degrees, which excludes gimbal lock); one sensor per equation
-    is then solved -- a linear solve when the equations are affine in some
-    positions (the kinematic models), a root finder otherwise.  Points where the
-    manifold is singular (tiny ``dF/ds``) or that land far away are rejected.
+    The first point's free sensors are drawn at random (positions in ``[-2, 2]``,
+    angles away from multiples of 90 degrees, which excludes gimbal lock); one sensor
+    per equation is then solved -- a linear solve when the equations are affine in
+    some positions (the kinematic models), a root finder otherwise.  Every further
+    point is a random step of :data:`PATH_STEP` from the previous one, solved from the
+    previous values and kept only when it lands near them: a robot's path is
+    connected, so it stays on the branch of the contact manifold through its start
+    (independent points would also visit, e.g., the flipped object of two vertices on
+    an edge, and see one parameter direction less).  Points where the manifold is
+    singular (tiny ``dF/ds``) or that land far away are rejected.
 
     Examples
     --------
@@ -379,15 +417,22 @@ def simulate_path(model: ContactModel, p_hat: Mapping[str, float], length: int, 
                 f"cannot place a path of {length} regular points on the contact manifold of "
                 f"{model.name}: {rejected} points rejected",
                 detail="the manifold may be empty or singular at these parameter values")
-        s = _draw(cm, rng)
-        point, plan = _place(cm, p, s, plans, rng)
+        if points and rejected % 25 == 24:
+            points.pop()  # a dead end (singular or bounded region): step back along the path
+            rejected += 1
+            continue
+        if points:
+            point, plan = _continue(cm, p, points[-1], plans[:1], rng)
+        else:
+            s = _draw(cm, rng)
+            point, plan = _place(cm, p, s, plans, rng)
         if point is None:
             rejected += 1
             continue
         if plan != plans[0]:  # try the plan that worked first next time (multiple contacts)
             plans = [plan] + [q for q in plans if q != plan]
         points.append(point)
-        solved.update(cm.sensors[i] for i in np.flatnonzero(point != s))
+        solved.update(cm.sensors[i] for i in plan[0])
     solved_names = tuple(n for n in cm.sensors if n in solved)
     return SensorPath(cm.sensors, np.array(points), rejected, solved_names)
 
@@ -965,10 +1010,14 @@ def _direction_fit(name, src, dst, gmap, sensors, angles, seed, length, starts, 
     rel = relation(f_src, cd.f(q, S_off)) if fitting else None
     dist, deg1 = _distance(cd, q, path.points, path.scale)
     vdist, deg2 = _distance(cd, q, fresh.points, fresh.scale)
-    verdict = _fit_verdict(dist, vdist, deg1 or deg2)
+    # parameters escaping to infinity (a vertex sent far along a line) make the relative
+    # residual vanish in the limit without any finite contact fitting: not a fit
+    escaped = float(np.max(np.abs(q))) > ESCAPE * max(1.0, float(np.max(np.abs(p))))
+    verdict = _fit_verdict(dist, vdist, deg1 or deg2 or escaped)
     if verdict == "degenerate":
         notes.append(f"the fitted {dst.name} equation has a vanishing sensor gradient on the "
-                     "path: it holds trivially there rather than defining a contact")
+                     "path, or parameters escaping to infinity: it holds only in a limit "
+                     "rather than defining a contact")
     if _length(length, cd) != length:
         notes.append(_length_note(length, _length(length, cd), cd))
     if dist < FIT_EXACT <= vdist:
@@ -997,15 +1046,17 @@ def _same_function(cd, zero, fitting, S_off, f_src, permute):
 
 
 def _source_paths(src, cs, point, seed, tag, length):
-    """The source's point and two paths; a sampled point whose real manifold is (nearly) empty
-    is replaced by the next seed's, up to three times."""
+    """The source's point and two paths, the fitting one and a fresh one that continues it
+    (one robot path: the same branch of the manifold); a sampled point whose real manifold is
+    (nearly) empty is replaced by the next seed's, up to three times."""
     tries = [point] if point is not None else [None, None, None]
     for k, given_point in enumerate(tries):
         values = _point_values(src, given_point, seed + k)
         try:
-            return (values,
-                    simulate_path(src, values, length, seed=seed * 10 + tag, compiled=cs),
-                    simulate_path(src, values, length, seed=seed * 10 + tag + 5, compiled=cs))
+            whole = simulate_path(src, values, 2 * length, seed=seed * 10 + tag, compiled=cs)
+            halves = [SensorPath(whole.sensors, pts, whole.rejected, whole.solved)
+                      for pts in (whole.points[:length], whole.points[length:])]
+            return (values, *halves)
         except ComputationError:
             if k == len(tries) - 1:
                 raise

@@ -49,9 +49,11 @@ def test_example_2_A_globally_identifiable_with_the_sign_twin_explained(paper_mo
     assert c.symbolic["verdict"] == "globally_identifiable"
     assert c.numeric.coefficient_verdict is Identifiability.GLOBALLY
     assert c.agrees is True
-    # sensor data see the F -> -F twin; it is reported as a limit, not a disagreement
-    assert kinds(c) == ["limit"]
-    assert c.findings[0].numbers["data_clusters"] == 2
+    # sensor data see the F -> -F twin (2 clusters), and so does the engine's data level
+    # (2 solutions): compared level with level, nothing is left to explain
+    assert kinds(c) == []
+    assert c.numeric.data.clusters == 2
+    assert c.symbolic["verdict"] == "globally_identifiable"
     # the numeric fit ran at the engine's own p_hat
     assert c.numeric.p_hat == {k: float(__import__("fractions").Fraction(v))
                                for k, v in c.symbolic["p_hat"].items()}
@@ -113,15 +115,32 @@ def test_indistinguishable_pair_with_a_witness():
     assert c.witness_check["a_to_b"]["kind"] == "identical"
 
 
-def test_scaled_pair_is_a_limit_of_the_coefficient_test():
+def test_scaled_pair_agrees_level_with_level():
     # same zero set, residuals differ by the factor 2: Definition 3 says distinguishable,
-    # sensor data cannot tell them apart -> two "limit" findings, no disagreement
+    # sensor data cannot tell them apart, and neither can the engine's data level: the
+    # numeric zero-set fits agree with it, the same-function fits with the coefficients
     a = tiny("a", ["x - p*y"], ["p"])
     b = tiny("b2", ["2*x - 2*q*y"], ["q"])
     c = check_distinguishability(a, b, **FAST)
     assert c.symbolic["verdict"] == "distinguishable"
     assert c.numeric.verdict is Distinguishability.INDISTINGUISHABLE
-    assert c.agrees is True and kinds(c) == ["limit"] and len(c.findings) == 2
+    assert c.numeric.coefficient_verdict is Distinguishability.DISTINGUISHABLE
+    assert c.agrees is True and kinds(c) == []
+
+
+def test_a_wrong_data_level_direction_is_a_disagreement():
+    import dataclasses as dc
+
+    a = tiny("a", ["x - p*y"], ["p"])
+    b = tiny("b2", ["2*x - 2*q*y"], ["q"])
+    sym = distinguishability(a, b)
+    wrong = dc.replace(sym.data, directions={
+        k: dc.replace(v, verdict=DirectionVerdict.CONTRADICTION)
+        for k, v in sym.data.directions.items()})
+    c = check_distinguishability(a, b, symbolic=dc.replace(sym, data=wrong), source="planted",
+                                 path_length=10, starts=8)
+    assert c.agrees is False
+    assert any(f.aspect.startswith("data-level direction") for f in c.findings)
 
 
 def test_inconclusive_pair_needs_complex_parameters():

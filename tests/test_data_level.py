@@ -194,3 +194,54 @@ def test_result_round_trips_json():
     again = IdentifiabilityResult.from_json(r.to_json())
     assert isinstance(again.data, DataIdentifiability)
     assert again == r
+
+
+# ------------------------------------------------------------------ tasks decide at the data level
+
+@lru_cache(maxsize=None)
+def _cube_states():
+    from cas_plugin.task import compose_task, load_task
+
+    task = load_task(REPO / "library" / "tasks" / "cube-in-corner.yaml")
+    return {cs.name: cs for cs in compose_task(task)}
+
+
+def test_cube_face_floor_plane_observable_vertices_not():
+    # three vertices a, b, d of the cube's bottom face on the floor (normals calibrated, the
+    # floor offset and the grasp unknown): the coefficients call it globally identifiable,
+    # but a path fixes only the face's plane in the gripper frame (its normal's direction)
+    cs = _cube_states()["face-floor"]
+    r = identifiability(cs.ident_model)
+    assert r.verdict.value == "globally_identifiable"
+    d = r.data
+    assert d.verdict.value == "unidentifiable" and d.manifold_dimension == 3
+    plane = [q for q in d.quantities if q.startswith("obj_plane_")]
+    assert plane and d.quantities[plane[0]]["direction"] == "identifiable"
+    vertices = [q for q in d.quantities if q.startswith("obj_vertex_in_")]
+    assert len(vertices) == 3
+    assert all(d.quantities[q]["verdict"] == "unidentifiable" for q in vertices)
+    assert any("never observed apart" in text for text in d.reasons)
+
+
+def test_cube_vertex_floor_is_identifiable_at_both_levels_up_to_sign():
+    # one vertex on the calibrated floor: the offset and the vertex height enter as one sum,
+    # at both levels (a single contact: the levels agree up to the scale and sign of F)
+    cs = _cube_states()["vertex-floor"]
+    r = identifiability(cs.ident_model)
+    assert (r.data.dimension > 0) == (r.dimension > 0)
+
+
+def test_state_and_pair_decisions_follow_the_data_level():
+    from cas_plugin.task.analysis import pair_verdict, state_verdict
+    from cas_plugin.task.verdicts import Outcome
+
+    a = identifiability(load_model(REPO / "library/paper/A.yaml"))
+    verdict, identifiable, reason, evidence = state_verdict(Outcome("ok", a.to_dict(), None, True))
+    assert verdict.value == "locally_identifiable" and identifiable is True
+    assert evidence["coefficient_verdict"] == "globally_identifiable"
+    assert "same zero set" in reason
+    pair = _distinguish("library/paper/A.yaml", "tests/data/data_level/paper-A-doubled.yaml", None)
+    verdict, uniform, reason, evidence = pair_verdict(Outcome("ok", pair.to_dict(), None, True))
+    assert verdict.value == "indistinguishable"  # data level: no estimator can tell F from 2F
+    assert evidence["coefficient_verdict"] == "distinguishable"
+    assert reason

@@ -80,8 +80,8 @@ def format_report(report) -> str:
     lines = [f"crosscheck: seed {report.seed}, path length {report.path_length}, "
              f"{report.starts} starts"]
     if report.identifiability:
-        lines.append("identifiability (symbolic | numeric, same-function level | sensor data | "
-                     "ref. [5] condition-number rule)")
+        lines.append("identifiability (symbolic coefficients, data level | numeric, same-function "
+                     "level | sensor data | ref. [5] condition-number rule)")
     for c in report.identifiability:
         if c.numeric is None:
             lines.append(f"  -- {c.model}: {c.symbolic['verdict']} [{c.source}] | no numeric "
@@ -91,12 +91,14 @@ def format_report(report) -> str:
         cond = "inf" if b["condition_number"] is None else f"{b['condition_number']:.3g}"
         mark = _mark(c.agrees)
         lines.append(
-            f"  {mark}{c.model}: {c.symbolic['verdict']} [{c.source}] | "
+            f"  {mark}{c.model}: {c.symbolic['verdict']}, data "
+            f"{(c.symbolic.get('data') or {}).get('verdict', 'n/a')} [{c.source}] | "
             f"{n.coefficient_verdict.value} (rank {n.coefficients.rank}/{n.n_parameters}, "
             f"{n.coefficients.clusters} cluster(s)) | {n.verdict.value} "
             f"({n.data.clusters} cluster(s)) | cond {cond} -> {b['rule_verdict']}")
     if report.distinguishability:
-        lines.append("distinguishability (symbolic | numeric, same-function level | sensor data)")
+        lines.append("distinguishability (symbolic coefficients, data level | numeric, "
+                     "same-function level | sensor data)")
     for c in report.distinguishability:
         e = evidence_dict(c)
         n = c.numeric
@@ -107,7 +109,8 @@ def format_report(report) -> str:
         dirs = ", ".join(f"{d} {v.coefficient_verdict} ({v.distance:.2g})"
                          for d, v in n.directions.items())
         mark = _mark(c.agrees)
-        lines.append(f"  {mark}{e['subject']}: {c.symbolic['verdict']} [{c.source}] | "
+        lines.append(f"  {mark}{e['subject']}: {c.symbolic['verdict']}, data "
+                     f"{(c.symbolic.get('data') or {}).get('verdict', 'n/a')} [{c.source}] | "
                      f"{n.coefficient_verdict.value}: {dirs} | {n.verdict.value}")
     findings = report.findings
     lines.append(f"{report.disagreements} disagreement(s), {report.unverified} unverified, "

@@ -124,16 +124,28 @@ def format_analysis(r) -> str:
            f"  dimension {r.dimension}; sensors {', '.join(r.sensors)}"
            + (f"; held fixed: {', '.join(r.held_sensors)}" if r.held_sensors else "")
            + (f"; known: {', '.join(r.known)}" if r.known else ""), ""]
-    rows = []
+    rows, differ = [], []
     for s in r.states:
         verdict = s.verdict.value if s.verdict else s.status
-        extra = s.reason or ""
-        if s.evidence.get("free_parameters"):
-            extra = "free: " + ", ".join(s.evidence["free_parameters"])
-        elif s.evidence.get("solutions") is not None:
-            extra = f"{s.evidence['solutions']} solution(s)"
-        rows.append((s.name, _contacts(s), len(s.unknowns), verdict, extra))
-    out += _table(("state", "contacts", "unknowns", "identifiability", "evidence"), rows)
+        coefficient = s.coefficient_verdict.value if s.coefficient_verdict else "-"
+        data = s.evidence.get("data") or {}
+        extra = ""
+        if data.get("free_parameters"):
+            extra = f"dimension {data.get('dimension')}"
+        elif data.get("solutions") is not None:
+            extra = f"{data['solutions']} solution(s)"
+        elif s.reason:
+            extra = s.reason
+        rows.append((s.name, _contacts(s), len(s.unknowns), verdict, coefficient, extra))
+        if data.get("agrees") is False and data.get("reasons"):
+            differ.append(f"{s.name}: " + "; ".join(data["reasons"]))
+    out.append("decisions (feasibility, classes, remedies) follow what sensor data tell "
+               "(Definitions 1-2); the paper's coefficient verdicts (Definitions 3-4) are beside")
+    out += _table(("state", "contacts", "unknowns", "sensor data", "coefficients", "evidence"),
+                  rows)
+    if differ:
+        out.append("where the two tests differ:")
+        out += _bullets(differ)
     names = [s.name for s in r.states]
     out += ["", f"distinguishability ({r.pairs_scope.value} pairs; yes = distinguishable, "
                 "NO = indistinguishable, ? = inconclusive, . = not checked):"]
@@ -148,7 +160,10 @@ def format_analysis(r) -> str:
         out.append("  nested (every contact of the first is a contact of the second): "
                    + ", ".join(f"{p.evidence['smaller']} < {p.evidence['larger']}"
                                for p in nested))
-    out += [f"  {p.a} | {p.b}: {p.verdict.value}" + (f" ({_why(p)})" if _why(p) else "")
+    out += [f"  {p.a} | {p.b}: {p.verdict.value}"
+            + (f" (coefficients: {p.coefficient_verdict.value})"
+               if p.coefficient_verdict and p.coefficient_verdict is not p.verdict else "")
+            + (f" ({_why(p)})" if _why(p) else "")
             for p in failing if not p.evidence.get("nested")]
     out += ["", "indistinguishability classes: "
             + "  ".join("{" + ", ".join(c) + "}" for c in r.classes),

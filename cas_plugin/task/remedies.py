@@ -225,12 +225,20 @@ class _Search:
                       equivalent_model=equivalent(task) if equivalent else None)
 
     # -- known parameters ---------------------------------------------------------------
-    def known_candidates(self, groups, max_known, attempt_group):
-        found = [r for r in (attempt_group(list(g)) for g in groups) if r]
+    def known_candidates(self, groups, max_known, attempt_group, free_dimension=0):
+        """Known-parameter remedies: single groups first, then combinations of groups.
+
+        Declaring ``k`` parameters known lowers the dimension of the solution set by at most
+        ``k``, so candidates with fewer names than ``free_dimension`` cannot succeed and are
+        not re-checked.
+        """
+        enough = lambda names: len(names) >= free_dimension
+        found = [r for r in (attempt_group(list(g)) for g in groups if enough(g)) if r]
         size = 2
         while not found and size <= max_known and len(groups) >= size:
             for combo in combinations(groups, size):
-                r = attempt_group([n for g in combo for n in g])
+                names = [n for g in combo for n in g]
+                r = attempt_group(names) if enough(names) else None
                 if r:
                     found.append(r)
             size += 1
@@ -315,7 +323,8 @@ def _state_failure(search: _Search, record: StateRecord, max_known: int) -> Fail
 
     groups = _groups([(cs.ident_model, {p: p for p in cs.ident_model.parameters})],
                      cs.ident_model.unknowns)
-    remedies += search.known_candidates(groups, max_known, known_group)
+    dimension = (record.evidence.get("data") or {}).get("dimension") or 0
+    remedies += search.known_candidates(groups, max_known, known_group, max(dimension, 0))
     for k, c in enumerate(cs.spec.contacts):
         for variant, values in catalogue_variants(task.registry, c.model):
             fixed = ", ".join(f"{p} = {v}" for p, v in values.items())
