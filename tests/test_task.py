@@ -279,7 +279,10 @@ def test_fig3_remedy_is_the_known_angle_of_eq28(fig3, fig3_result, source):
 def test_example1_vertex_edge_and_edge_vertex_are_distinguishable(ex1_result):
     r = ex1_result
     assert r.feasibility is Feasibility.FEASIBLE and r.failures == []
-    assert [s.verdict.value for s in r.states] == ["globally_identifiable"] * 2
+    # Definition 4: globally identifiable; from data (Definition 2): the normal's sign is not
+    # seen (F and -F have one zero set), 2 solutions, still identifiable
+    assert [s.coefficient_verdict.value for s in r.states] == ["globally_identifiable"] * 2
+    assert [s.verdict.value for s in r.states] == ["locally_identifiable"] * 2
     pair = r.pair("vertex-edge", "edge-vertex")
     assert pair.verdict.value == "distinguishable" and pair.uniform_verdict.value == \
         "distinguishable"
@@ -288,7 +291,11 @@ def test_example1_vertex_edge_and_edge_vertex_are_distinguishable(ex1_result):
 
 def test_planar_single_contact_states_are_distinguishable(planar_result):
     r = planar_result
-    assert [s.identifiable for s in r.states] == [True, True, True, True]
+    # the line state (two corners of the peg's side on the wall) is unidentifiable from data:
+    # the contacts are never observed apart, the peg slides along the wall (dimension 3)
+    assert [s.identifiable for s in r.states] == [True, True, True, False]
+    assert [s.coefficient_verdict.value for s in r.states] == ["globally_identifiable"] * 4
+    assert r.states[3].evidence["data"]["dimension"] == 3
     singles = [s.name for s in r.states if len(s.contacts) == 1]
     assert singles == ["one-point-corner", "one-point-side"]
     pair = r.pair(*singles)
@@ -351,7 +358,8 @@ def test_added_sensor_remedy_for_a_held_angle(source):
     assert state.verdict.value == "unidentifiable" and state.evidence["dimension"] == 2
     sensor = [m for m in r.failures[0].remedies if m.kind is RemedyKind.ADDED_SENSOR]
     assert [m.change for m in sensor] == [{"sensors": ["theta"]}]
-    assert sensor[0].checks[0].verdict == "globally_identifiable"
+    # re-checked at the data level: A with theta measured, up to the sign of its normal
+    assert sensor[0].checks[0].verdict == "locally_identifiable"
 
 
 def test_every_remedy_is_verified_by_reanalysis(shipped_results, source, budget_source):

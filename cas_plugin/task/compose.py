@@ -317,12 +317,14 @@ def _held_geometry(touching) -> list[tuple[str, tuple]]:
         return []
     frame = points[0][1]
     (la, _, a), (lb, _, b) = points[0], points[1]
-    u = tuple(y - x for x, y in zip(a, b))
+    u = tuple(sympy.expand(y - x) for x, y in zip(a, b))  # expanded: a model file round-trips
     out = [(f"obj_edge_{la}_{lb}_direction_in_{frame}", u)]
     if len(points) >= 3 and len(a) == 3:
         lc, _, c = points[2]
         v = tuple(y - x for x, y in zip(a, c))
-        normal = (u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
+        normal = tuple(sympy.expand(c) for c in (u[1] * v[2] - u[2] * v[1],
+                                                 u[2] * v[0] - u[0] * v[2],
+                                                 u[0] * v[1] - u[1] * v[0]))
         out.append((f"obj_plane_{la}_{lb}_{lc}_normal_in_{frame}", normal))
     return out
 
