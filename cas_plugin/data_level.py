@@ -36,14 +36,13 @@ import flint
 
 from .errors import ComputationError
 from .ideal import Ideal, radical_contains
-from .identifiability import (_family, _minimal_subset, _parameter_verdicts, _shortest_prefix,
+from .identifiability import (_minimal_subset, _parameter_verdicts, _shortest_prefix,
                               _value_verdict)
 from .manifold import NotSmoothError, observe
-from .polys import Ring, cos_name, evaluate, poly_text, sin_name, to_fmpz_primitive, value_at
+from .polys import Ring, evaluate, poly_text, to_fmpz_primitive, value_at
 from .results import (DataDirection, DataDistinguishability, DataIdentifiability,
                       DirectionVerdict, Distinguishability, Identifiability)
 from .sampling import SAMPLE_SET_SIZE, Sampler
-from .taylor import sensor_variables
 from .witness import (affine_text, find_affine_maps, find_signed_maps, prove_fit,
                       rational_points)
 
@@ -655,7 +654,6 @@ def _smallest_contradiction(is_unit, polys, labels) -> tuple[list[str], bool]:
 def _direction(pair, src, dst, name, seed, backend, light, hint=None) -> DataDirection:
     from .distinguishability import _shortest_contradiction
 
-    a_first = src is pair.a
     try:
         obs = _Observation(src.ring, src.equations, src.constraints, src.params, pair.sensors,
                            pair.angles, seed)

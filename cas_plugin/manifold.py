@@ -39,7 +39,7 @@ from typing import Mapping, Sequence
 import flint
 
 from .errors import ComputationError
-from .polys import PointValue, Ring, cos_name, sin_name
+from .polys import PointValue, Ring, cos_name, evaluate, sin_name
 from .sampling import Sampler, _solve_affine, _unit_sphere
 
 __all__ = ["Branch", "ContactIdeal", "NotSmoothError", "RealBranch", "incidence_point",
@@ -625,7 +625,6 @@ class ContactIdeal:
         Two components over Q give two factors.
         """
         from .ideal import Ideal
-        from .polys import evaluate
 
         rng = Sampler(self.seed + 9973)
         ring = self.ring
@@ -669,7 +668,6 @@ def observe(ring: Ring, equations: Sequence, constraints: Sequence, params: Sequ
     no such point, the :class:`ContactIdeal` at a random ``p_hat`` is used when its zero set
     is irreducible over Q; otherwise :class:`NotSmoothError`.
     """
-    from .polys import evaluate
     from .taylor import sensor_variables
 
     svars = sensor_variables(sensors, angles)
@@ -800,7 +798,6 @@ def _joint_point(ring, equations, constraints, params, sensors, angles, rng, exc
         if ok and any(e.degrees()[i] for e in equations):
             affine.append(v)
     idx = [ring.index[a] for a in affine]
-    zero_affine = {a: 0 for a in affine}
     # F = M a + f0 with M, f0 free of the affine variables; eliminate fraction-free
     rows = []
     for e in equations:
@@ -850,7 +847,6 @@ def _joint_point(ring, equations, constraints, params, sensors, angles, rng, exc
     chosen = [affine[c] for c in col_pivots]
     if chosen:
         target = Ring.get(chosen)
-        from .polys import evaluate
         lin_rows, rhs = [], []
         for e in equations:
             lin = evaluate(e, ring, values, target)
@@ -893,7 +889,6 @@ class _Degenerate(Exception):
 
 def _solve_residual(ring, g, values, pairs, rng) -> bool:
     """Satisfy one relation free of the affine variables: on a circle it is linear in."""
-    from .polys import evaluate
     free = [ring.names[i] for i, d in enumerate(g.degrees()) if d and ring.names[i] not in values]
     if not free:
         return PointValue(ring, values)(g) == 0
