@@ -308,13 +308,7 @@ class Branch:
         total = series([0], prec)
         for exps, coeff in poly.terms():
             coeff = number(coeff)
-            term = None
-            for i, e in enumerate(exps):
-                if e:
-                    p = powers[i].get(e)
-                    if p is None:
-                        p = powers[i][e] = values[i] ** e
-                    term = p if term is None else term * p
+            term = _monomial(exps, values, powers)
             total += (term * coeff) if term is not None else series([coeff], prec)
         return total
 
@@ -357,13 +351,7 @@ class Branch:
         prec, values, powers = line["prec"], line["values"], line["powers"]
         cols = []
         for exps in monomials:
-            term = None
-            for i, e in enumerate(exps):
-                if e:
-                    p = powers[i].get(e)
-                    if p is None:
-                        p = powers[i][e] = values[i] ** e
-                    term = p if term is None else term * p
+            term = _monomial(exps, values, powers)
             number = self.field.number
             coeffs = [number(1)] if term is None else list(term.coeffs())
             cols.append(coeffs + [number(0)] * (prec - len(coeffs)))
@@ -552,6 +540,18 @@ class ObservableSpace:
     rank: int
     order: int  # highest order of a jet that added to W along a line
     orders: list
+
+
+def _monomial(exps, values, powers):
+    """The series of a monomial from the variables' series (powers cached); None for 1."""
+    term = None
+    for i, e in enumerate(exps):
+        if e:
+            p = powers[i].get(e)
+            if p is None:
+                p = powers[i][e] = values[i] ** e
+            term = p if term is None else term * p
+    return term
 
 
 def _solve_series(matrix, rhs, zero=lambda c: c == 0):
