@@ -43,8 +43,7 @@ from .polys import Ring, evaluate, poly_text, to_fmpz_primitive, value_at
 from .results import (DataDirection, DataDistinguishability, DataIdentifiability,
                       DirectionVerdict, Distinguishability, Identifiability)
 from .sampling import SAMPLE_SET_SIZE, Sampler
-from .witness import (affine_text, find_affine_maps, find_signed_maps, prove_fit,
-                      rational_points)
+from .witness import affine_maps_through, affine_text, find_signed_maps, prove_fit
 
 __all__ = ["data_distinguishability", "data_identifiability", "observation_system"]
 
@@ -789,26 +788,18 @@ def _witness(pair, src, dst, full, obs, seed, backend, known_vals, hint=None):
 
 def _affine_candidates(pair, src, dst, full, obs, seed, backend, src_vals):
     """Affine maps through the rational solutions at several independent generic points."""
-    if full.dimension != 0:
-        return []
-    points = rational_points(full)
-    if not points:
-        return []
-    samples = [(src_vals, points)]
-    need = len(src.params) + 1 + AFFINE_SAMPLES_EXTRA
-    for k in range(1, need):
+    def sample(k):
         try:
             other = _Observation(src.ring, src.equations, src.constraints, src.params,
                                  pair.sensors, pair.angles, seed + 1000 + k)
         except NotSmoothError:
-            continue
-        sys_ = _direction_system(pair, src, dst, other, seed + 1000 + k, backend)
-        pts = rational_points(sys_[5])
-        if not pts:
-            return []
-        samples.append(({p: other.p_hat[p] for p in src.params}, pts))
-    return find_affine_maps(samples, list(src.params),
-                            [n for n in full.ring.names if n != NONDEG])
+            return None
+        system = _direction_system(pair, src, dst, other, seed + 1000 + k, backend)
+        return {p: other.p_hat[p] for p in src.params}, system[5]
+
+    return affine_maps_through(full, src_vals, src.params,
+                               [n for n in full.ring.names if n != NONDEG], sample,
+                               AFFINE_SAMPLES_EXTRA)
 
 
 def _prove(pair, src, dst, mapping, backend):

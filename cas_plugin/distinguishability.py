@@ -33,8 +33,7 @@ from .results import (DirectionResult, DirectionVerdict, Distinguishability,
                       DistinguishabilityResult)
 from .sampling import SAMPLE_SET_SIZE, Sampler
 from .taylor import TaylorSeries, coefficient_rows, model_ring
-from .witness import (affine_text, find_affine_maps, find_signed_maps, parse_affine, prove_map,
-                      rational_points)
+from .witness import affine_maps_through, affine_text, find_signed_maps, parse_affine, prove_map
 
 __all__ = ["common_sensors", "distinguishability", "parse_given"]
 
@@ -658,21 +657,12 @@ AFFINE_EXTRA_POINTS = 2
 
 def _affine_maps(pair, src, dst, generic_ideal, src_vals, assignment, seed, backend):
     """Affine maps through one rational solution at each of several generic points."""
-    if generic_ideal.dimension != 0:
-        return []
-    points = rational_points(generic_ideal)
-    if not points:
-        return []
-    samples = [(src_vals, points)]
-    for k in range(1, len(src.params) + 1 + AFFINE_EXTRA_POINTS):
+    def sample(k):
         ideal, values = _generic_ideal(pair, src, dst, assignment, seed + 1000 + k, backend)
-        if ideal is None:
-            return []
-        found = rational_points(ideal)
-        if not found:
-            return []
-        samples.append((values, found))
-    return find_affine_maps(samples, list(src.params), list(dst.params))
+        return values, ideal
+
+    return affine_maps_through(generic_ideal, src_vals, src.params, dst.params, sample,
+                               AFFINE_EXTRA_POINTS)
 
 
 def _generic_ideal(pair, src, dst, assignment, seed, backend):

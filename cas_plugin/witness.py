@@ -18,7 +18,7 @@ import flint
 from .ideal import Ideal
 from .polys import Ring, to_fmpz_primitive
 
-__all__ = ["affine_text", "find_affine_maps", "find_signed_maps", "parse_affine", "prove_fit",
+__all__ = ["affine_maps_through", "affine_text", "find_affine_maps", "find_signed_maps", "parse_affine", "prove_fit",
            "prove_map", "rational_points"]
 
 
@@ -456,6 +456,33 @@ def find_affine_maps(samples: Sequence[tuple[Mapping, Sequence[Mapping]]],
 
     search(0, [])
     return found
+
+
+def affine_maps_through(ideal: Ideal, source_values: Mapping, sources: Sequence[str],
+                        targets: Sequence[str], sample, extra: int = 2) -> list[dict[str, str]]:
+    """Affine maps through the rational solutions of ``ideal`` and of further generic points.
+
+    ``sample(k)`` gives ``(source values, ideal)`` at the k-th further random point, ``None``
+    when there is no point there (it is skipped); an ideal of ``None`` or without rational
+    solutions ends the search (no affine map fits).  ``len(sources) + 1 + extra`` points in
+    all determine the map with ``extra`` to spare.
+    """
+    if ideal.dimension != 0:
+        return []
+    points = rational_points(ideal)
+    if not points:
+        return []
+    samples = [(source_values, points)]
+    for k in range(1, len(sources) + 1 + extra):
+        got = sample(k)
+        if got is None:
+            continue
+        values, other = got
+        found = rational_points(other) if other is not None else None
+        if not found:
+            return []
+        samples.append((values, found))
+    return find_affine_maps(samples, list(sources), list(targets))
 
 
 def _pair(v):
