@@ -26,13 +26,13 @@ sys.path.insert(0, str(ROOT))
 import flint  # noqa: E402
 import sympy  # noqa: E402
 
-from cas_plugin.backends import FlintBackend  # noqa: E402
-from cas_plugin.data_level import data_distinguishability, data_identifiability  # noqa: E402
-from cas_plugin.distinguishability import _prepare, distinguishability  # noqa: E402
-from cas_plugin.identifiability import _Prepared, identifiability  # noqa: E402
-from cas_plugin.model import load_model  # noqa: E402
-from cas_plugin.polys import evaluate, to_fmpz_primitive, value_at  # noqa: E402
-from cas_plugin.sampling import Sampler  # noqa: E402
+from cas_plugin.algebra.backends import FlintBackend  # noqa: E402
+from cas_plugin.algebra.polys import evaluate, to_fmpz_primitive, value_at  # noqa: E402
+from cas_plugin.algebra.sampling import Sampler  # noqa: E402
+from cas_plugin.engine.data_level import data_distinguishability, data_identifiability  # noqa: E402
+from cas_plugin.engine.distinguishability import _prepare, distinguishability  # noqa: E402
+from cas_plugin.engine.identifiability import _Prepared, identifiability  # noqa: E402
+from cas_plugin.model.contact_model import load_model  # noqa: E402
 
 PAPER = ROOT / "library" / "paper"
 

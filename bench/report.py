@@ -56,7 +56,7 @@ def main(argv=None) -> int:
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args(argv)
 
-    from cas_plugin.theorem_base import shipped_base_path
+    from cas_plugin.base.store import shipped_base_path
 
     shipped = shipped_base_path()
     with tempfile.TemporaryDirectory(prefix="bench-report-") as tmp:

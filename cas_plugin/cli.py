@@ -10,7 +10,7 @@ import importlib
 import json
 import sys
 
-from .errors import CasPluginError, ComputationError, ModelError
+from cas_plugin.errors import CasPluginError, ComputationError, ModelError
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_COMPUTATION", "EXIT_OK", "build_parser", "emit", "main"]
 
@@ -18,7 +18,7 @@ EXIT_OK, EXIT_BAD_INPUT, EXIT_COMPUTATION = 0, 2, 3
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .commands import COMMAND_MODULES
+    from cas_plugin.commands import COMMAND_MODULES
 
     parser = argparse.ArgumentParser(
         prog="cas-plugin",

@@ -9,10 +9,21 @@ import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["ROOT", "display_path", "write_atomic"]
+__all__ = ["ROOT", "display_path", "library_dir", "write_atomic"]
 
 ROOT = Path(__file__).resolve().parent.parent
 """The project root: holds ``cas_plugin/`` and ``library/``."""
+
+
+def library_dir() -> Path:
+    """The shipped model library (``library/`` beside the package).
+
+    Examples
+    --------
+    >>> (library_dir() / "paper" / "A.yaml").is_file()
+    True
+    """
+    return ROOT / "library"
 
 
 def display_path(path) -> str | None:

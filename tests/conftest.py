@@ -51,7 +51,7 @@ def paper_paths() -> dict[str, Path]:
 
 @lru_cache(maxsize=None)
 def _load(name: str):
-    from cas_plugin.model import load_model
+    from cas_plugin.model.contact_model import load_model
 
     return load_model(PAPER_DIR / f"{name}.yaml")
 
@@ -108,8 +108,8 @@ def hard_system():
     """
     import sympy
 
-    from cas_plugin.expressions import parse_expression
-    from cas_plugin.polys import Ring, to_fmpz_primitive
+    from cas_plugin.algebra.polys import Ring, to_fmpz_primitive
+    from cas_plugin.model.expressions import parse_expression
 
     data = json.loads(HARD_SYSTEM.read_text())
     ring = Ring(data["names"])

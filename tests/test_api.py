@@ -12,8 +12,8 @@ import pytest
 
 import cas_plugin
 from cas_plugin import errors
-from cas_plugin.results import (DirectionResult, DirectionVerdict, Distinguishability,
-                                DistinguishabilityResult, Identifiability, IdentifiabilityResult)
+from cas_plugin.engine.results import (DirectionResult, DirectionVerdict, Distinguishability,
+                                       DistinguishabilityResult, Identifiability, IdentifiabilityResult)
 
 
 def test_all_is_sorted_and_unique():
@@ -53,8 +53,8 @@ def test_every_public_name_resolves(resolved, name):
 
 def test_public_names_survive_submodule_imports():
     # importing a submodule binds it as a package attribute: an export named like a module
-    # (cas_plugin.identifiability) would be shadowed by it
-    got = _resolve("cas_plugin.identifiability", "cas_plugin.distinguishability")
+    # (cas_plugin.engine.identifiability) would be shadowed by it
+    got = _resolve("cas_plugin.engine.identifiability", "cas_plugin.engine.distinguishability")
     shadowed = sorted(name for name, (is_module, *_rest) in got.items() if is_module)
     assert shadowed == []
 
@@ -121,8 +121,8 @@ def test_enum_values():
 
 @pytest.fixture(scope="module")
 def results(paper_model):
-    from cas_plugin.distinguishability import distinguishability
-    from cas_plugin.identifiability import identifiability
+    from cas_plugin.engine.distinguishability import distinguishability
+    from cas_plugin.engine.identifiability import identifiability
 
     return {
         "A": identifiability(paper_model("A")),

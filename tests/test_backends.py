@@ -15,15 +15,15 @@ from pathlib import Path
 
 import pytest
 
-from cas_plugin import backends
-from cas_plugin.backends import (FlintBackend, available_backends, get_backend,
-                                 parse_singular_poly, format_singular_poly)
-from cas_plugin.distinguishability import distinguishability
+from cas_plugin.algebra import backends
+from cas_plugin.algebra.backends import (FlintBackend, available_backends, format_singular_poly, get_backend,
+                                         parse_singular_poly)
+from cas_plugin.algebra.ideal import Ideal
+from cas_plugin.algebra.polys import Ring
+from cas_plugin.engine.distinguishability import distinguishability
+from cas_plugin.engine.identifiability import identifiability
 from cas_plugin.errors import ComputationError
-from cas_plugin.identifiability import identifiability
-from cas_plugin.ideal import Ideal
-from cas_plugin.model import load_model
-from cas_plugin.polys import Ring
+from cas_plugin.model.contact_model import load_model
 
 PAPER_DIR = Path(__file__).resolve().parents[1] / "library" / "paper"
 HAVE_SINGULAR = shutil.which("Singular") is not None

@@ -14,10 +14,10 @@ import sympy
 import yaml
 
 from cas_plugin import cli
-from cas_plugin.catalogue import (HEADER, catalogue_entries, catalogue_models,
-                                  default_catalogue_dir, default_spec_path, generate_catalogue)
 from cas_plugin.errors import GeometryError, ModelError
-from cas_plugin.model import dump_model, load_model
+from cas_plugin.geometry.catalogue import (HEADER, catalogue_entries, catalogue_models, default_catalogue_dir,
+                                           default_spec_path, generate_catalogue)
+from cas_plugin.model.contact_model import dump_model, load_model
 
 REPO = Path(__file__).resolve().parent.parent
 PAPER = REPO / "library" / "paper"

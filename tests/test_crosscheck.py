@@ -1,4 +1,4 @@
-"""Numeric evidence beside the symbolic verdicts (cas_plugin.crosscheck, ``cas-plugin crosscheck``).
+"""Numeric evidence beside the symbolic verdicts (cas_plugin.numeric.crosscheck, ``cas-plugin crosscheck``).
 
 The paper's four examples, one tiny model per verdict kind, planted wrong
 verdicts (the check must catch them), the theorem-base source, the CLI and --
@@ -13,14 +13,14 @@ import json
 
 import pytest
 
-from cas_plugin.crosscheck import (CrosscheckReport, IdentifiabilityCheck,
-                                   check_distinguishability, check_identifiability, crosscheck,
-                                   library_targets, numeric_evidence, symbolic_identifiability)
+from cas_plugin.engine.distinguishability import distinguishability
+from cas_plugin.engine.identifiability import identifiability
+from cas_plugin.engine.results import DirectionVerdict, Distinguishability, Identifiability
 from cas_plugin.errors import ModelError
-from cas_plugin.identifiability import identifiability
-from cas_plugin.distinguishability import distinguishability
-from cas_plugin.model import model_from_mapping
-from cas_plugin.results import DirectionVerdict, Distinguishability, Identifiability
+from cas_plugin.model.contact_model import model_from_mapping
+from cas_plugin.numeric.crosscheck import (CrosscheckReport, IdentifiabilityCheck, check_distinguishability,
+                                           check_identifiability, crosscheck, library_targets,
+                                           numeric_evidence, symbolic_identifiability)
 
 FAST = {"path_length": 10, "starts": 8, "use_base": False}
 
@@ -205,7 +205,7 @@ def test_a_wrong_distinguishability_verdict_is_a_disagreement(paper_model):
 # -- where the symbolic verdict comes from ---------------------------------------------------
 
 def test_theorem_base_is_used_only_for_the_same_mathematics(tmp_path):
-    from cas_plugin.theorem_base import TheoremBase
+    from cas_plugin.base.store import TheoremBase
 
     m = tiny("tb-model", ["a**2*x + y - 1"], ["a"])
     base = TheoremBase.open(tmp_path / "tb.sqlite", writable=True)

@@ -18,13 +18,13 @@ import flint
 import pytest
 import yaml
 
-from cas_plugin.distinguishability import distinguishability
-from cas_plugin.identifiability import identifiability
-from cas_plugin.manifold import Branch, incidence_point
-from cas_plugin.model import load_model, model_from_mapping
-from cas_plugin.polys import Ring, cos_name, evaluate, sin_name
-from cas_plugin.results import DataIdentifiability, IdentifiabilityResult
-from cas_plugin.taylor import model_ring, sensor_variables
+from cas_plugin.algebra.polys import Ring, cos_name, evaluate, sin_name
+from cas_plugin.engine.distinguishability import distinguishability
+from cas_plugin.engine.identifiability import identifiability
+from cas_plugin.engine.manifold import Branch, incidence_point
+from cas_plugin.engine.results import DataIdentifiability, IdentifiabilityResult
+from cas_plugin.engine.taylor import model_ring, sensor_variables
+from cas_plugin.model.contact_model import load_model, model_from_mapping
 
 REPO = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).resolve().parent / "data" / "data_level"

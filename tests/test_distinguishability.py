@@ -15,12 +15,13 @@ import flint
 import pytest
 import sympy
 
-from cas_plugin.distinguishability import (_connected, _shortest_contradiction,
-                                           _smallest_contradiction, _UnitTest)
-from cas_plugin.expressions import parse_expression
-from cas_plugin.ideal import Ideal
-from cas_plugin.polys import Ring, Substitution, to_fmpz_primitive
-from cas_plugin.witness import find_signed_maps
+from cas_plugin.algebra.ideal import Ideal
+from cas_plugin.algebra.polys import Ring, Substitution, to_fmpz_primitive
+from cas_plugin.engine.distinguishability import (_connected, _shortest_contradiction,
+                                                  _smallest_contradiction, _UnitTest)
+from cas_plugin.engine.witness import find_signed_maps
+from cas_plugin.model.expressions import parse_expression
+
 
 def _parse(texts, ring):
     """Integer polynomials of ``ring`` from text, through the whitelist parser."""
@@ -104,13 +105,13 @@ def test_signed_maps_on_a_finite_solution_set():
 
 # ---------------------------------------------------------------- the other direction's witness
 def _model(mapping):
-    from cas_plugin.model import model_from_mapping
+    from cas_plugin.model.contact_model import model_from_mapping
 
     return model_from_mapping(mapping)
 
 
 def test_the_inverse_witness_is_proved_for_the_other_direction(paper_model):
-    from cas_plugin.distinguishability import distinguishability
+    from cas_plugin.engine.distinguishability import distinguishability
 
     r = distinguishability(paper_model("Cprime"), paper_model("D"))
     forward = r.directions["a_to_b"]["generic"]
@@ -144,7 +145,7 @@ NO_INVERSE = [
 
 @pytest.mark.parametrize("a, b, witness, backward", NO_INVERSE)
 def test_no_inverse_shortcut_where_the_inverse_does_not_hold(a, b, witness, backward):
-    from cas_plugin.distinguishability import DirectionVerdict, distinguishability
+    from cas_plugin.engine.distinguishability import DirectionVerdict, distinguishability
 
     r = distinguishability(_model(a), _model(b))
     forward = r.directions["a_to_b"]["generic"]

@@ -16,7 +16,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from cas_plugin.errors import CasPluginError, ExpressionError, ModelError
-from cas_plugin.expressions import MAX_DEPTH, MAX_EXPONENT, MAX_LENGTH, parse_expression
+from cas_plugin.model.expressions import MAX_DEPTH, MAX_EXPONENT, MAX_LENGTH, parse_expression
 
 NAMES = ("p1", "p2", "x", "y", "theta", "alpha")
 ANGLES = ("theta", "alpha")
@@ -219,7 +219,7 @@ def test_code_is_rejected_and_never_runs(payload, tmp_path):
 
 
 def test_model_file_with_import_is_rejected_and_runs_nothing(tmp_path):
-    from cas_plugin.model import load_model
+    from cas_plugin.model.contact_model import load_model
 
     sentinel = tmp_path / "pwned"
     path = tmp_path / "evil.yaml"

@@ -9,14 +9,13 @@ from pathlib import Path
 import pytest
 import sympy
 
+from cas_plugin.engine.identifiability import identifiability
+from cas_plugin.engine.results import Identifiability
 from cas_plugin.errors import GeometryError, ModelError
-from cas_plugin.geometry import (Edge, PoseSpec, Side, Slot, contact_formation,
-                                 edge_edge, edge_face, edge_vertex, face_edge, face_face,
-                                 face_vertex, feature_from_data, planar_edge_edge,
-                                 reduce_circles, vertex_edge, vertex_face)
-from cas_plugin.identifiability import identifiability
-from cas_plugin.model import dump_model, load_model
-from cas_plugin.results import Identifiability
+from cas_plugin.geometry import (Edge, PoseSpec, Side, Slot, contact_formation, edge_edge, edge_face,
+                                 edge_vertex, face_edge, face_face, face_vertex, feature_from_data,
+                                 planar_edge_edge, reduce_circles, vertex_edge, vertex_face)
+from cas_plugin.model.contact_model import dump_model, load_model
 
 PAPER = Path(__file__).resolve().parent.parent / "library" / "paper"
 G, L, U = (Identifiability.GLOBALLY, Identifiability.LOCALLY, Identifiability.UNIDENTIFIABLE)

@@ -6,8 +6,8 @@ import subprocess
 import sys
 import time
 
-from cas_plugin.ideal import Ideal, unit_within
-from cas_plugin.polys import Ring
+from cas_plugin.algebra.ideal import Ideal, unit_within
+from cas_plugin.algebra.polys import Ring
 
 
 def test_unit_within_decides_small_systems_both_ways():
@@ -30,8 +30,8 @@ def test_a_trial_child_ends_at_its_deadline_when_the_parent_dies(repo_root, hard
 import os, sys
 sys.path.insert(0, {str(repo_root)!r})
 import flint
-from cas_plugin.ideal import Ideal, unit_within
-from cas_plugin.polys import Ring
+from cas_plugin.algebra.ideal import Ideal, unit_within
+from cas_plugin.algebra.polys import Ring
 ring = Ring({list(ring.names)!r})
 polys = [flint.fmpz_mpoly(text, ring.zctx) for text in {[str(p) for p in polys]!r}]
 print(os.getpid(), flush=True)

@@ -32,10 +32,10 @@ import pytest
 import sympy
 import yaml
 
-from cas_plugin.distinguishability import distinguishability
-from cas_plugin.expressions import parse_expression
-from cas_plugin.identifiability import identifiability
-from cas_plugin.model import load_model, model_from_mapping
+from cas_plugin.engine.distinguishability import distinguishability
+from cas_plugin.engine.identifiability import identifiability
+from cas_plugin.model.contact_model import load_model, model_from_mapping
+from cas_plugin.model.expressions import parse_expression
 
 REPO = Path(__file__).resolve().parents[1]
 TABLE_DIR = Path(__file__).resolve().parent / "data" / "known_answers"
@@ -244,7 +244,7 @@ def test_reported_family_contains_p_hat(entry_key):
 def test_example_1_certificates_by_hand(paper_model):
     # Generic (i): (a3 - b3) + (a5 - b5) = -p1, so {a3=b3, a5=b5} forces p1 = 0.
     # Uniform: b5^2 + b6^2 = (q1^2 + q2^2)(c^2 + s^2), so with a5 = a6 = 0 and H_b: 1 = 0.
-    from cas_plugin.taylor import graded_indices
+    from cas_plugin.engine.taylor import graded_indices
 
     a, b = paper_model("A"), paper_model("B")
 
@@ -363,7 +363,7 @@ def _agreement(exact, generic):
 @needs_singular
 @pytest.mark.parametrize("name", ["A", "Cprime", "C"])
 def test_exact_mode_agrees_with_generic(paper_model, name):
-    from cas_plugin.exact import exact_identifiability
+    from cas_plugin.engine.exact import exact_identifiability
 
     exact = exact_identifiability(paper_model(name), budget=120)
     assert exact.backend == "singular"
@@ -371,7 +371,7 @@ def test_exact_mode_agrees_with_generic(paper_model, name):
 
 
 def test_exact_mode_without_singular_agrees(paper_model, monkeypatch):
-    from cas_plugin import exact as exact_module
+    from cas_plugin.engine import exact as exact_module
 
     monkeypatch.setattr(exact_module, "singular_path", lambda: None)
     result = exact_module.exact_identifiability(paper_model("A"), budget=120)

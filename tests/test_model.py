@@ -15,7 +15,7 @@ import yaml
 
 from cas_plugin import errors
 from cas_plugin.errors import ModelError
-from cas_plugin.model import ContactModel, dump_model, load_model, model_from_mapping
+from cas_plugin.model.contact_model import ContactModel, dump_model, load_model, model_from_mapping
 
 MALFORMED = Path(__file__).resolve().parent / "data" / "malformed"
 CASES = yaml.safe_load((MALFORMED / "_cases.yaml").read_text(encoding="utf-8"))

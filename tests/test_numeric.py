@@ -1,4 +1,4 @@
-"""Numeric evidence (cas_plugin.numeric): simulated paths, multistart fits, Jacobian SVD.
+"""Numeric evidence (cas_plugin.numeric.simulation): simulated paths, multistart fits, Jacobian SVD.
 
 The expected answers are derived by hand in the comments (or are the paper's);
 none is read back from the code under test.
@@ -11,13 +11,13 @@ import json
 import numpy as np
 import pytest
 
+from cas_plugin.engine.results import Distinguishability, Identifiability
 from cas_plugin.errors import ModelError
-from cas_plugin.model import model_from_mapping
-from cas_plugin.numeric import (CONDITION_RULE, CompiledModel, NumericDistinguishability,
-                                NumericIdentifiability, compile_model, fit_evidence,
-                                identifiability_evidence, relation, sample_parameters,
-                                simulate_path)
-from cas_plugin.results import Distinguishability, Identifiability
+from cas_plugin.model.contact_model import model_from_mapping
+from cas_plugin.numeric.simulation import (CONDITION_RULE, CompiledModel, NumericDistinguishability,
+                                           NumericIdentifiability, compile_model, fit_evidence,
+                                           identifiability_evidence, relation, sample_parameters,
+                                           simulate_path)
 
 G, L, U = (Identifiability.GLOBALLY, Identifiability.LOCALLY, Identifiability.UNIDENTIFIABLE)
 

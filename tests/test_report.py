@@ -51,7 +51,7 @@ def paper_files(paper_view, tmp_path_factory):
 @pytest.fixture(scope="module")
 def hostile_view():
     """A report whose model carries hostile title and description strings."""
-    from cas_plugin.model import model_from_mapping
+    from cas_plugin.model.contact_model import model_from_mapping
 
     model = model_from_mapping({
         "name": "hostile", "title": HOSTILE_TITLE, "description": HOSTILE_TEXT,
@@ -547,7 +547,7 @@ def test_face_on_plane_data_level(data_dir):
     """Three vertices of a held face on a plane: the three contacts are never observed apart,
     so the data leave a 7-dimensional family although the coefficients identify all ten."""
     from cas_plugin import identify
-    from cas_plugin.model import load_model
+    from cas_plugin.model.contact_model import load_model
 
     model = load_model(data_dir / "data_level" / "face-on-plane.yaml")
     result = identify(model)
@@ -577,7 +577,7 @@ def test_pair_data_level_witness_where_coefficients_differ(paper_model, data_dir
     """F and 2F: the coefficients differ (distinguishable) but every sensor path of one is a
     path of the other, with the proved identity map (indistinguishable from data)."""
     from cas_plugin import distinguish
-    from cas_plugin.model import load_model
+    from cas_plugin.model.contact_model import load_model
 
     a, doubled = paper_model("A"), load_model(data_dir / "data_level" / "paper-A-doubled.yaml")
     result = distinguish(a, doubled)
@@ -636,7 +636,7 @@ def test_state_and_pair_levels_of_old_rows():
     """Task rows without ``data`` (an older engine): the coefficient verdict, no reasons."""
     from types import SimpleNamespace
 
-    from cas_plugin.results import Distinguishability, Identifiability
+    from cas_plugin.engine.results import Distinguishability, Identifiability
 
     state = SimpleNamespace(status="ok", verdict=Identifiability.GLOBALLY,
                             coefficient_verdict=None, reason="no data-level verdict",

@@ -6,9 +6,9 @@ from fractions import Fraction
 
 import sympy
 
-from cas_plugin.expressions import parse_expression
-from cas_plugin.polys import PointValue, Ring
-from cas_plugin.sampling import Sampler
+from cas_plugin.algebra.polys import PointValue, Ring
+from cas_plugin.algebra.sampling import Sampler
+from cas_plugin.model.expressions import parse_expression
 
 
 def _ring_poly(names, text, pairs=()):

@@ -96,8 +96,8 @@ transitions:
 @pytest.fixture(scope="module")
 def project(tmp_path_factory, paper_dir):
     """A project folder with a theorem base of the paper's models A, B, C', D."""
-    from cas_plugin.model import load_model
-    from cas_plugin.theorem_base import TheoremBase
+    from cas_plugin.base.store import TheoremBase
+    from cas_plugin.model.contact_model import load_model
 
     root = tmp_path_factory.mktemp("sphinx")
     src = root / "src"

@@ -31,11 +31,10 @@ import pytest
 import yaml
 
 from cas_plugin.errors import ModelError
-from cas_plugin.model import model_from_mapping
-from cas_plugin.task import (Feasibility, ModelRegistry, PairScope, RemedyKind, TaskAnalysis,
-                             VerdictSource, analyse_task, apply_remedy, catalogue_variants,
-                             compose_task, export_text, load_task, open_base, task_from_mapping,
-                             write_export)
+from cas_plugin.model.contact_model import model_from_mapping
+from cas_plugin.task import (Feasibility, ModelRegistry, PairScope, RemedyKind, TaskAnalysis, VerdictSource,
+                             analyse_task, apply_remedy, catalogue_variants, compose_task, export_text,
+                             load_task, open_base, task_from_mapping, write_export)
 
 REPO = Path(__file__).resolve().parents[1]
 TASKS = REPO / "library" / "tasks"

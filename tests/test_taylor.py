@@ -14,9 +14,10 @@ from fractions import Fraction
 import pytest
 import sympy
 
-from cas_plugin.bounds import n_c
-from cas_plugin.polys import value_at
-from cas_plugin.taylor import TaylorSeries, coefficient_rows, graded_indices, model_ring, n_coefficients
+from cas_plugin.algebra.polys import value_at
+from cas_plugin.engine.bounds import n_c
+from cas_plugin.engine.taylor import (TaylorSeries, coefficient_rows, graded_indices, model_ring,
+                                      n_coefficients)
 
 p1, p2, p3, p4, p5 = sympy.symbols("p1 p2 p3 p4 p5")
 q1, q2, q3, q4, q5 = sympy.symbols("q1 q2 q3 q4 q5")
@@ -215,7 +216,7 @@ def test_model_C_first_order_coefficients_of_eq_20(paper_model):
 
 
 def test_rings_are_shared_by_their_variables():
-    from cas_plugin.polys import Ring
+    from cas_plugin.algebra.polys import Ring
 
     assert Ring.get(["p", "x"]) is Ring.get(("p", "x"))
     assert Ring.get(["p", "x"]) is not Ring.get(["x", "p"])
@@ -223,7 +224,7 @@ def test_rings_are_shared_by_their_variables():
 
 
 def test_derivatives_of_polynomials_free_of_a_sensor_are_zero_without_computing(paper_model):
-    from cas_plugin.taylor import TaylorSeries, model_ring
+    from cas_plugin.engine.taylor import TaylorSeries, model_ring
 
     model = paper_model("A")
     ring, _ = model_ring(model)

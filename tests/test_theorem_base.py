@@ -20,14 +20,13 @@ from pathlib import Path
 
 import pytest
 
-from cas_plugin.build import (build, check, dask_task, discover, model_hash, model_record,
-                              run_payload)
-from cas_plugin.distinguishability import distinguishability
+from cas_plugin.base.builder import build, check, dask_task, discover, model_hash, model_record, run_payload
+from cas_plugin.base.store import Store, TheoremBase
+from cas_plugin.engine.distinguishability import distinguishability
+from cas_plugin.engine.identifiability import identifiability
+from cas_plugin.engine.results import Distinguishability, Identifiability
 from cas_plugin.errors import BudgetExceededError, ModelError, TheoremBaseError
-from cas_plugin.identifiability import identifiability
-from cas_plugin.model import load_model, model_from_mapping
-from cas_plugin.results import Distinguishability, Identifiability
-from cas_plugin.theorem_base import Store, TheoremBase
+from cas_plugin.model.contact_model import load_model, model_from_mapping
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "library" / "paper"
@@ -92,8 +91,8 @@ def built(models_dir, tmp_path_factory):
 # -- hashing ---------------------------------------------------------------------------
 
 def test_hash_is_stable_across_processes_and_hash_seeds():
-    code = ("import json; from pathlib import Path; from cas_plugin.model import load_model; "
-            "from cas_plugin.build import model_hash; "
+    code = ("import json; from pathlib import Path; from cas_plugin.model.contact_model import load_model; "
+            "from cas_plugin.base.builder import model_hash; "
             f"print(json.dumps({{p.name: model_hash(load_model(p)) for p in "
             f"sorted(Path({str(PAPER)!r}).glob('[A-D]*.yaml'))}}))")
     outs = [json.loads(subprocess.run([sys.executable, "-c", code], capture_output=True,
@@ -218,7 +217,7 @@ def test_api_query_never_imports_sympy(built):
     base, _ = built
     out = _fresh_interpreter(f"""
 import json, sys
-from cas_plugin.theorem_base import TheoremBase
+from cas_plugin.base.store import TheoremBase
 with TheoremBase.open({str(base)!r}) as tb:
     print(json.dumps([tb.identifiability("tiny").verdict.value,
                       tb.distinguishability("paper-A", "tiny").verdict.value,

@@ -4,28 +4,23 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..cli import emit
-
-
-def _library_dir() -> Path:
-    import cas_plugin
-
-    return Path(cas_plugin.__file__).resolve().parent.parent / "library"
+from cas_plugin.cli import emit
+from cas_plugin.paths import library_dir
 
 
 def register(sub, library):
     p = library.add_parser("generate", help="write the principal-contact catalogue (model files "
                                             "and index.yaml) from library/catalogue_spec.yaml")
     p.add_argument("--out", default=None,
-                   help=f"output folder (default: {_library_dir() / 'principal_contacts'})")
+                   help=f"output folder (default: {library_dir() / 'principal_contacts'})")
     p.add_argument("--spec", default=None,
-                   help=f"catalogue spec (default: {_library_dir() / 'catalogue_spec.yaml'})")
+                   help=f"catalogue spec (default: {library_dir() / 'catalogue_spec.yaml'})")
     p.add_argument("--json", action="store_true", help="list the written files as JSON")
     p.set_defaults(func=run_generate)
 
 
 def run_generate(args) -> int:
-    from ..catalogue import generate_catalogue
+    from cas_plugin.geometry.catalogue import generate_catalogue
 
     paths = generate_catalogue(args.out, args.spec)
     models = [str(p) for p in paths if p.name != "index.yaml"]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from ..cli import emit
+from cas_plugin.cli import emit
 
 
 def register(sub, library):
@@ -40,7 +40,7 @@ def register(sub, library):
 
 
 def _positive(value, name, default):
-    from ..errors import ModelError
+    from cas_plugin.errors import ModelError
 
     if value is None:
         return default
@@ -50,9 +50,9 @@ def _positive(value, name, default):
 
 
 def run(args) -> int:
-    from ..crosscheck import crosscheck, library_targets
-    from ..errors import ModelError
-    from ..numeric import DEFAULT_PATH_LENGTH, DEFAULT_STARTS
+    from cas_plugin.errors import ModelError
+    from cas_plugin.numeric.crosscheck import crosscheck, library_targets
+    from cas_plugin.numeric.simulation import DEFAULT_PATH_LENGTH, DEFAULT_STARTS
 
     if not args.names and not args.all_models:
         raise ModelError("nothing to check", field="NAME",
@@ -75,7 +75,7 @@ def _mark(agrees) -> str:
 
 def format_report(report) -> str:
     """The readable text: one line per check, then every finding."""
-    from ..crosscheck import evidence_dict
+    from cas_plugin.numeric.crosscheck import evidence_dict
 
     lines = [f"crosscheck: seed {report.seed}, path length {report.path_length}, "
              f"{report.starts} starts"]

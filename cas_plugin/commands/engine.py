@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..cli import emit
+from cas_plugin.cli import emit
 
 
 def register(sub, library):
@@ -33,20 +33,20 @@ def register(sub, library):
 
 
 def _check_order(value, name):
-    from ..errors import ModelError
+    from cas_plugin.errors import ModelError
 
     if value is not None and not 0 <= value <= 30:
         raise ModelError("order out of range", field=name, value=value, hint="use 0 to 30")
 
 
 def run_identify(args) -> int:
-    from ..identifiability import identifiability
-    from ..model import load_model
+    from cas_plugin.engine.identifiability import identifiability
+    from cas_plugin.model.contact_model import load_model
 
     _check_order(args.order, "--order")
     model = load_model(args.model)
     if args.exact:
-        from ..exact import exact_identifiability
+        from cas_plugin.engine.exact import exact_identifiability
 
         result = exact_identifiability(model, order=args.order, seed=args.seed,
                                        budget=args.budget)
@@ -54,8 +54,8 @@ def run_identify(args) -> int:
             # the data level is decided at generic points (exact mode is the coefficient test's)
             import dataclasses
 
-            from ..data_level import data_identifiability
-            from ..identifiability import DEFAULT_MAX_ORDER, _Prepared
+            from cas_plugin.engine.data_level import data_identifiability
+            from cas_plugin.engine.identifiability import DEFAULT_MAX_ORDER, _Prepared
 
             prep = _Prepared(model, DEFAULT_MAX_ORDER if args.order is None else args.order)
             result = dataclasses.replace(result, data=data_identifiability(
@@ -67,8 +67,8 @@ def run_identify(args) -> int:
 
 
 def run_distinguish(args) -> int:
-    from ..distinguishability import distinguishability
-    from ..model import load_model
+    from cas_plugin.engine.distinguishability import distinguishability
+    from cas_plugin.model.contact_model import load_model
 
     _check_order(args.max_order, "--max-order")
     a, b = load_model(args.model_a), load_model(args.model_b)
@@ -179,7 +179,7 @@ def _given(value):
 
     import yaml
 
-    from ..errors import ModelError
+    from cas_plugin.errors import ModelError
 
     if not value or not os.path.isfile(value):
         return value

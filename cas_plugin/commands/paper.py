@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..cli import emit
+from cas_plugin.cli import emit
 
 
 def register(sub, library):
@@ -13,7 +13,7 @@ def register(sub, library):
 
 
 def run(args) -> int:
-    from ..paper import paper_results
+    from cas_plugin.engine.paper import paper_results
 
     data = paper_results(seed=args.seed)
     emit(data, args.json, format_paper(data))

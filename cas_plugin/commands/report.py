@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import sys
 
-from ..cli import emit
+from cas_plugin.cli import emit
 
 
 def register(sub, library):
@@ -30,7 +30,7 @@ def register(sub, library):
 
 
 def run(args) -> int:
-    from ..report import default_job, parse_formats
+    from cas_plugin.report import default_job, parse_formats
 
     explicit = args.format is not None
     formats = parse_formats(args.format)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..cli import emit
+from cas_plugin.cli import emit
 
 
 def register(sub, library):
@@ -26,7 +26,7 @@ def register(sub, library):
 
 
 def _common(p):
-    from ..task.verdicts import DEFAULT_BUDGET
+    from cas_plugin.task.verdicts import DEFAULT_BUDGET
 
     p.add_argument("task", help="task file (YAML), e.g. library/tasks/fig3-vertex-two-faces.yaml")
     p.add_argument("--pairs", default="all", choices=["all", "adjacent"],
@@ -50,8 +50,8 @@ def _usage(parser) -> int:
 
 
 def _analyse(args, remedies=True):
-    from ..errors import ModelError
-    from ..task import VerdictSource, analyse_task, load_task, open_base
+    from cas_plugin.errors import ModelError
+    from cas_plugin.task import VerdictSource, analyse_task, load_task, open_base
 
     if args.budget < 0:
         raise ModelError("the budget must be >= 0 seconds", field="--budget", value=args.budget)
@@ -68,7 +68,7 @@ def run_analyse(args) -> int:
 
 
 def run_export(args) -> int:
-    from ..task import export_text, write_export
+    from cas_plugin.task import export_text, write_export
 
     text = export_text(_analyse(args, remedies=False), args.format)
     if args.output:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import sys
 
-from ..cli import EXIT_BAD_INPUT, EXIT_COMPUTATION, EXIT_OK, emit
+from cas_plugin.cli import EXIT_BAD_INPUT, EXIT_COMPUTATION, EXIT_OK, emit
 
 EXIT_STALE = 1
 
@@ -18,7 +18,7 @@ def register(sub, library):
     b.add_argument("--jobs", "-j", type=int, default=1, help="worker processes (default 1)")
     b.add_argument("--budget", type=float, default=None,
                    help="seconds per test before it is killed and stored as inconclusive "
-                        "(default 30, cas_plugin.build.DEFAULT_BUDGET); a larger budget "
+                        "(default 30, cas_plugin.base.builder.DEFAULT_BUDGET); a larger budget "
                         "later retries exactly the rows that ran out")
     b.add_argument("--executor", choices=["process", "dask"], default="process")
     b.add_argument("--scheduler", default=None,
@@ -54,7 +54,7 @@ def register(sub, library):
 
 
 def _open(args):
-    from ..theorem_base import TheoremBase
+    from cas_plugin.base.store import TheoremBase
 
     tb = TheoremBase.open(args.base)
     for warning in getattr(tb, "warnings", []):
@@ -63,10 +63,10 @@ def _open(args):
 
 
 def run_build(args) -> int:
-    from ..build import DEFAULT_BUDGET, build, check
+    from cas_plugin.base.builder import DEFAULT_BUDGET, build, check
 
     if args.check:
-        from ..errors import TheoremBaseError
+        from cas_plugin.errors import TheoremBaseError
 
         try:
             problems = check(args.models, args.base)
@@ -125,7 +125,7 @@ def run_list(args) -> int:
 
 
 def run_show(args) -> int:
-    from .engine import format_identifiability
+    from cas_plugin.commands.engine import format_identifiability
 
     with _open(args) as tb:
         info = _model_info(tb, args.name)
@@ -180,7 +180,7 @@ def _model_info(tb, name):
 
 
 def run_query(args) -> int:
-    from .engine import format_distinguishability, format_identifiability
+    from cas_plugin.commands.engine import format_distinguishability, format_identifiability
 
     with _open(args) as tb:
         a, b, given = args.a, args.b, args.given

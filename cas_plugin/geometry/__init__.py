@@ -5,12 +5,12 @@ the vertex, edge and face; ``contacts`` the principal contacts and formations th
 turn two sides (environment, manipulated object) into a :class:`ContactModel`.
 """
 
-from .contacts import (CONVENTIONS, PRINCIPAL_CONTACTS, Side, contact_formation, edge_edge,
-                       edge_face, edge_vertex, face_edge, face_face, face_vertex,
-                       planar_edge_edge, vertex_edge, vertex_face)
-from .features import FEATURE_KINDS, Edge, Face, Vertex, feature_from_data
-from .frames import (AXES, PLANAR_SENSORS, SPATIAL_SENSORS, AngleSlot, ParameterBook, Pose,
-                     PoseSpec, Slot, gripper_pose, reduce_circles)
+from cas_plugin.geometry.contacts import (CONVENTIONS, PRINCIPAL_CONTACTS, Side, contact_formation, edge_edge,
+                                          edge_face, edge_vertex, face_edge, face_face, face_vertex,
+                                          planar_edge_edge, vertex_edge, vertex_face)
+from cas_plugin.geometry.features import FEATURE_KINDS, Edge, Face, Vertex, feature_from_data
+from cas_plugin.geometry.frames import (AXES, PLANAR_SENSORS, SPATIAL_SENSORS, AngleSlot, ParameterBook, Pose,
+                                        PoseSpec, Slot, gripper_pose, reduce_circles)
 
 __all__ = [
     "AXES", "CONVENTIONS", "Edge", "FEATURE_KINDS", "Face", "PLANAR_SENSORS", "PRINCIPAL_CONTACTS",

@@ -24,10 +24,10 @@ from typing import Mapping, Sequence
 
 import sympy
 
-from ..errors import GeometryError
-from ..model import ContactModel, model_from_mapping
-from .features import Edge, Feature, Vertex, feature_from_data
-from .frames import ParameterBook, PoseSpec, gripper_pose, reduce_circles
+from cas_plugin.errors import GeometryError
+from cas_plugin.geometry.features import Edge, Feature, Vertex, feature_from_data
+from cas_plugin.geometry.frames import ParameterBook, PoseSpec, gripper_pose, reduce_circles
+from cas_plugin.model.contact_model import ContactModel, model_from_mapping
 
 __all__ = [
     "CONVENTIONS",
@@ -315,7 +315,7 @@ def contact_formation(dim: int, env: Side, obj: Side, *, name: str, pairs=None, 
     Returns
     -------
     ContactModel
-        Built through :func:`cas_plugin.model.model_from_mapping` from the printed
+        Built through :func:`cas_plugin.model.contact_model.model_from_mapping` from the printed
         expressions, so it equals the model its YAML file loads to.
 
     Examples

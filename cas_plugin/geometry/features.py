@@ -20,8 +20,8 @@ from dataclasses import dataclass
 from fractions import Fraction
 from typing import Mapping, Union
 
-from ..errors import GeometryError
-from .frames import Slot, _number
+from cas_plugin.errors import GeometryError
+from cas_plugin.geometry.frames import Slot, _number
 
 __all__ = ["Edge", "Face", "FEATURE_KINDS", "Feature", "Vertex", "feature_from_data"]
 

@@ -19,7 +19,7 @@ from typing import Mapping, Sequence
 
 import sympy
 
-from ..errors import GeometryError
+from cas_plugin.errors import GeometryError
 
 __all__ = [
     "AXES",
@@ -423,7 +423,7 @@ def gripper_pose(dim: int) -> tuple[Pose, tuple[str, ...], tuple[str, ...]]:
 def reduce_circles(expr, pairs: Sequence[tuple[sympy.Expr, sympy.Expr]]) -> sympy.Expr:
     """Expand ``expr`` and reduce it modulo ``c**2 + s**2 = 1`` for each (cos, sin) pair.
 
-    The engine's normal form (:meth:`cas_plugin.polys.Ring.reduce_trig`): every ``c**k``
+    The engine's normal form (:meth:`cas_plugin.algebra.polys.Ring.reduce_trig`): every ``c**k``
     with ``k >= 2`` is rewritten through ``c**2 = 1 - s**2``, so each cosine has degree at
     most 1 and two expressions equal on the circles give the same text.  Pairs are
     parameter symbols or ``(cos(a), sin(a))`` of a symbol ``a``.
@@ -437,7 +437,7 @@ def reduce_circles(expr, pairs: Sequence[tuple[sympy.Expr, sympy.Expr]]) -> symp
     >>> reduce_circles(sympy.cos(t)**2 + sympy.sin(t)**2, [(sympy.cos(t), sympy.sin(t))])
     1
     """
-    from ..polys import Ring, cos_name, sin_name
+    from cas_plugin.algebra.polys import Ring, cos_name, sin_name
 
     expr = sympy.sympify(expr) if not isinstance(expr, sympy.Basic) else expr
     if not expr.free_symbols:

@@ -13,7 +13,7 @@ as GraphML, DOT or JSON.
 Examples
 --------
 >>> from cas_plugin.task import load_task
->>> from cas_plugin.catalogue import library_dir
+>>> from cas_plugin.paths import library_dir
 >>> load_task(library_dir() / "tasks" / "fig3-vertex-two-faces.yaml").transitions
 (('front-face', 'side-face'), ('side-face', 'front-face'))
 """

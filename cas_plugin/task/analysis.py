@@ -15,12 +15,12 @@ from itertools import combinations
 
 import networkx as nx
 
-from ..results import Distinguishability, Identifiability
-from .compose import ComposedState, compose_task
-from .results import (ContactRecord, Feasibility, PairRecord, PairScope, StateRecord,
-                      TaskAnalysis)
-from .spec import Task
-from .verdicts import Outcome, VerdictSource
+from cas_plugin.engine.results import Distinguishability, Identifiability
+from cas_plugin.task.compose import ComposedState, compose_task
+from cas_plugin.task.results import (ContactRecord, Feasibility, PairRecord, PairScope, StateRecord,
+                                     TaskAnalysis)
+from cas_plugin.task.spec import Task
+from cas_plugin.task.verdicts import Outcome, VerdictSource
 
 __all__ = ["Evaluator", "analyse_task", "build_graph", "decide_pair", "nested_witness",
            "pair_given"]
@@ -421,7 +421,7 @@ def analyse_task(task: Task, *, pairs: str | PairScope = PairScope.ALL,
     >>> r.feasibility.value, r.pair("vertex-edge", "edge-vertex").verdict.value
     ('feasible', 'distinguishable')
     """
-    from .remedies import search_remedies
+    from cas_plugin.task.remedies import search_remedies
 
     start = time.perf_counter()
     scope = PairScope(pairs)

@@ -2,7 +2,7 @@
 
 A state with one contact uses the catalogue model itself, so that its verdicts
 come straight from the theorem base.  A state with several contacts combines
-their equations into one :class:`~cas_plugin.model.ContactModel` (one equation
+their equations into one :class:`~cas_plugin.model.contact_model.ContactModel` (one equation
 per contact): a parameter shared as task parameter ``t`` is called ``t`` in the
 combined model, a private parameter keeps its name unless another contact of the
 state uses it (then it gets the contact's number, ``p3_2``).  Renaming and
@@ -20,10 +20,10 @@ from dataclasses import dataclass, replace
 
 import sympy
 
-from ..errors import ModelError
-from ..model import ContactModel
-from ..paths import display_path
-from .spec import ANGLES, SENSORS, StateSpec, Task
+from cas_plugin.errors import ModelError
+from cas_plugin.model.contact_model import ContactModel
+from cas_plugin.paths import display_path
+from cas_plugin.task.spec import ANGLES, SENSORS, StateSpec, Task
 
 __all__ = ["ComposedState", "compose_state", "compose_task", "held_parameters",
            "known_task_parameters"]

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import networkx as nx
 
-from ..paths import write_atomic
-from .analysis import build_graph, graph_dict
+from cas_plugin.paths import write_atomic
+from cas_plugin.task.analysis import build_graph, graph_dict
 
 __all__ = ["FORMATS", "export_text", "task_graph", "write_export"]
 

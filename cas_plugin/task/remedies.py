@@ -28,11 +28,11 @@ from itertools import combinations, product
 import networkx as nx
 import sympy
 
-from ..errors import ModelError
-from ..results import Distinguishability
-from .compose import ComposedState, compose_state, known_task_parameters
-from .results import Failure, PairRecord, Remedy, RemedyCheck, RemedyKind, StateRecord
-from .spec import Task
+from cas_plugin.engine.results import Distinguishability
+from cas_plugin.errors import ModelError
+from cas_plugin.task.compose import ComposedState, compose_state, known_task_parameters
+from cas_plugin.task.results import Failure, PairRecord, Remedy, RemedyCheck, RemedyKind, StateRecord
+from cas_plugin.task.spec import Task
 
 __all__ = ["apply_change", "apply_remedy", "catalogue_variants", "search_remedies"]
 
@@ -177,7 +177,7 @@ class _Search:
 
     def check_state(self, task: Task, state: str) -> RemedyCheck:
         cs = compose_state(task, task.state(state), known_task_parameters(task))
-        from .analysis import state_verdict
+        from cas_plugin.task.analysis import state_verdict
 
         outcome = self.ev.identifiability(cs.ident_model)
         verdict, identifiable, _, evidence = state_verdict(outcome)
@@ -188,7 +188,7 @@ class _Search:
                            evidence=evidence)
 
     def check_pair(self, task: Task, a: str, b: str) -> RemedyCheck:
-        from .analysis import decide_pair, pair_given, pair_verdict
+        from cas_plugin.task.analysis import decide_pair, pair_given, pair_verdict
 
         known = known_task_parameters(task)
         ca, cb = (compose_state(task, task.state(n), known) for n in (a, b))

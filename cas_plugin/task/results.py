@@ -6,7 +6,7 @@ import enum
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..results import Distinguishability, Identifiability, _Record
+from cas_plugin.engine.results import Distinguishability, Identifiability, _Record
 
 __all__ = [
     "ContactRecord",

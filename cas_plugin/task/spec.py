@@ -35,7 +35,7 @@ from pathlib import Path
 
 import yaml
 
-from ..errors import ModelError
+from cas_plugin.errors import ModelError
 
 __all__ = [
     "ContactSpec",
@@ -217,7 +217,7 @@ def _number_text(value: Fraction):
 
 def default_model_paths() -> list[Path]:
     """The library folders searched for model names: the catalogue, then the paper's models."""
-    from ..catalogue import library_dir
+    from cas_plugin.paths import library_dir
 
     root = library_dir()
     return [root / "principal_contacts", root / "paper"]
@@ -301,9 +301,9 @@ class ModelRegistry:
         return _dimension_of(self.load(name).sensors)
 
     def load(self, name: str):
-        """The :class:`~cas_plugin.model.ContactModel` called ``name`` (loaded once)."""
+        """The :class:`~cas_plugin.model.contact_model.ContactModel` called ``name`` (loaded once)."""
         if name not in self._models:
-            from ..model import load_model
+            from cas_plugin.model.contact_model import load_model
 
             model = load_model(self._files[name])
             if model.name != name:
@@ -395,7 +395,7 @@ def load_task(path, registry: ModelRegistry | None = None) -> Task:
 
     Examples
     --------
-    >>> from cas_plugin.catalogue import library_dir
+    >>> from cas_plugin.paths import library_dir
     >>> t = load_task(library_dir() / "tasks" / "fig3-vertex-two-faces.yaml")
     >>> [s.contacts[0].model for s in t.states]
     ['paper-Cprime', 'paper-D']

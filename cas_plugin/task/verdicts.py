@@ -1,6 +1,6 @@
 """Where task verdicts come from: the theorem base, computing and caching what is missing.
 
-This is the one place that talks to :mod:`cas_plugin.theorem_base`.  A verdict is
+This is the one place that talks to :mod:`cas_plugin.base.store`.  A verdict is
 looked up by model name when the stored hash under that name is the model's own
 (a dictionary look-up, no hashing of sympy expressions per pair); otherwise
 ``ensure_*`` looks it up by content hash and, on a miss, runs the engine and
@@ -14,7 +14,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import BudgetExceededError, ComputationError
+from cas_plugin.errors import BudgetExceededError, ComputationError
 
 __all__ = ["DEFAULT_BUDGET", "Outcome", "VerdictSource", "open_base"]
 
@@ -33,8 +33,8 @@ class Outcome:
         out) or ``error`` (the engine failed; ``reason`` says how).
     data : dict or None
         The result's ``to_dict()`` form (an
-        :class:`~cas_plugin.results.IdentifiabilityResult` or
-        :class:`~cas_plugin.results.DistinguishabilityResult`); read straight from the
+        :class:`~cas_plugin.engine.results.IdentifiabilityResult` or
+        :class:`~cas_plugin.engine.results.DistinguishabilityResult`); read straight from the
         base's JSON, since reviving dataclasses costs more than the look-up.
     reason : str or None
     computed : bool
@@ -51,9 +51,9 @@ def open_base(user_path=None):
     """The shipped theorem base with a writable user base behind it.
 
     ``user_path`` replaces the user base location (default
-    :func:`cas_plugin.theorem_base.user_base_path`, ``$CAS_PLUGIN_USER_BASE``).
+    :func:`cas_plugin.base.store.user_base_path`, ``$CAS_PLUGIN_USER_BASE``).
     """
-    from ..theorem_base import Store, TheoremBase, shipped_base_path
+    from cas_plugin.base.store import Store, TheoremBase, shipped_base_path
 
     if user_path is None:
         return TheoremBase.open()
@@ -79,7 +79,7 @@ class VerdictSource:
     Examples
     --------
     >>> import tempfile, os
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> src = VerdictSource(open_base(os.path.join(tempfile.mkdtemp(), "u.sqlite")), budget=None)
     >>> m = model_from_mapping({"name": "sq", "sensors": ["x"], "parameters": ["a"],
     ...                         "equations": ["a**2*x - 1"]})
@@ -109,7 +109,7 @@ class VerdictSource:
         """The model's content hash (computed once per model object)."""
         key = id(model)
         if key not in self._digests:
-            from ..build import model_hash
+            from cas_plugin.base.builder import model_hash
 
             self._digests[key] = (model, model_hash(model))  # keep the model alive: id stays valid
         return self._digests[key][1]

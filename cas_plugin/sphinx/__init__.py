@@ -7,7 +7,7 @@ three directives::
     .. cas-plugin-theorem:: paper-A paper-B (distinguishability: certificate or witness)
     .. cas-plugin-task:: tasks/peg.yaml     (graph figure, matrix, verdict, remedies)
 
-Every verdict is *read* from a theorem base (:mod:`cas_plugin.theorem_base`),
+Every verdict is *read* from a theorem base (:mod:`cas_plugin.base.store`),
 never pasted: a page shows what the base holds when the docs are built.  The
 base is the shipped one by default; ``cas_plugin_base`` in ``conf.py`` or the
 ``:base:`` option (relative to the document) names another file.  Each
@@ -79,7 +79,7 @@ class cas_plugin_view(nodes.General, nodes.Element):  # noqa: N801 - docutils no
 # The one place that knows the report module's view builders (the switch point of the brief).
 
 def _report():
-    from . import report
+    from cas_plugin import report
 
     return report
 
@@ -143,8 +143,8 @@ def model_blocks(env, model, result, origin: str, derivation: bool) -> list[dict
     Examples
     --------
     >>> from types import SimpleNamespace
-    >>> from cas_plugin.model import model_from_mapping
-    >>> from cas_plugin.identifiability import identifiability
+    >>> from cas_plugin.model.contact_model import model_from_mapping
+    >>> from cas_plugin.engine.identifiability import identifiability
     >>> m = model_from_mapping({"name": "sq", "sensors": ["x"], "parameters": ["a"],
     ...                         "equations": ["a**2*x - 1"]})
     >>> blocks = model_blocks(SimpleNamespace(temp_data={}), m, identifiability(m), "engine",
@@ -220,7 +220,7 @@ def theorem_blocks(env, model_a, model_b, result, origin: str, derivation: bool)
     reasons where the two tests differ.
 
     The parameters are those of :func:`model_blocks`, with the two models and their
-    :class:`~cas_plugin.results.DistinguishabilityResult`; ``derivation`` adds both
+    :class:`~cas_plugin.engine.results.DistinguishabilityResult`; ``derivation`` adds both
     models (equations and Taylor coefficients) and the evidence.
     """
     r = _report()
@@ -250,13 +250,13 @@ _BASES: dict = {}
 
 
 def _open_base(path: Path | None):
-    """A read-only :class:`~cas_plugin.theorem_base.TheoremBase`, cached per process and file.
+    """A read-only :class:`~cas_plugin.base.store.TheoremBase`, cached per process and file.
 
     The cache key holds the process id (a SQLite connection must not cross a
     fork, and parallel reads fork) and the file's modification time (a rebuilt
     base is reopened).
     """
-    from .theorem_base import TheoremBase, shipped_base_path
+    from cas_plugin.base.store import TheoremBase, shipped_base_path
 
     target = shipped_base_path() if path is None else path
     stamp = target.stat().st_mtime_ns if target.exists() else None
@@ -270,8 +270,8 @@ def _open_base(path: Path | None):
 
 
 def _model_of(tb, name: str):
-    """The :class:`~cas_plugin.model.ContactModel` stored in the base under ``name``."""
-    from .model import model_from_mapping, yaml_safe_load
+    """The :class:`~cas_plugin.model.contact_model.ContactModel` stored in the base under ``name``."""
+    from cas_plugin.model.contact_model import model_from_mapping, yaml_safe_load
 
     info = tb.model_info(name)
     return model_from_mapping(yaml_safe_load(info["text"]), path=info.get("path"))
@@ -300,7 +300,7 @@ class _Directive(SphinxDirective):
         return "show-derivation" in self.options or bool(self.config.cas_plugin_show_derivation)
 
     def open_base(self):
-        from .errors import TheoremBaseError
+        from cas_plugin.errors import TheoremBaseError
 
         path = self.base_path()
         try:
@@ -397,7 +397,7 @@ class CasPluginTask(_Directive):
         v, ("all", "adjacent")))
 
     def run(self):
-        from .errors import CasPluginError
+        from cas_plugin.errors import CasPluginError
 
         rel, path = self.env.relfn2path(self.arguments[0])
         self.env.note_dependency(rel)
@@ -475,10 +475,10 @@ def _task_analysis(path: Path, tb, pairs: str, cache: Path | None) -> dict:
     (``target``, ``data``, ``coefficient``, ``reasons``: the states and pairs where
     the two levels differ).
     """
-    from .task.analysis import analyse_task
-    from .task.spec import load_task
-    from .task.verdicts import VerdictSource
-    from .theorem_base import Store, TheoremBase, user_base_path
+    from cas_plugin.base.store import Store, TheoremBase, user_base_path
+    from cas_plugin.task.analysis import analyse_task
+    from cas_plugin.task.spec import load_task
+    from cas_plugin.task.verdicts import VerdictSource
 
     writable = Store(user_base_path() if cache is None else cache, writable=True)
     layered = TheoremBase([Store(p) for p in tb.paths] + [writable], write_path=writable.path,
@@ -947,7 +947,7 @@ def setup(app):
     from the base are cached; default the user base) and ``cas_plugin_show_derivation`` (default
     ``False``: derivations only where ``:show-derivation:`` asks).
     """
-    from . import __version__
+    from cas_plugin._version import __version__
 
     app.add_config_value("cas_plugin_base", None, "env", types=frozenset({str, type(None)}))
     app.add_config_value("cas_plugin_cache", None, "env", types=frozenset({str, type(None)}))

@@ -16,7 +16,7 @@ from typing import Iterable, Mapping, Sequence
 import flint
 import sympy
 
-from .errors import ModelError
+from cas_plugin.errors import ModelError
 
 __all__ = [
     "Ring",

@@ -11,8 +11,8 @@ from typing import Mapping, Sequence
 import sympy
 import yaml
 
-from .errors import ModelError
-from .expressions import parse_expression
+from cas_plugin.errors import ModelError
+from cas_plugin.model.expressions import parse_expression
 
 __all__ = ["ContactModel", "load_model", "model_from_mapping", "dump_model"]
 

@@ -15,7 +15,7 @@ from itertools import combinations_with_replacement
 from math import comb
 from typing import Sequence
 
-from .polys import Ring, cos_name, sign_normalized, sin_name
+from cas_plugin.algebra.polys import Ring, cos_name, sign_normalized, sin_name
 
 __all__ = ["Coefficient", "TaylorSeries", "graded_indices", "model_ring", "n_coefficients"]
 

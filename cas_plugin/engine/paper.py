@@ -12,12 +12,13 @@ from pathlib import Path
 import flint
 import sympy
 
-from .distinguishability import distinguishability
-from .identifiability import identifiability
-from .model import load_model
-from .polys import Ring, evaluate
-from .sampling import Sampler
-from .taylor import TaylorSeries, model_ring
+from cas_plugin.algebra.polys import Ring, evaluate
+from cas_plugin.algebra.sampling import Sampler
+from cas_plugin.engine.distinguishability import distinguishability
+from cas_plugin.engine.identifiability import identifiability
+from cas_plugin.engine.taylor import TaylorSeries, model_ring
+from cas_plugin.model.contact_model import load_model
+from cas_plugin.paths import library_dir
 
 __all__ = ["PAPER_TABLE_1", "PAPER_TABLE_2", "paper_dir", "paper_results"]
 
@@ -34,7 +35,7 @@ EX4_GIVEN = "p3=q3,p4=q4"  # eq. (28): the angle theta is known, shared by both 
 
 def paper_dir() -> Path:
     """The folder holding the paper's model files (``library/paper``)."""
-    return Path(__file__).resolve().parent.parent / "library" / "paper"
+    return library_dir() / "paper"
 
 
 def _models():

@@ -15,8 +15,8 @@ from typing import Mapping, Sequence
 
 import flint
 
-from .ideal import Ideal
-from .polys import Ring, to_fmpz_primitive
+from cas_plugin.algebra.ideal import Ideal
+from cas_plugin.algebra.polys import Ring, to_fmpz_primitive
 
 __all__ = ["affine_maps_through", "affine_text", "find_affine_maps", "find_signed_maps", "parse_affine", "prove_fit",
            "prove_map", "rational_points"]

@@ -1,4 +1,4 @@
-"""Compare the numeric evidence of :mod:`cas_plugin.numeric` with the symbolic verdicts.
+"""Compare the numeric evidence of :mod:`cas_plugin.numeric.simulation` with the symbolic verdicts.
 
 The symbolic verdicts come from the theorem base when it holds the same
 mathematics (content hash), otherwise from the engine; each check says which.
@@ -6,7 +6,7 @@ Numeric fits see *zero sets* (what sensor data can tell), while the paper's
 coefficient test compares *functions*: ``F`` and ``-F`` share their zero set
 but not their Taylor coefficients.  The numeric side reports both levels: the
 function level is compared with the coefficient verdict, the zero-set level
-with the engine's data-level verdict (:mod:`cas_plugin.data_level`), so no
+with the engine's data-level verdict (:mod:`cas_plugin.engine.data_level`), so no
 difference between the two levels is left unexplained.  Only a symbolic result
 without a data level (an older theorem base) still gets the ``limit`` finding
 for the levels' difference.
@@ -41,13 +41,14 @@ from typing import Any, Iterable, Optional, Sequence
 
 import numpy as np
 
-from .errors import ComputationError, ModelError, TheoremBaseError
-from .model import ContactModel, load_model
-from .numeric import (DEFAULT_PATH_LENGTH, DEFAULT_STARTS, NumericDistinguishability,
-                      NumericIdentifiability, compile_model, fit_evidence,
-                      identifiability_evidence, relation, _off_manifold)
-from .results import (DirectionVerdict, Distinguishability, DistinguishabilityResult,
-                      Identifiability, IdentifiabilityResult, _Record)
+from cas_plugin.engine.results import (DirectionVerdict, Distinguishability, DistinguishabilityResult,
+                                       Identifiability, IdentifiabilityResult, _Record)
+from cas_plugin.errors import ComputationError, ModelError, TheoremBaseError
+from cas_plugin.model.contact_model import ContactModel, load_model
+from cas_plugin.numeric.simulation import (DEFAULT_PATH_LENGTH, DEFAULT_STARTS, NumericDistinguishability,
+                                           NumericIdentifiability, _off_manifold, compile_model, fit_evidence,
+                                           identifiability_evidence, relation)
+from cas_plugin.paths import ROOT
 
 __all__ = [
     "CrosscheckReport",
@@ -143,7 +144,7 @@ class CrosscheckReport(_Record):
 def _open_base(path=None):
     """The theorem base (shipped + user, or the file ``path``), or None when unavailable."""
     try:
-        from .theorem_base import TheoremBase
+        from cas_plugin.base.store import TheoremBase
 
         return TheoremBase.open(path) if path is not None else TheoremBase.open()
     except (ImportError, TheoremBaseError, OSError):
@@ -154,7 +155,7 @@ def _open_base(path=None):
 
 def _stored_hash_matches(tb, model: ContactModel) -> bool:
     """The base holds the same mathematics under this name (content hash, not just the name)."""
-    from .build import model_hash
+    from cas_plugin.base.builder import model_hash
 
     try:
         return tb.model_info(model.name).get("hash") == model_hash(model)
@@ -190,7 +191,7 @@ def symbolic_identifiability(model: ContactModel, *, seed: int = 0, use_base: bo
 
     Examples
     --------
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> m = model_from_mapping({"name": "sq", "sensors": ["x"], "parameters": ["a"],
     ...                         "equations": ["a**2*x - 1"]})
     >>> result, source = symbolic_identifiability(m, use_base=False)
@@ -201,7 +202,7 @@ def symbolic_identifiability(model: ContactModel, *, seed: int = 0, use_base: bo
     stored = _stored(tb, seed, [model], model.name)
     if stored is not None:
         return stored
-    from .identifiability import identifiability
+    from cas_plugin.engine.identifiability import identifiability
 
     try:
         return identifiability(model, seed=seed), "engine"
@@ -220,7 +221,7 @@ def symbolic_distinguishability(model_a: ContactModel, model_b: ContactModel, *,
     stored = _stored(tb, seed, [model_a, model_b], model_a.name, model_b.name, given or None)
     if stored is not None:
         return stored
-    from .distinguishability import distinguishability
+    from cas_plugin.engine.distinguishability import distinguishability
 
     try:
         return distinguishability(model_a, model_b, given=given, seed=seed), "engine"
@@ -230,7 +231,7 @@ def symbolic_distinguishability(model_a: ContactModel, model_b: ContactModel, *,
 
 def _base_seed() -> int:
     try:
-        from .theorem_base import SEED
+        from cas_plugin.base.store import SEED
     except ImportError:
         return 0
     return SEED
@@ -270,7 +271,7 @@ def check_identifiability(model: ContactModel, *, seed: int = 0,
 
     Examples
     --------
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> m = model_from_mapping({"name": "sum", "sensors": ["x"], "parameters": ["a", "b"],
     ...                         "equations": ["(a + b)*x - 1"]})
     >>> c = check_identifiability(m, path_length=6, starts=6, use_base=False)
@@ -332,7 +333,7 @@ def _path_point(model: ContactModel, point, seed: int, notes: list) -> dict:
     The engine's p_hat is rational and generic over the complex numbers, but its *real*
     contact manifold can be empty (e.g. ``sin(u) = b - a cos(t)`` with large ``a, b``).
     """
-    from .numeric import sample_parameters, simulate_path
+    from cas_plugin.numeric.simulation import sample_parameters, simulate_path
 
     candidates = [("the symbolic p_hat", point)] if point is not None else []
     candidates += [(f"a random point (seed {seed + k})", None) for k in range(3)]
@@ -527,7 +528,7 @@ def check_distinguishability(model_a: ContactModel, model_b: ContactModel, *, gi
 
     Examples
     --------
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> a = model_from_mapping({"name": "a", "sensors": ["x"], "parameters": ["p"],
     ...                         "equations": ["x - p"]})
     >>> b = model_from_mapping({"name": "b", "sensors": ["x"], "parameters": ["q"],
@@ -536,7 +537,7 @@ def check_distinguishability(model_a: ContactModel, model_b: ContactModel, *, gi
     >>> c.symbolic["verdict"], c.numeric.coefficient_verdict.value, c.agrees
     ('distinguishable', 'distinguishable', True)
     """
-    from .distinguishability import parse_given
+    from cas_plugin.engine.distinguishability import parse_given
 
     if symbolic is None and source is None:
         symbolic, source = symbolic_distinguishability(model_a, model_b, given=given, seed=seed,
@@ -575,7 +576,7 @@ def check_distinguishability(model_a: ContactModel, model_b: ContactModel, *, gi
 
 
 def _numeric_only_pair(model_a, model_b, given, source, seed, path_length, starts):
-    from .distinguishability import parse_given
+    from cas_plugin.engine.distinguishability import parse_given
 
     subject = f"{model_a.name} vs {model_b.name}"
     finding = Finding(subject, "symbolic verdict", UNVERIFIED, "unavailable", "see numeric",
@@ -704,7 +705,7 @@ def _witness_check(model_a, model_b, sym: DistinguishabilityResult,
     """Evaluate each proved witness ``target = phi(source)`` at the numeric source point."""
     out = {}
     models = {"a_to_b": (model_a, model_b), "b_to_a": (model_b, model_a)}
-    from .distinguishability import common_sensors
+    from cas_plugin.engine.distinguishability import common_sensors
 
     sensors, angles = common_sensors(model_a, model_b)
     for d, strengths in sym.directions.items():
@@ -761,7 +762,7 @@ def library_targets(names: Sequence[str] = (), *, all_models: bool = False, pair
     >>> [m.name for m in models], [(a.name, b.name, g) for a, b, g in pairs]
     (['paper-A', 'paper-B'], [('paper-A', 'paper-B', None)])
     """
-    from .build import discover
+    from cas_plugin.base.builder import discover
 
     catalogue = discover()
     records = {m.name: m for m in catalogue.models}
@@ -846,7 +847,7 @@ def _looks_like_path(name: str) -> bool:
 def _resolve(path) -> Path:
     p = Path(path)
     if not p.is_absolute():
-        p = Path(__file__).resolve().parent.parent / p
+        p = ROOT / p
     return p.resolve()
 
 
@@ -869,7 +870,7 @@ def crosscheck(models: Iterable[ContactModel] = (), pairs: Iterable = (), *, see
 
     Examples
     --------
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> m = model_from_mapping({"name": "sum", "sensors": ["x", "y"], "parameters": ["a", "b"],
     ...                         "equations": ["(a + b)*x + y - 1"]})
     >>> r = crosscheck([m], path_length=6, starts=4, use_base=False)
@@ -915,7 +916,7 @@ def evidence_dict(check: IdentifiabilityCheck | DistinguishabilityCheck) -> dict
 
     Examples
     --------
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> m = model_from_mapping({"name": "lin", "sensors": ["x", "y"], "parameters": ["a"],
     ...                         "equations": ["a*x + y - 1"]})
     >>> e = evidence_dict(check_identifiability(m, path_length=5, starts=3, use_base=False))
@@ -994,14 +995,14 @@ def numeric_evidence(model: ContactModel, other: ContactModel | None = None, *, 
     """Numeric evidence for one model (identifiability) or a pair, as a plain dict.
 
     ``symbolic`` may pass the result the caller already has (an
-    :class:`~cas_plugin.results.IdentifiabilityResult` or
-    :class:`~cas_plugin.results.DistinguishabilityResult`); otherwise it is
+    :class:`~cas_plugin.engine.results.IdentifiabilityResult` or
+    :class:`~cas_plugin.engine.results.DistinguishabilityResult`); otherwise it is
     taken from the theorem base or the engine.  See :func:`evidence_dict` for
     the keys.
 
     Examples
     --------
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> m = model_from_mapping({"name": "sq", "sensors": ["x"], "parameters": ["a"],
     ...                         "equations": ["a**2*x - 1"]})
     >>> e = numeric_evidence(m, path_length=5, starts=8, use_base=False)

@@ -12,7 +12,7 @@
 * every given-condition file (``name``, ``models: [A, B]``, ``given``), e.g. the
   paper's eq. (28).
 
-Each test runs in a worker *process* (``python -m cas_plugin.build --serve``)
+Each test runs in a worker *process* (``python -m cas_plugin.base.builder --serve``)
 that receives the model files' text as JSON lines and answers with the result's
 JSON, so no SymPy object ever crosses a process boundary.  A worker that
 exceeds the per-test budget is killed and replaced; its test becomes an
@@ -42,10 +42,10 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Iterable, Iterator
 
-from .errors import BudgetExceededError, CasPluginError, ModelError, TheoremBaseError
-from .paths import ROOT, display_path
-from .theorem_base import (BACKEND, MAX_ORDER, SEED, SETTINGS, Store, canonical_given,
-                           reverse_given, shipped_base_path)
+from cas_plugin.base.store import (BACKEND, MAX_ORDER, SEED, SETTINGS, Store, canonical_given, reverse_given,
+                                   shipped_base_path)
+from cas_plugin.errors import BudgetExceededError, CasPluginError, ModelError, TheoremBaseError
+from cas_plugin.paths import ROOT, display_path, library_dir
 
 __all__ = [
     "DEFAULT_BUDGET",
@@ -84,14 +84,14 @@ def default_model_paths() -> list[Path]:
     >>> [p.name for p in default_model_paths()][:1]
     ['paper']
     """
-    lib = _ROOT / "library"
+    lib = library_dir()
     return [p for p in (lib / "paper", lib / "principal_contacts") if p.is_dir()]
 
 
 # -- hashing and records ---------------------------------------------------------------
 
 def model_hash(model) -> str:
-    """SHA-256 of the model's canonical text and :data:`~cas_plugin.theorem_base.SETTINGS`.
+    """SHA-256 of the model's canonical text and :data:`~cas_plugin.base.store.SETTINGS`.
 
     Names, titles and file paths do not enter, so renaming changes nothing;
     the expanded equations, constraints, sensor roles, parameters, known
@@ -100,7 +100,7 @@ def model_hash(model) -> str:
 
     Examples
     --------
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> m = {"name": "a", "sensors": ["x"], "parameters": ["p"], "equations": ["p*x - 1"]}
     >>> h = model_hash(model_from_mapping(m))
     >>> len(h), h == model_hash(model_from_mapping({**m, "name": "renamed"}))
@@ -127,7 +127,7 @@ class ModelRecord:
     parameters: tuple[str, ...]
 
     def index_fields(self) -> dict:
-        """Keyword arguments of :meth:`cas_plugin.theorem_base.Store.put_model` (no origin)."""
+        """Keyword arguments of :meth:`cas_plugin.base.store.Store.put_model` (no origin)."""
         return {"name": self.name, "digest": self.digest, "path": self.path, "title": self.title,
                 "sensors": self.sensors, "angles": self.angles, "parameters": self.parameters,
                 "text": self.text}
@@ -161,11 +161,11 @@ class Catalogue:
 
 
 def model_record(model, text: str | None = None) -> ModelRecord:
-    """The :class:`ModelRecord` of a :class:`~cas_plugin.model.ContactModel`.
+    """The :class:`ModelRecord` of a :class:`~cas_plugin.model.contact_model.ContactModel`.
 
     ``text`` is the model file's text; by default the model is dumped as YAML.
     """
-    from .model import dump_model
+    from cas_plugin.model.contact_model import dump_model
 
     return ModelRecord(name=model.name, path=display_path(model.path),
                        text=dump_model(model) if text is None else text,
@@ -197,7 +197,7 @@ def discover(paths=None, known=None, before_parsing=None) -> Catalogue:
     ----------
     paths : list of path, optional
     known : mapping, optional
-        File text -> stored model row (:meth:`~cas_plugin.theorem_base.Store.known_texts`):
+        File text -> stored model row (:meth:`~cas_plugin.base.store.Store.known_texts`):
         a file whose text is unchanged is not parsed again, so an up-to-date library
         is checked without loading SymPy.
     before_parsing : callable, optional
@@ -242,7 +242,7 @@ def discover(paths=None, known=None, before_parsing=None) -> Catalogue:
     if fresh:
         if before_parsing is not None:
             before_parsing()
-        from .model import model_from_mapping
+        from cas_plugin.model.contact_model import model_from_mapping
 
         for file, text, data in fresh:
             add(model_record(model_from_mapping(data, path=file), text), file)
@@ -254,7 +254,7 @@ def discover(paths=None, known=None, before_parsing=None) -> Catalogue:
 def _load_yaml(text, file):
     import yaml
 
-    from .model import yaml_safe_load
+    from cas_plugin.model.contact_model import yaml_safe_load
 
     try:
         return yaml_safe_load(text)
@@ -283,7 +283,7 @@ def _condition(data, file) -> ConditionRecord:
 # -- the worker side -------------------------------------------------------------------
 
 def _rebuild(spec: dict):
-    from .model import model_from_mapping, yaml_safe_load
+    from cas_plugin.model.contact_model import model_from_mapping, yaml_safe_load
 
     model = model_from_mapping(yaml_safe_load(spec["text"]), path=spec.get("path"))
     if spec.get("hash") and model_hash(model) != spec["hash"]:
@@ -294,10 +294,10 @@ def _rebuild(spec: dict):
 
 def _compute(models, given):
     if len(models) == 1:
-        from .identifiability import identifiability
+        from cas_plugin.engine.identifiability import identifiability
 
         return identifiability(models[0], seed=SEED, backend=BACKEND)
-    from .distinguishability import distinguishability
+    from cas_plugin.engine.distinguishability import distinguishability
 
     return distinguishability(models[0], models[1], max_order=MAX_ORDER, given=given or None,
                               seed=SEED, backend=BACKEND)
@@ -392,8 +392,8 @@ def _serve(argv=()) -> int:
         os._exit(1)
 
     threading.Thread(target=watchdog, daemon=True).start()
-    import cas_plugin.distinguishability  # noqa: F401  warm up before announcing readiness
-    import cas_plugin.identifiability  # noqa: F401
+    import cas_plugin.engine.distinguishability  # noqa: F401  warm up before announcing readiness
+    import cas_plugin.engine.identifiability  # noqa: F401
 
     channel.write(b'{"ready": true}\n')
     channel.flush()
@@ -412,7 +412,7 @@ class _Child:
         env = dict(os.environ, PYTHONHASHSEED="0")
         env["PYTHONPATH"] = os.pathsep.join(
             [str(_ROOT)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
-        command = [sys.executable, "-m", "cas_plugin.build", "--serve"]
+        command = [sys.executable, "-m", "cas_plugin.base.builder", "--serve"]
         if threading.current_thread() is threading.main_thread():
             # the kernel's parent-death signal follows the spawning thread: only the main
             # thread lives as long as the coordinator (Dask runs tasks in pool threads)
@@ -573,7 +573,7 @@ class ProcessExecutor:
                         if child.task is None:
                             raise TheoremBaseError(
                                 "a worker process exited unexpectedly (exit code "
-                                f"{child.proc.wait()}); try `python -m cas_plugin.build --serve`"
+                                f"{child.proc.wait()}); try `python -m cas_plugin.base.builder --serve`"
                                 " to see why")
                         yield child.task[0], child.died()
                         child.kill()
@@ -871,8 +871,8 @@ class _Progress:
 
     def __enter__(self):
         if self.live:
-            from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
-                                       TimeElapsedColumn, TimeRemainingColumn)
+            from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
+                                       TimeRemainingColumn)
 
             self.bar = Progress(TextColumn("{task.description}"), BarColumn(),
                                 MofNCompleteColumn(), TimeElapsedColumn(), TextColumn("ETA"),
@@ -1033,11 +1033,11 @@ def check(paths=None, base=None) -> list[str]:
 
 
 def main(argv=None) -> int:
-    """``python -m cas_plugin.build``: ``--serve`` runs a worker, anything else is ``library build``."""
+    """``python -m cas_plugin.base.builder``: ``--serve`` runs a worker, anything else is ``library build``."""
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["--serve"]:
         return _serve(argv[1:])
-    from .cli import main as cli_main
+    from cas_plugin.cli import main as cli_main
 
     return cli_main(["library", "build", *argv])
 

@@ -24,16 +24,17 @@ from dataclasses import dataclass
 from itertools import combinations, permutations
 from typing import Mapping
 
-from .bounds import distinguishability_bounds
-from .errors import ModelError
-from .ideal import Ideal, unit_within
-from .model import ContactModel
-from .polys import PointValue, Ring, Substitution, evaluate, poly_text, to_fmpz_primitive
-from .results import (DirectionResult, DirectionVerdict, Distinguishability,
-                      DistinguishabilityResult)
-from .sampling import SAMPLE_SET_SIZE, Sampler
-from .taylor import TaylorSeries, coefficient_rows, model_ring
-from .witness import affine_maps_through, affine_text, find_signed_maps, parse_affine, prove_map
+from cas_plugin.algebra.ideal import Ideal, unit_within
+from cas_plugin.algebra.polys import PointValue, Ring, Substitution, evaluate, poly_text, to_fmpz_primitive
+from cas_plugin.algebra.sampling import SAMPLE_SET_SIZE, Sampler
+from cas_plugin.engine.bounds import distinguishability_bounds
+from cas_plugin.engine.results import (DirectionResult, DirectionVerdict, Distinguishability,
+                                       DistinguishabilityResult)
+from cas_plugin.engine.taylor import TaylorSeries, coefficient_rows, model_ring
+from cas_plugin.engine.witness import (affine_maps_through, affine_text, find_signed_maps, parse_affine,
+                                       prove_map)
+from cas_plugin.errors import ModelError
+from cas_plugin.model.contact_model import ContactModel
 
 __all__ = ["common_sensors", "distinguishability", "parse_given"]
 
@@ -49,7 +50,7 @@ TRIAL_SECONDS = 1.0
 def parse_given(text: str | None, model_a: ContactModel, model_b: ContactModel) -> dict[str, str]:
     """Parse ``"p3=q3,p4=q4"`` into ``{"p3": "q3", ...}`` (A's parameter = B's parameter).
 
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> a = model_from_mapping({"name": "a", "sensors": ["x"], "parameters": ["p"], "equations": ["p*x"]})
     >>> b = model_from_mapping({"name": "b", "sensors": ["x"], "parameters": ["q"], "equations": ["q*x"]})
     >>> parse_given("p=q", a, b)
@@ -104,7 +105,7 @@ def common_sensors(a: ContactModel, b: ContactModel) -> tuple[list[str], list[st
 
     Examples
     --------
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> a = model_from_mapping({"name": "a", "sensors": ["theta", "x"], "angles": ["theta"],
     ...                         "parameters": ["p"], "equations": ["x - p*cos(theta)"]})
     >>> b = model_from_mapping({"name": "b", "sensors": ["y", "theta"], "angles": ["theta"],
@@ -171,12 +172,12 @@ def distinguishability(model_a: ContactModel, model_b: ContactModel, *,
         With ``False`` only the generic strength is decided, without nu or certificates
         (used by benchmarks); a witness is still searched and proved.
     data : bool, optional
-        Also run the data-level test (Definition 1, :mod:`cas_plugin.data_level`) and attach
+        Also run the data-level test (Definition 1, :mod:`cas_plugin.engine.data_level`) and attach
         it as ``.data``; default: with ``evidence``.
 
     Examples
     --------
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> a = model_from_mapping({"name": "a", "sensors": ["x"], "parameters": ["p"],
     ...                         "equations": ["x - p"]})
     >>> b = model_from_mapping({"name": "b", "sensors": ["x"], "parameters": ["q"],
@@ -258,7 +259,7 @@ def distinguishability(model_a: ContactModel, model_b: ContactModel, *,
         probability=probability, second_point=second, notes=notes,
         seconds=round(time.perf_counter() - start, 4))
     if data if data is not None else evidence:
-        from .data_level import data_distinguishability
+        from cas_plugin.engine.data_level import data_distinguishability
 
         level = data_distinguishability(pair, result, seed=seed, backend=backend,
                                         second_point=second_point, evidence=evidence)

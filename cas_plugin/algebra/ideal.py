@@ -19,8 +19,8 @@ from typing import Sequence
 
 import flint
 
-from .backends import Backend, get_backend, to_monic_fmpq
-from .polys import Ring, to_fmpz_primitive
+from cas_plugin.algebra.backends import Backend, get_backend, to_monic_fmpq
+from cas_plugin.algebra.polys import Ring, to_fmpz_primitive
 
 __all__ = ["Ideal", "count_real_roots", "unit_within"]
 
@@ -30,7 +30,7 @@ class Ideal:
 
     Examples
     --------
-    >>> from cas_plugin.polys import Ring
+    >>> from cas_plugin.algebra.polys import Ring
     >>> R = Ring(["x", "y"])
     >>> x, y = R.gen("x"), R.gen("y")
     >>> I = Ideal(R, [x**2 - 1, y - x])
@@ -256,7 +256,7 @@ def count_real_roots(p: flint.fmpq_poly) -> int:
 
 def radical_contains(ideal: Ideal, poly) -> bool:
     """Whether ``poly`` vanishes on every complex solution of ``ideal`` (Rabinowitsch trick)."""
-    from .polys import embed
+    from cas_plugin.algebra.polys import embed
 
     ring = ideal.ring
     t = "_rabinowitsch"

@@ -16,20 +16,20 @@ import re
 import time
 from dataclasses import replace
 
-from .errors import BudgetExceededError, ComputationError
-from .identifiability import _Prepared, identifiability
-from .model import ContactModel
-from .polys import Ring, cos_name, sin_name
-from .results import Identifiability, IdentifiabilityResult
-from .backends import run_singular, singular_path
-from .sampling import Sampler
+from cas_plugin.algebra.backends import run_singular, singular_path
+from cas_plugin.algebra.polys import Ring, cos_name, sin_name
+from cas_plugin.algebra.sampling import Sampler
+from cas_plugin.engine.identifiability import _Prepared, identifiability
+from cas_plugin.engine.results import Identifiability, IdentifiabilityResult
+from cas_plugin.errors import BudgetExceededError, ComputationError
+from cas_plugin.model.contact_model import ContactModel
 
 __all__ = ["exact_identifiability", "exact_system"]
 
 
 def _circle_pairs(prep: _Prepared):
     """Parameters constrained as ``u**2 + v**2 - 1`` (pairs), from the model's constraints."""
-    from .sampling import _unit_sphere
+    from cas_plugin.algebra.sampling import _unit_sphere
 
     pairs = []
     for h in prep.constraints:
@@ -102,7 +102,7 @@ def exact_system(model: ContactModel, order: int | None = None, symbolic_s0: boo
 
 
 def _is_pair(prep, h, pairs):
-    from .sampling import _unit_sphere
+    from cas_plugin.algebra.sampling import _unit_sphere
 
     names = _unit_sphere(prep.ring, h)
     return bool(names) and tuple(sorted(names, key=prep.model.parameters.index)) in pairs
@@ -133,7 +133,7 @@ def exact_identifiability(model: ContactModel, *, order: int | None = None, seed
 
     Examples
     --------
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> m = model_from_mapping({"name": "line", "sensors": ["x"], "parameters": ["a", "b"],
     ...                         "equations": ["a*x + b"]})
     >>> exact_identifiability(m).verdict.value
@@ -259,7 +259,7 @@ def _sympy_worker(field, unknowns, gens, hat, queue):
     try:
         import sympy
 
-        from .expressions import parse_expression
+        from cas_plugin.model.expressions import parse_expression
 
         syms = {n: sympy.Symbol(n) for n in field + unknowns}
         # the generators are our own text (not user input), but parse them with the whitelist anyway
@@ -267,7 +267,7 @@ def _sympy_worker(field, unknowns, gens, hat, queue):
         domain = sympy.QQ.frac_field(*[syms[f] for f in field])
         gb = sympy.groebner(exprs, *[syms[u] for u in unknowns], order="grevlex", domain=domain)
         lms = [g.monoms(order="grevlex")[0] for g in gb.polys]
-        from .ideal import Ideal  # noqa: F401  (dimension from leading monomials below)
+        from cas_plugin.algebra.ideal import Ideal  # noqa: F401  (dimension from leading monomials below)
         dim = _dimension_from_lms(lms, len(unknowns)) if not gb.exprs == [1] else -1
         members = {}
         for u in unknowns:

@@ -11,7 +11,7 @@ equation does.
 
 This module is the store and the read API.  It imports neither SymPy nor the
 engine, so a query costs a dictionary look-up and a JSON decode; building the
-base (:mod:`cas_plugin.build`) and ``ensure_*`` on a missing result load the
+base (:mod:`cas_plugin.base.builder`) and ``ensure_*`` on a missing result load the
 engine lazily.
 
 Layers
@@ -33,7 +33,7 @@ Each result row has a ``status``: ``ok`` (the result JSON is stored),
 ``inconclusive`` (the per-test budget ran out; ``reason`` says so), ``error``
 (the engine raised; ``reason`` has the message) or ``skipped`` (a pair of
 models on different sensor sets, which the builder does not compare; see
-:mod:`cas_plugin.build`).  :meth:`TheoremBase.identifiability` and
+:mod:`cas_plugin.base.builder`).  :meth:`TheoremBase.identifiability` and
 :meth:`TheoremBase.distinguishability` return a result only for ``ok`` rows;
 :meth:`TheoremBase.entry` returns the row whatever its status.
 
@@ -52,8 +52,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator, Mapping
 
-from .errors import BudgetExceededError, ComputationError, TheoremBaseError
-from .results import DistinguishabilityResult, IdentifiabilityResult
+from cas_plugin.engine.results import DistinguishabilityResult, IdentifiabilityResult
+from cas_plugin.errors import BudgetExceededError, ComputationError, TheoremBaseError
+from cas_plugin.paths import library_dir
 
 __all__ = [
     "APPLICATION_ID",
@@ -161,7 +162,7 @@ def shipped_base_path() -> Path:
     env = os.environ.get("CAS_PLUGIN_SHIPPED_BASE")
     if env:
         return Path(env)
-    return Path(__file__).resolve().parent.parent / "library" / "theorem_base.sqlite"
+    return library_dir() / "theorem_base.sqlite"
 
 
 def user_base_path() -> Path:
@@ -618,7 +619,7 @@ class Store:
                       (name, path, model_a, model_b, given, source or "", origin))])
 
     def put_identifiability(self, digest: str, model: str, outcome: Mapping) -> None:
-        """Store a worker outcome (see :func:`cas_plugin.build.run_payload`) for a model hash."""
+        """Store a worker outcome (see :func:`cas_plugin.base.builder.run_payload`) for a model hash."""
         result, seconds, verdict, bounds, cert = _unpack(outcome)
         if result is not None:
             data = json.loads(result)
@@ -716,7 +717,7 @@ class TheoremBase:
     Examples
     --------
     >>> import tempfile, os
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> d = tempfile.mkdtemp()
     >>> tb = TheoremBase.open(os.path.join(d, "tb.sqlite"), writable=True)
     >>> m = model_from_mapping({"name": "sq", "sensors": ["x"], "parameters": ["a"],
@@ -990,7 +991,7 @@ class TheoremBase:
         TheoremBaseError
             A miss on a read-only base opened with an explicit path.
         """
-        from .build import compute_outcome, model_hash, model_record
+        from cas_plugin.base.builder import compute_outcome, model_hash, model_record
 
         digest = model_hash(model)
         row = self._ident_entry(digest, model.name)
@@ -1013,9 +1014,9 @@ class TheoremBase:
 
         A pair stored as ``(b, a)`` is returned as stored (check ``.model_a``).  The
         parameters and exceptions are those of :meth:`ensure_identifiability`; ``given``
-        is as for :func:`cas_plugin.distinguishability.distinguishability`.
+        is as for :func:`cas_plugin.engine.distinguishability.distinguishability`.
         """
-        from .build import compute_outcome, model_hash, model_record
+        from cas_plugin.base.builder import compute_outcome, model_hash, model_record
 
         ha, hb, g = model_hash(model_a), model_hash(model_b), canonical_given(given)
         row = self._pair_entry(ha, hb, g, model_a.name, model_b.name)

@@ -12,7 +12,7 @@ Safety: every string that reaches LaTeX passes the :func:`tex_escape` filter
 (the LaTeX environment also escapes any plain string it prints, so a forgotten
 filter cannot inject TeX); HTML is autoescaped.  Math is produced by SymPy's
 ``latex()`` from expressions that went through the whitelisted parser
-(:func:`cas_plugin.expressions.parse_expression`), never from user text.
+(:func:`cas_plugin.model.expressions.parse_expression`), never from user text.
 Outputs are deterministic and written atomically (temporary file in the target
 folder, then ``os.replace``), so a failed render leaves the old report intact.
 """
@@ -31,8 +31,8 @@ from itertools import count
 from pathlib import Path
 from typing import Iterable, Mapping, Sequence
 
-from .errors import ComputationError, ModelError
-from .paths import write_atomic
+from cas_plugin.errors import ComputationError, ModelError
+from cas_plugin.paths import library_dir, write_atomic
 
 __all__ = [
     "DEFAULT_FORMATS",
@@ -352,7 +352,7 @@ class Notation:
         if text not in self._parsed:
             import sympy
 
-            from .expressions import parse_expression
+            from cas_plugin.model.expressions import parse_expression
 
             symbols = {n: sympy.Symbol(n) for n in self.kind}
             expr = parse_expression(str(text).replace("^", "**"), symbols, (),
@@ -408,8 +408,9 @@ def terms_from_sympy(expr) -> Terms:
     >>> terms_from_sympy(sympy.Symbol("p") ** 2 / 2 - 1)
     {(('p', 2),): Fraction(1, 2), (): Fraction(-1, 1)}
     """
-    import sympy
     from fractions import Fraction
+
+    import sympy
 
     gens = sorted(expr.free_symbols, key=str)
     if not gens:
@@ -427,7 +428,7 @@ def terms_from_poly(poly, ring) -> Terms:
 
     Examples
     --------
-    >>> from cas_plugin.polys import Ring
+    >>> from cas_plugin.algebra.polys import Ring
     >>> R = Ring(["p", "x"])
     >>> terms_from_poly(R.gen("p") * R.gen("x") - 3, R)
     {(('p', 1), ('x', 1)): Fraction(1, 1), (): Fraction(-3, 1)}
@@ -760,9 +761,9 @@ class _Listing:
 
 
 def _listing(model, letter: str, body_order: int = 2) -> _Listing:
-    from .identifiability import DEFAULT_MAX_ORDER
-    from .polys import sign_normalized
-    from .taylor import TaylorSeries, coefficient_rows, model_ring
+    from cas_plugin.algebra.polys import sign_normalized
+    from cas_plugin.engine.identifiability import DEFAULT_MAX_ORDER
+    from cas_plugin.engine.taylor import TaylorSeries, coefficient_rows, model_ring
 
     ring, _ = model_ring(model)
     eqs = [ring.from_sympy(e, path=model.path, field=f"equations[{i}]")
@@ -837,7 +838,7 @@ def model_block(b: _Builder, model, letter: str = "a", role: str = "") -> dict:
 
     Examples
     --------
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> m = model_from_mapping({"name": "line", "sensors": ["x", "y"], "parameters": ["a", "b"],
     ...                         "equations": ["a*x + b*y - 1"]})
     >>> block = model_block(_Builder(), m)
@@ -851,7 +852,7 @@ def model_block(b: _Builder, model, letter: str = "a", role: str = "") -> dict:
         return {"kind": "model_ref", "name": model.name, "title": model.title, "role": role,
                 "equation": b.shown[key]["equations"].number,
                 "coefficients": b.shown[key]["coefficient_display"].number}
-    from .taylor import model_ring
+    from cas_plugin.engine.taylor import model_ring
 
     ring, _ = model_ring(model)
     plain = _model_notation(model, at_zero=False)
@@ -942,7 +943,7 @@ def _point_display(point: Mapping[str, str], notation: Notation, accent: str | N
 
 
 def _evidence(what: str, result, origin: str, notation: Notation, extra=()) -> dict:
-    from . import __version__
+    from cas_plugin._version import __version__
 
     point = getattr(result, "point", None) or {}
     displays = []
@@ -964,8 +965,8 @@ def identifiability_block(b: _Builder, model, result, origin: str = "engine",
 
     Examples
     --------
-    >>> from cas_plugin.identifiability import identifiability
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.engine.identifiability import identifiability
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> m = model_from_mapping({"name": "sq", "sensors": ["x"], "parameters": ["a"],
     ...                         "equations": ["a**2*x - 1"]})
     >>> block = identifiability_block(_Builder(), m, identifiability(m))
@@ -1048,7 +1049,7 @@ def _count_words(n, noun: str) -> str:
 
 def _data_evidence(what: str, data, origin: str, notation: Notation | None) -> dict:
     """An evidence entry (Appendix B) of a data-level result: sample point, seeds, method."""
-    from . import __version__
+    from cas_plugin._version import __version__
 
     point = getattr(data, "point", None) or {}
     displays = []
@@ -1074,7 +1075,7 @@ def _data_evidence(what: str, data, origin: str, notation: Notation | None) -> d
 def data_identifiability_block(b: _Builder, model, result, origin: str = "engine") -> dict | None:
     """What sensor data can tell about one model (Definition 2), beside the coefficient test.
 
-    The view of ``result.data`` (:class:`~cas_plugin.results.DataIdentifiability`): the
+    The view of ``result.data`` (:class:`~cas_plugin.engine.results.DataIdentifiability`): the
     data verdict with its solutions or dimension, the branch of the contact manifold, the
     per-parameter and per-quantity verdicts (with the coefficient verdicts beside them),
     the free directions, the symmetries with the same zero set and, where the two tests
@@ -1082,8 +1083,8 @@ def data_identifiability_block(b: _Builder, model, result, origin: str = "engine
 
     Examples
     --------
-    >>> from cas_plugin.identifiability import identifiability
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.engine.identifiability import identifiability
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> m = model_from_mapping({"name": "line", "sensors": ["x", "y"], "parameters": ["a"],
     ...                         "equations": ["a*x - y"]})
     >>> block = data_identifiability_block(_Builder(), m, identifiability(m))
@@ -1168,15 +1169,15 @@ def data_distinguishability_block(b: _Builder, model_a, model_b, result, origin:
                                   pair: "_Pair | None" = None) -> dict | None:
     """What sensor data can tell about two models (Definition 1), beside the coefficient test.
 
-    The view of ``result.data`` (:class:`~cas_plugin.results.DataDistinguishability`): the
+    The view of ``result.data`` (:class:`~cas_plugin.engine.results.DataDistinguishability`): the
     data verdict and, per direction, whether generic paths of one model fit the other (a
     certificate of contradiction, or a witness map with its proof) and, where the two tests
     differ, the reasons.  ``None`` when the result has no data level.
 
     Examples
     --------
-    >>> from cas_plugin.distinguishability import distinguishability
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.engine.distinguishability import distinguishability
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> a = model_from_mapping({"name": "a", "sensors": ["x", "y"], "parameters": ["p"],
     ...                         "equations": ["y - p*x"]})
     >>> c = model_from_mapping({"name": "c", "sensors": ["x", "y"], "parameters": ["q"],
@@ -1322,8 +1323,8 @@ def distinguishability_block(b: _Builder, model_a, model_b, result,
 
     Examples
     --------
-    >>> from cas_plugin.distinguishability import distinguishability
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.engine.distinguishability import distinguishability
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> a = model_from_mapping({"name": "a", "sensors": ["x"], "parameters": ["p"],
     ...                         "equations": ["x - p"]})
     >>> b = model_from_mapping({"name": "b", "sensors": ["x"], "parameters": ["q"],
@@ -1433,7 +1434,7 @@ _T2_COLUMNS = (("beta", r"\beta"), ("nu_min", r"\nu_{\min}"), ("nu_max", r"\nu_{
 
 def bounds_block(caption: str, columns, rows: Mapping[str, Mapping]) -> dict:
     """A bound table: ``rows`` maps a row name to ``{"ours": {...}, "paper": {...} or None,
-    "differences": {column: why}}`` (the shape of :func:`cas_plugin.paper.paper_results`).
+    "differences": {column: why}}`` (the shape of :func:`cas_plugin.engine.paper.paper_results`).
 
     Examples
     --------
@@ -1461,8 +1462,8 @@ def identifiability_sentence(name: str, r, data: bool = True) -> str:
 
     Examples
     --------
-    >>> from cas_plugin.identifiability import identifiability
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.engine.identifiability import identifiability
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> m = model_from_mapping({"name": "sq", "sensors": ["x"], "parameters": ["a"],
     ...                         "equations": ["a**2*x - 1"]})
     >>> print(identifiability_sentence("sq", identifiability(m), data=False))
@@ -1532,27 +1533,27 @@ _dist_sentence = distinguishability_sentence
 
 
 def _paper_data(seed: int) -> tuple[dict, str]:
-    """:func:`cas_plugin.paper.paper_results`, from the theorem base when it can read one.
+    """:func:`cas_plugin.engine.paper.paper_results`, from the theorem base when it can read one.
 
     The theorem base holds results of seed 0; ``paper_results`` takes it as ``base``
     when its signature offers that parameter, else it runs the engine.
     """
     import inspect
 
-    from .paper import paper_results
+    from cas_plugin.engine.paper import paper_results
 
     if seed == 0 and "base" in inspect.signature(paper_results).parameters:
         try:
-            from .theorem_base import TheoremBase
+            from cas_plugin.base.store import TheoremBase
 
             return paper_results(seed=seed, base=TheoremBase.open()), "theorem base"
         except (ImportError, OSError):
             pass  # no usable base: compute
-    return paper_results(seed=seed), "engine (cas_plugin.paper.paper_results)"
+    return paper_results(seed=seed), "engine (cas_plugin.engine.paper.paper_results)"
 
 
 def _results_from_paper(data: dict):
-    from .results import DistinguishabilityResult, IdentifiabilityResult
+    from cas_plugin.engine.results import DistinguishabilityResult, IdentifiabilityResult
 
     out = {}
     for key, value in data["results"].items():
@@ -1569,7 +1570,7 @@ def paper_report(seed: int = 0, data: dict | None = None) -> dict:
     seed : int
         Seed of the engine's random points.
     data : dict, optional
-        The output of :func:`cas_plugin.paper.paper_results` (computed when omitted).
+        The output of :func:`cas_plugin.engine.paper.paper_results` (computed when omitted).
 
     Examples
     --------
@@ -1577,8 +1578,8 @@ def paper_report(seed: int = 0, data: dict | None = None) -> dict:
     >>> [s["id"] for s in view["sections"]]
     ['example-1', 'example-2', 'example-3', 'example-4', 'tables']
     """
-    from .model import load_model
-    from .paper import paper_dir
+    from cas_plugin.engine.paper import paper_dir
+    from cas_plugin.model.contact_model import load_model
 
     origin = "given data"
     if data is None:
@@ -1676,10 +1677,10 @@ def paper_report(seed: int = 0, data: dict | None = None) -> dict:
 
 def _finish(b: _Builder, title: str, abstract, sections, seed, graph=None, kind="paper",
             stem="paper") -> dict:
-    import sympy
     import flint
+    import sympy
 
-    from . import __version__
+    from cas_plugin._version import __version__
 
     meta = [f"Engine: cas_plugin {__version__} (python-flint {flint.__version__}, "
             f"SymPy {sympy.__version__}); random points from seed {seed}.",
@@ -1904,17 +1905,6 @@ def write_report(view: dict, directory, stem: str, formats: Sequence[str] = DEFA
 
 
 # --------------------------------------------------------------------------- the main job
-
-def library_dir() -> Path:
-    """The shipped model library (``library/`` beside the package).
-
-    Examples
-    --------
-    >>> (library_dir() / "paper" / "A.yaml").is_file()
-    True
-    """
-    return Path(__file__).resolve().parent.parent / "library"
-
 
 def default_task_path() -> Path:
     """The embedded default task of the main job: the planar peg-in-hole.
@@ -2351,11 +2341,11 @@ def task_report(task, seed: int = 0, *, source=None, pairs: str = "all") -> dict
     >>> view["stem"], [s["id"] for s in view["sections"]]
     ('ex1', ['overview', 'states', 'pairs'])
     """
-    from .results import DistinguishabilityResult, IdentifiabilityResult
-    from .task.analysis import analyse_task, pair_given
-    from .task.compose import compose_task
-    from .task.spec import Task, load_task
-    from .task.verdicts import VerdictSource
+    from cas_plugin.engine.results import DistinguishabilityResult, IdentifiabilityResult
+    from cas_plugin.task.analysis import analyse_task, pair_given
+    from cas_plugin.task.compose import compose_task
+    from cas_plugin.task.spec import Task, load_task
+    from cas_plugin.task.verdicts import VerdictSource
 
     if not isinstance(task, Task):
         task = load_task(task)

@@ -1,6 +1,6 @@
 """Gröbner-basis backends behind one small interface.
 
-A backend turns a list of polynomials of a :class:`~cas_plugin.polys.Ring` into
+A backend turns a list of polynomials of a :class:`~cas_plugin.algebra.polys.Ring` into
 the reduced Gröbner basis in degrevlex order (monic, sorted by leading
 monomial, largest first).  Every higher layer uses only this.
 
@@ -21,8 +21,8 @@ from typing import Sequence
 
 import flint
 
-from .errors import BudgetExceededError, ComputationError
-from .polys import Ring, to_fmpz_primitive
+from cas_plugin.algebra.polys import Ring, to_fmpz_primitive
+from cas_plugin.errors import BudgetExceededError, ComputationError
 
 __all__ = ["BACKENDS", "Backend", "available_backends", "get_backend", "singular_path"]
 

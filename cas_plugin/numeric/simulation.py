@@ -19,7 +19,7 @@ combination ``M F`` of its equations) fit the same paths but have different
 coefficients.  Every result therefore has two levels: what the data show, and
 the *same-function* level -- solutions whose residual equals ``F(p_hat, s)`` at
 random sensor points off the manifold -- which is what Definitions 3 and 4
-decide and what :mod:`cas_plugin.crosscheck` compares with the symbolic
+decide and what :mod:`cas_plugin.numeric.crosscheck` compares with the symbolic
 verdicts.  The coefficient test also works over the complex numbers; when no
 real parameters fit, a complex fit can be searched (``complex_starts``).
 
@@ -36,8 +36,8 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from functools import lru_cache
 from fractions import Fraction
+from functools import lru_cache
 from itertools import combinations, permutations
 from typing import Any, Mapping, Sequence
 
@@ -45,11 +45,11 @@ import numpy as np
 import sympy
 from scipy.optimize import least_squares
 
-from .errors import ComputationError, ModelError
-from .model import ContactModel
-from .polys import Ring
-from .results import Distinguishability, Identifiability, _Record
-from .sampling import Sampler
+from cas_plugin.algebra.polys import Ring
+from cas_plugin.algebra.sampling import Sampler
+from cas_plugin.engine.results import Distinguishability, Identifiability, _Record
+from cas_plugin.errors import ComputationError, ModelError
+from cas_plugin.model.contact_model import ContactModel
 
 __all__ = [
     "CONDITION_RULE",
@@ -117,7 +117,7 @@ class CompiledModel:
 
     Examples
     --------
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> m = model_from_mapping({"name": "l", "sensors": ["x"], "parameters": ["a"],
     ...                         "equations": ["a*x - 1"]})
     >>> cm = CompiledModel(m)
@@ -234,7 +234,7 @@ def compile_model(model: ContactModel, sensors=None, angles=None, free=None) -> 
 
     Examples
     --------
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> m = model_from_mapping({"name": "l", "sensors": ["x"], "parameters": ["a"],
     ...                         "equations": ["a*x - 1"]})
     >>> compile_model(m) is compile_model(m)
@@ -264,7 +264,7 @@ def sample_parameters(model: ContactModel, seed: int = 0) -> dict[str, Fraction]
 
     Examples
     --------
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> m = model_from_mapping({"name": "c", "sensors": ["x"], "parameters": ["u", "v"],
     ...     "equations": ["u*x - v"], "constraints": ["u**2 + v**2 - 1"]})
     >>> p = sample_parameters(m, seed=3)
@@ -397,7 +397,7 @@ def simulate_path(model: ContactModel, p_hat: Mapping[str, float], length: int, 
 
     Examples
     --------
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> m = model_from_mapping({"name": "l", "sensors": ["x", "y"], "parameters": ["a", "b"],
     ...                         "equations": ["a*x + b*y - 1"]})
     >>> path = simulate_path(m, {"a": 1.0, "b": 2.0}, 5, seed=1)
@@ -638,7 +638,7 @@ def identifiability_evidence(model: ContactModel, *, p_hat: Mapping[str, Any] | 
 
     Examples
     --------
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> m = model_from_mapping({"name": "sq", "sensors": ["x"], "parameters": ["a"],
     ...                         "equations": ["a**2*x - 1"]})
     >>> e = identifiability_evidence(m, path_length=5, starts=10)
@@ -925,7 +925,7 @@ def fit_evidence(model_a: ContactModel, model_b: ContactModel, *, given=None, se
 
     Examples
     --------
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> a = model_from_mapping({"name": "a", "sensors": ["x"], "parameters": ["p"],
     ...                         "equations": ["x - p"]})
     >>> b = model_from_mapping({"name": "b", "sensors": ["x"], "parameters": ["q"],
@@ -934,7 +934,7 @@ def fit_evidence(model_a: ContactModel, model_b: ContactModel, *, given=None, se
     >>> r.verdict.value, r.coefficient_verdict.value, r.directions["a_to_b"].relation["kind"]
     ('indistinguishable', 'distinguishable', 'scaled')
     """
-    from .distinguishability import common_sensors, parse_given
+    from cas_plugin.engine.distinguishability import common_sensors, parse_given
 
     start = time.perf_counter()
     _check_sizes(path_length, starts)

@@ -18,16 +18,16 @@ from typing import Sequence
 
 import flint
 
-from .bounds import identifiability_bounds
-from .errors import ComputationError
-from .ideal import Ideal, radical_contains, same_variety
-from .model import ContactModel
-from .polys import (PointValue, Ring, Substitution, evaluate, poly_text, to_fmpz_primitive,
-                    value_at)
-from .results import Identifiability, IdentifiabilityResult
-from .sampling import SAMPLE_SET_SIZE, Sampler
-from .taylor import TaylorSeries, coefficient_rows, model_ring
-from .witness import find_signed_maps, prove_map
+from cas_plugin.algebra.ideal import Ideal, radical_contains, same_variety
+from cas_plugin.algebra.polys import (PointValue, Ring, Substitution, evaluate, poly_text, to_fmpz_primitive,
+                                      value_at)
+from cas_plugin.algebra.sampling import SAMPLE_SET_SIZE, Sampler
+from cas_plugin.engine.bounds import identifiability_bounds
+from cas_plugin.engine.results import Identifiability, IdentifiabilityResult
+from cas_plugin.engine.taylor import TaylorSeries, coefficient_rows, model_ring
+from cas_plugin.engine.witness import find_signed_maps, prove_map
+from cas_plugin.errors import ComputationError
+from cas_plugin.model.contact_model import ContactModel
 
 __all__ = ["identifiability", "row_label"]
 
@@ -78,12 +78,12 @@ def identifiability(model: ContactModel, *, order: int | None = None, seed: int 
         Compute nu, certificates, per-parameter and quantity verdicts, family and symmetries
         (default).  ``False`` decides the verdict alone (used by benchmarks).
     data : bool, optional
-        Also run the data-level test (Definition 2, :mod:`cas_plugin.data_level`) and attach
+        Also run the data-level test (Definition 2, :mod:`cas_plugin.engine.data_level`) and attach
         it as ``.data``; default: with ``evidence``.
 
     Examples
     --------
-    >>> from cas_plugin.model import model_from_mapping
+    >>> from cas_plugin.model.contact_model import model_from_mapping
     >>> m = model_from_mapping({"name": "sq", "sensors": ["x"], "parameters": ["a"],
     ...                         "equations": ["a**2*x - 1"]})
     >>> r = identifiability(m)
@@ -142,7 +142,7 @@ def identifiability(model: ContactModel, *, order: int | None = None, seed: int 
         probability=probability, second_point=second, notes=notes,
         multiplicity=main["multiplicity"], seconds=round(time.perf_counter() - start, 4))
     if data if data is not None else evidence:
-        from .data_level import data_identifiability
+        from cas_plugin.engine.data_level import data_identifiability
 
         level = data_identifiability(prep, result, seed=seed, backend=backend,
                                      second_point=second_point, evidence=evidence)

@@ -38,9 +38,9 @@ from typing import Mapping, Sequence
 
 import flint
 
-from .errors import ComputationError
-from .polys import PointValue, Ring, cos_name, evaluate, sin_name
-from .sampling import Sampler, _solve_affine, _unit_sphere
+from cas_plugin.algebra.polys import PointValue, Ring, cos_name, evaluate, sin_name
+from cas_plugin.algebra.sampling import Sampler, _solve_affine, _unit_sphere
+from cas_plugin.errors import ComputationError
 
 __all__ = ["Branch", "ContactIdeal", "NotSmoothError", "RealBranch", "incidence_point",
            "observe", "real_point"]
@@ -603,7 +603,7 @@ class ContactIdeal:
     """
 
     def __init__(self, ring: Ring, equations: Sequence, seed: int = 0):
-        from .ideal import Ideal
+        from cas_plugin.algebra.ideal import Ideal
 
         self.ring = ring
         trig = [ring.gen(ring.names[c]) ** 2 + ring.gen(ring.names[s]) ** 2 - ring.one()
@@ -624,7 +624,7 @@ class ContactIdeal:
         minimal polynomial of a random linear form on them (squarefree part) is irreducible.
         Two components over Q give two factors.
         """
-        from .ideal import Ideal
+        from cas_plugin.algebra.ideal import Ideal
 
         rng = Sampler(self.seed + 9973)
         ring = self.ring
@@ -668,7 +668,7 @@ def observe(ring: Ring, equations: Sequence, constraints: Sequence, params: Sequ
     no such point, the :class:`ContactIdeal` at a random ``p_hat`` is used when its zero set
     is irreducible over Q; otherwise :class:`NotSmoothError`.
     """
-    from .taylor import sensor_variables
+    from cas_plugin.engine.taylor import sensor_variables
 
     svars = sensor_variables(sensors, angles)
     S = Ring.get(svars, [(cos_name(a), sin_name(a)) for a in angles])

@@ -6,7 +6,7 @@ function of all sensors.  A sensor path, however, stays on the branch ``V`` thro
 of every such path exactly when each equation ``F_e(p, .)`` vanishes on ``V``.  With
 ``F_e(p, s) = sum_j c_ej(p) m_j(s)`` over sensor monomials ``m_j`` this is linear in
 ``c_e(p)``: ``c_e(p)`` must be orthogonal to the observable space ``W`` of
-:mod:`cas_plugin.manifold`.  For a reduced basis ``w_1 .. w_r`` of ``W`` the
+:mod:`cas_plugin.engine.manifold`.  For a reduced basis ``w_1 .. w_r`` of ``W`` the
 data-level system is
 
     d_k.e(p) = sum_j w_kj c_ej(p) = 0   (k = 1..r, every equation e),   H(p) = 0,
@@ -34,16 +34,16 @@ from typing import Sequence
 
 import flint
 
-from .errors import ComputationError
-from .ideal import Ideal, radical_contains
-from .identifiability import (_minimal_subset, _parameter_verdicts, _shortest_prefix,
-                              _value_verdict)
-from .manifold import NotSmoothError, observe
-from .polys import Ring, evaluate, poly_text, to_fmpz_primitive, value_at
-from .results import (DataDirection, DataDistinguishability, DataIdentifiability,
-                      DirectionVerdict, Distinguishability, Identifiability)
-from .sampling import SAMPLE_SET_SIZE, Sampler
-from .witness import affine_maps_through, affine_text, find_signed_maps, prove_fit
+from cas_plugin.algebra.ideal import Ideal, radical_contains
+from cas_plugin.algebra.polys import Ring, evaluate, poly_text, to_fmpz_primitive, value_at
+from cas_plugin.algebra.sampling import SAMPLE_SET_SIZE, Sampler
+from cas_plugin.engine.identifiability import (_minimal_subset, _parameter_verdicts, _shortest_prefix,
+                                               _value_verdict)
+from cas_plugin.engine.manifold import NotSmoothError, observe
+from cas_plugin.engine.results import (DataDirection, DataDistinguishability, DataIdentifiability,
+                                       DirectionVerdict, Distinguishability, Identifiability)
+from cas_plugin.engine.witness import affine_maps_through, affine_text, find_signed_maps, prove_fit
+from cas_plugin.errors import ComputationError
 
 __all__ = ["data_distinguishability", "data_identifiability", "observation_system"]
 
@@ -76,7 +76,7 @@ class _Observation:
 
     @property
     def method(self) -> str:
-        from .manifold import RealBranch
+        from cas_plugin.engine.manifold import RealBranch
 
         if isinstance(self.branch, RealBranch):
             return METHOD_REAL
@@ -100,7 +100,7 @@ def observation_system(ring: Ring, equations, params: Sequence[str], target: Rin
                        values: dict, space_of):
     """The data-level equations ``sum_j w_kj c_ej(p)`` in ``target``.
 
-    ``ring`` has the parameters first (as :func:`cas_plugin.taylor.model_ring` builds it);
+    ``ring`` has the parameters first (as :func:`cas_plugin.engine.taylor.model_ring` builds it);
     parameters not in ``target`` take their ``values``; ``space_of(monomials)`` returns the
     observable space over those sensor monomials.  Returns the polynomials, their labels, the
     monomials and the space.
@@ -430,7 +430,7 @@ def _family_without(full: Ideal, U: Ring, free) -> list[str]:
 
 
 def _same(sub: Ideal, full: Ideal, seed) -> bool:
-    from .ideal import same_variety
+    from cas_plugin.algebra.ideal import same_variety
     return same_variety(sub, full, seed)
 
 
@@ -571,7 +571,7 @@ class _Unit:
     def __init__(self, ring, backend):
         import time
 
-        from .distinguishability import TRIAL_FORK_UNKNOWNS, TRIAL_SECONDS
+        from cas_plugin.engine.distinguishability import TRIAL_FORK_UNKNOWNS, TRIAL_SECONDS
 
         self.ring, self.backend = ring, backend
         # data-level rings carry the Rabinowitsch variable: fork one unknown earlier
@@ -582,7 +582,7 @@ class _Unit:
     def __call__(self, polys):
         import time
 
-        from .ideal import unit_within
+        from cas_plugin.algebra.ideal import unit_within
 
         left = self.deadline - time.monotonic()
         if left <= 0:
@@ -596,7 +596,7 @@ class _Unit:
 
 def _ring_map(src, dst, pretty) -> dict[str, str]:
     """A witness in the models' names (as results show it) in the pair ring's names."""
-    from .witness import parse_affine
+    from cas_plugin.engine.witness import parse_affine
     out = {}
     for k, v in pretty.items():
         coeffs = {(src.rename.get(n, n) if n != "1" else "1"): c
@@ -651,7 +651,7 @@ def _smallest_contradiction(is_unit, polys, labels) -> tuple[list[str], bool]:
 
 
 def _direction(pair, src, dst, name, seed, backend, light, hint=None) -> DataDirection:
-    from .distinguishability import _shortest_contradiction
+    from cas_plugin.engine.distinguishability import _shortest_contradiction
 
     try:
         obs = _Observation(src.ring, src.equations, src.constraints, src.params, pair.sensors,
@@ -714,7 +714,7 @@ def _direction_system(pair, src, dst, obs, seed, backend):
         if not fixed.is_zero():
             base.append(fixed)
             base_labels.append(f"H_{dst.tag}{j + 1}")
-    from .distinguishability import _given_label
+    from cas_plugin.engine.distinguishability import _given_label
     for a_name, b_name in pair.given.items():
         s_name, d_name = (a_name, b_name) if src is pair.a else (b_name, a_name)
         if d_name in U.index:
@@ -812,7 +812,7 @@ def _prove(pair, src, dst, mapping, backend):
 
 
 def _pretty(src, dst, mapping):
-    from .witness import parse_affine
+    from cas_plugin.engine.witness import parse_affine
     out = {}
     for k, v in mapping.items():
         coeffs = {(src.back.get(n, n) if n != "1" else "1"): c for n, c in parse_affine(v).items()}

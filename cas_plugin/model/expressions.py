@@ -16,7 +16,7 @@ from typing import Mapping
 
 import sympy
 
-from .errors import ExpressionError
+from cas_plugin.errors import ExpressionError
 
 __all__ = ["parse_expression"]
 

@@ -10,15 +10,15 @@ solvable for a variable that appears in it linearly.
 from __future__ import annotations
 
 import random
-from itertools import combinations
 from dataclasses import dataclass
 from fractions import Fraction
+from itertools import combinations
 from typing import Mapping, Sequence
 
 import flint
 
-from .errors import ComputationError
-from .polys import PointValue, Ring, cos_name, evaluate, sin_name
+from cas_plugin.algebra.polys import PointValue, Ring, cos_name, evaluate, sin_name
+from cas_plugin.errors import ComputationError
 
 __all__ = ["HEIGHT", "Sampler", "SAMPLE_SET_SIZE"]
 
