@@ -29,9 +29,11 @@ import sympy  # noqa: E402
 from cas_plugin.algebra.backends import FlintBackend  # noqa: E402
 from cas_plugin.algebra.polys import evaluate, to_fmpz_primitive, value_at  # noqa: E402
 from cas_plugin.algebra.sampling import Sampler  # noqa: E402
-from cas_plugin.engine.data_level import data_distinguishability, data_identifiability  # noqa: E402
-from cas_plugin.engine.distinguishability import _prepare, distinguishability  # noqa: E402
-from cas_plugin.engine.identifiability import _Prepared, identifiability  # noqa: E402
+from cas_plugin.engine.data_distinction import data_distinguishability  # noqa: E402
+from cas_plugin.engine.data_level import data_identifiability  # noqa: E402
+from cas_plugin.engine.distinguishability import distinguishability  # noqa: E402
+from cas_plugin.engine.identifiability import PreparedModel, identifiability  # noqa: E402
+from cas_plugin.engine.pairs import prepare_pair  # noqa: E402
 from cas_plugin.model.contact_model import load_model  # noqa: E402
 
 PAPER = ROOT / "library" / "paper"
@@ -72,7 +74,7 @@ def sympy_coefficients(model, order):
 
 def sympy_point(model, seed):
     """The same random point as the engine (same sampler), as a sympy substitution."""
-    prep = _Prepared(model, 0)
+    prep = PreparedModel(model, 0)
     sampler = Sampler(seed)
     p_hat = sampler.parameters(prep.ring, prep.constraints, model.parameters)
     s0, _ = sampler.sensor_point(prep.ring, prep.equations, model.sensors, model.angles, p_hat)
@@ -149,7 +151,7 @@ def sympy_coefficients_paired(a, b, order):
 
 # ---------------------------------------------------------------- Gröbner layer vs bare flint
 def identifiability_system(model, seed=0):
-    prep = _Prepared(model, 10)
+    prep = PreparedModel(model, 10)
     R, U = prep.ring, prep.unknown_ring
     sampler = Sampler(seed)
     p_hat = sampler.parameters(R, prep.constraints, model.parameters)
@@ -317,11 +319,11 @@ def data_level_costs(C, Cp, D):
     print("data level vs coefficient test (verdict only, one point; best of 15 per round):")
     cases = [
         ("identify C", lambda: identifiability(C, evidence=False),
-         lambda: data_identifiability(_Prepared(C, 10), None, second_point=False,
+         lambda: data_identifiability(PreparedModel(C, 10), None, second_point=False,
                                       evidence=False),
          lambda coef, data: coef.dimension == data.dimension == 1),
         ("distinguish C'/D", lambda: distinguishability(Cp, D, evidence=False),
-         lambda: data_distinguishability(_prepare(Cp, D, {}), None, second_point=False,
+         lambda: data_distinguishability(prepare_pair(Cp, D, {}), None, second_point=False,
                                          evidence=False),
          lambda coef, data: coef.verdict == data.verdict),
     ]

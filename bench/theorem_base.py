@@ -85,7 +85,7 @@ def main(argv=None) -> int:
                         help="per-test budget of the builds (default: the build's, 30 s)")
     args = parser.parse_args(argv)
 
-    from cas_plugin.base.builder import default_model_paths
+    from cas_plugin.base.records import default_model_paths
 
     sources = [Path(p) for p in args.models] if args.models else default_model_paths()
     work = Path(tempfile.mkdtemp(prefix="cas-bench-"))
@@ -112,7 +112,7 @@ def main(argv=None) -> int:
         (new_dir / "new.yaml").write_text(NEW_MODEL)
         t_add, s_add = timed_build(work / "jobs2.sqlite", models + [new_dir], 2, args.budget)
 
-        from cas_plugin.base.store import TheoremBase
+        from cas_plugin.base.queries import TheoremBase
         from cas_plugin.engine.distinguishability import distinguishability
         from cas_plugin.engine.identifiability import identifiability
         from cas_plugin.model.contact_model import model_from_mapping

@@ -1,12 +1,13 @@
 """cas_plugin: distinguishability and identifiability of contact-state models.
 
-The layers, bottom to top: polynomials and Gröbner backends (``polys``,
-``backends``, ``ideal``), Taylor coefficients (``taylor``), model files
-(``model``, ``expressions``), the tests of the paper's Definitions 3 and 4
-(``identifiability``, ``distinguishability``, ``bounds``), the data-level tests of
-Definitions 1 and 2 (``manifold``, ``data_level``: what sensor paths on the contact
-manifold tell, attached to every result as ``.data``) and the command line (``cli``).  Names are imported lazily (PEP 562) so that light entry points,
-such as theorem-base queries, never load SymPy.
+The packages, bottom to top (docs/architecture.rst; ``tests/test_architecture.py`` holds them
+to it): ``model`` (model files, the expression parser), ``algebra`` (polynomials, Gröbner
+backends, ideals, sampling), ``engine`` (Taylor rows, the tests of the paper's Definitions 3 and
+4, the data level of Definitions 1 and 2 attached to every result as ``.data``, bounds, results),
+``geometry`` (principal contacts, the catalogue), ``base`` (the theorem base), ``numeric`` (the
+numeric cross-check), ``task`` (task graphs), ``report``, ``sphinx`` and the command line
+(``cli``, ``commands``).  Names are imported lazily (PEP 562) so that light entry points, such
+as theorem-base queries, never load SymPy.
 """
 
 from importlib import import_module
@@ -32,7 +33,7 @@ _EXPORTS = {
     "IdentifiabilityResult": "engine.results",
     "ModelError": "errors",
     "TaskAnalysis": "task",
-    "TheoremBase": "base.store",
+    "TheoremBase": "base.queries",
     "TheoremBaseError": "errors",
     "analyse_task": "task",
     "apply_remedy": "task",

@@ -9,7 +9,7 @@ import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["ROOT", "display_path", "library_dir", "write_atomic"]
+__all__ = ["ROOT", "display_path", "library_dir", "read_text", "write_atomic"]
 
 ROOT = Path(__file__).resolve().parent.parent
 """The project root: holds ``cas_plugin/`` and ``library/``."""
@@ -41,6 +41,25 @@ def display_path(path) -> str | None:
         return resolved.relative_to(ROOT).as_posix()
     except ValueError:
         return resolved.as_posix()
+
+
+def read_text(path, what: str) -> str:
+    """The UTF-8 text of an input file; a :class:`~cas_plugin.errors.ModelError` naming it if unreadable.
+
+    Every file the program reads goes through here, so the refusal of a missing or unreadable
+    file reads the same everywhere (``what`` names the kind of file).
+
+    >>> read_text("/nonexistent/A.yaml", "model file")
+    Traceback (most recent call last):
+    ...
+    cas_plugin.errors.ModelError: /nonexistent/A.yaml: cannot read model file: No such file or directory
+    """
+    from cas_plugin.errors import ModelError
+
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ModelError(f"cannot read {what}: {exc.strerror}", path=path) from None
 
 
 def write_atomic(path, data: bytes | str) -> Path:

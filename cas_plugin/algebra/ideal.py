@@ -14,7 +14,6 @@ import random
 import selectors
 import signal
 from functools import cached_property
-from itertools import combinations
 from typing import Sequence
 
 import flint
@@ -22,7 +21,7 @@ import flint
 from cas_plugin.algebra.backends import Backend, get_backend, to_monic_fmpq
 from cas_plugin.algebra.polys import Ring, to_fmpz_primitive
 
-__all__ = ["Ideal", "count_real_roots", "unit_within"]
+__all__ = ["Ideal", "count_real_roots", "radical_contains", "same_variety", "unit_within"]
 
 
 class Ideal:
@@ -184,7 +183,6 @@ class Ideal:
         return sq.degree(), count_real_roots(sq)
 
     def _separating_form(self, rng: random.Random):
-        ctx = self.ring.ctx
         form = self.ring.zero()
         for name in self.ring.names:
             form = form + flint.fmpq(rng.randint(1, 10**6)) * self.ring.gen(name)

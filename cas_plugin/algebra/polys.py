@@ -19,13 +19,18 @@ import sympy
 from cas_plugin.errors import ModelError
 
 __all__ = [
+    "PointValue",
     "Ring",
+    "Substitution",
     "cos_name",
     "embed",
     "evaluate",
-    "sin_name",
+    "iter_monomials_sorted",
+    "poly_text",
     "sign_normalized",
+    "sin_name",
     "to_fmpz_primitive",
+    "value_at",
 ]
 
 

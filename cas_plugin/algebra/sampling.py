@@ -20,7 +20,7 @@ import flint
 from cas_plugin.algebra.polys import PointValue, Ring, cos_name, evaluate, sin_name
 from cas_plugin.errors import ComputationError
 
-__all__ = ["HEIGHT", "Sampler", "SAMPLE_SET_SIZE"]
+__all__ = ["HEIGHT", "SAMPLE_SET_SIZE", "Sampler", "solve_affine", "unit_sphere"]
 
 HEIGHT = 40
 # |{a/b : |a| <= H, 1 <= b <= H}| is about (12/pi^2) H^2
@@ -73,7 +73,7 @@ class Sampler:
         free = [name for name, d in zip(ring.names, degrees) if d and name not in values]
         if not free:
             return
-        sphere = _unit_sphere(ring, poly)
+        sphere = unit_sphere(ring, poly)
         if sphere and all(v in free for v in sphere):
             point = self.circle() if len(sphere) == 2 else self.sphere(len(sphere))
             values.update(zip(sphere, point))
@@ -86,7 +86,7 @@ class Sampler:
             for other in free:
                 if other != var:
                     trial[other] = self.rational()
-            solved = _solve_affine(ring, poly, var, trial)
+            solved = solve_affine(ring, poly, var, trial)
             if solved is None:
                 continue
             trial[var] = solved
@@ -125,7 +125,7 @@ class Sampler:
             trial = dict(values)
             trial.update({p: v for p, v in drawn.items() if p not in chosen})
             if len(chosen) == 1:
-                solved = _solve_affine(ring, equations[0], chosen[0], trial)
+                solved = solve_affine(ring, equations[0], chosen[0], trial)
                 if solved is None:
                     continue
                 trial[chosen[0]] = solved
@@ -155,7 +155,7 @@ class Sampler:
         return values, False
 
 
-def _solve_affine(ring: Ring, poly, var: str, values: Mapping[str, Fraction]):
+def solve_affine(ring: Ring, poly, var: str, values: Mapping[str, Fraction]):
     """The value of ``var`` solving ``poly = 0`` when every other variable has its value.
 
     ``None`` when ``poly`` is not affine in ``var`` there or its slope vanishes (the caller
@@ -195,7 +195,7 @@ def _rational_roots(ring: Ring, poly, var: str, values) -> list[Fraction]:
     return sorted(roots)
 
 
-def _unit_sphere(ring: Ring, poly):
+def unit_sphere(ring: Ring, poly):
     """Variables ``(u, v, ...)`` if ``poly`` is ``u**2 + v**2 + ... - 1``."""
     terms = poly.to_dict()
     const = terms.get((0,) * ring.nvars)

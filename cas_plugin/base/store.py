@@ -1,31 +1,29 @@
-"""The theorem base: every identifiability and distinguishability result, analysed once.
+"""The theorem-base file: SQLite schema, validation at open, typed rows, one transaction per write.
 
 The paper's promise (end of Section 1) is that testing a principal-contact set
 "need be done only once to establish these properties for all tasks composed
 from this model set".  The theorem base is that "once": an SQLite file holding
 one row per model (Definition 4) and one per unordered pair of models
 (Definition 3), each as JSON, keyed by the SHA-256 of the model's canonical
-text plus :data:`ENGINE_VERSION`.  Model names are only an index onto those
-hashes, so renaming a model or its file invalidates nothing while changing an
-equation does.
+text plus :data:`~cas_plugin.base.keys.ENGINE_VERSION` (:mod:`cas_plugin.base.keys`).
+Model names are only an index onto those hashes, so renaming a model or its file
+invalidates nothing while changing an equation does.
 
-This module is the store and the read API.  It imports neither SymPy nor the
-engine, so a query costs a dictionary look-up and a JSON decode; building the
-base (:mod:`cas_plugin.base.builder`) and ``ensure_*`` on a missing result load the
-engine lazily.
+This module is one file (:class:`Store`) and where the files are
+(:func:`shipped_base_path`, :func:`user_base_path`).  It imports neither SymPy nor
+the engine; the read API over the shipped and user bases is
+:class:`cas_plugin.base.queries.TheoremBase`, the builder that fills a file is
+:mod:`cas_plugin.base.builder`.
 
-Layers
-------
-``TheoremBase.open()`` (no path) reads the *shipped* base
-(``library/theorem_base.sqlite``, read-only) and, when it exists, the *user*
-base (``platformdirs.user_data_dir("cas-plugin")/theorem_base.sqlite``, or
-``$CAS_PLUGIN_USER_BASE``).  Look-ups try the shipped base first.  Results that
-``ensure_identifiability``/``ensure_distinguishability`` have to compute are
-written to the user base, created on first write; the shipped file is never
-written outside ``cas-plugin library build``.  ``TheoremBase.open(path)``
-opens one file read-only, where ``ensure_*`` raises :class:`TheoremBaseError`
-on a miss; ``TheoremBase.open(path, writable=True)`` opens (or creates) one
-file for writing.
+Files
+-----
+The *shipped* base is ``library/theorem_base.sqlite`` (read-only, written only by
+``cas-plugin library build``); the *user* base
+(``platformdirs.user_data_dir("cas-plugin")/theorem_base.sqlite``, or
+``$CAS_PLUGIN_USER_BASE``) receives results computed on demand and is created on
+first write.  A writable store uses SQLite's WAL journal with a 60 s busy timeout,
+so concurrent writers wait for each other; every write is one ``BEGIN IMMEDIATE``
+transaction, so a killed writer leaves either the whole row or nothing.
 
 Rows
 ----
@@ -33,9 +31,7 @@ Each result row has a ``status``: ``ok`` (the result JSON is stored),
 ``inconclusive`` (the per-test budget ran out; ``reason`` says so), ``error``
 (the engine raised; ``reason`` has the message) or ``skipped`` (a pair of
 models on different sensor sets, which the builder does not compare; see
-:mod:`cas_plugin.base.builder`).  :meth:`TheoremBase.identifiability` and
-:meth:`TheoremBase.distinguishability` return a result only for ``ok`` rows;
-:meth:`TheoremBase.entry` returns the row whatever its status.
+:mod:`cas_plugin.base.builder`).  :class:`Entry` is one row whatever its status.
 
 The result JSON is stored with sorted keys and without the ``seconds`` field
 (timing has its own column) so that rebuilding gives byte-identical JSON.
@@ -50,43 +46,35 @@ import struct
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator, Mapping
+from typing import Mapping
 
+from cas_plugin.base.keys import (BACKEND, ENGINE_VERSION, MAX_ORDER, SEED, SETTINGS, normalize_result_json,
+                                  reverse_given)
 from cas_plugin.engine.results import DistinguishabilityResult, IdentifiabilityResult
-from cas_plugin.errors import BudgetExceededError, ComputationError, TheoremBaseError
+from cas_plugin.errors import TheoremBaseError
 from cas_plugin.paths import library_dir
 
 __all__ = [
     "APPLICATION_ID",
-    "ENGINE_VERSION",
-    "SCHEMA_VERSION",
-    "SETTINGS",
+    "BASE_FILE",
     "Entry",
+    "SCHEMA_VERSION",
+    "STATUSES",
     "Store",
-    "TheoremBase",
-    "canonical_given",
-    "normalize_result_json",
-    "reverse_given",
     "shipped_base_path",
     "user_base_path",
 ]
-
-ENGINE_VERSION = 5
-"""Integer version of the engine's results; bump it when a change alters any result."""
 
 SCHEMA_VERSION = 1
 """``PRAGMA user_version`` of the file layout this module reads and writes."""
 
 APPLICATION_ID = 0x43415342  # "CASB": marks the file as a cas-plugin theorem base
 
+BASE_FILE = "theorem_base.sqlite"
+"""File name of the shipped and of the user base."""
+
 _SQLITE_MAGIC = b"SQLite format 3\x00"
 
-# Computation settings of every stored result (also recorded in the meta table).
-SEED = 0
-BACKEND = "flint"
-MAX_ORDER = 10
-SETTINGS = f"engine_version={ENGINE_VERSION}\nseed={SEED}\nbackend={BACKEND}\nmax_order={MAX_ORDER}"
-"""What, besides the model, decides a result; part of every content hash."""
 
 _SCHEMA = """
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -149,6 +137,11 @@ CREATE TABLE distinguishability (
 STATUSES = ("ok", "inconclusive", "error", "skipped")
 
 
+def _from_environment(variable: str) -> Path | None:
+    value = os.environ.get(variable)
+    return Path(value) if value else None
+
+
 def shipped_base_path() -> Path:
     """Path of the theorem base shipped with the library (``library/theorem_base.sqlite``).
 
@@ -159,10 +152,7 @@ def shipped_base_path() -> Path:
     >>> shipped_base_path().name
     'theorem_base.sqlite'
     """
-    env = os.environ.get("CAS_PLUGIN_SHIPPED_BASE")
-    if env:
-        return Path(env)
-    return library_dir() / "theorem_base.sqlite"
+    return _from_environment("CAS_PLUGIN_SHIPPED_BASE") or library_dir() / BASE_FILE
 
 
 def user_base_path() -> Path:
@@ -170,70 +160,13 @@ def user_base_path() -> Path:
 
     ``$CAS_PLUGIN_USER_BASE`` overrides the platformdirs location
     ``user_data_dir("cas-plugin")/theorem_base.sqlite``.
-
-    Examples
-    --------
-    >>> user_base_path().name
-    'theorem_base.sqlite'
     """
-    env = os.environ.get("CAS_PLUGIN_USER_BASE")
-    if env:
-        return Path(env)
-    import platformdirs  # only when a user base is really wanted
+    path = _from_environment("CAS_PLUGIN_USER_BASE")
+    if path is None:
+        import platformdirs  # only when a user base is really wanted
 
-    return Path(platformdirs.user_data_dir("cas-plugin", appauthor=False)) / "theorem_base.sqlite"
-
-
-def canonical_given(given) -> str:
-    """Canonical text of a given condition: ``"p3=q3,p4=q4"`` with sorted, stripped items.
-
-    Accepts ``None``, a mapping ``{a_param: b_param}`` or the command-line text.
-
-    Examples
-    --------
-    >>> canonical_given({"p4": "q4", "p3": "q3"})
-    'p3=q3,p4=q4'
-    >>> canonical_given(" p4 = q4, p3=q3 ")
-    'p3=q3,p4=q4'
-    >>> canonical_given(None)
-    ''
-    """
-    return ",".join(f"{a}={b}" for a, b in sorted(_given_items(given)))
-
-
-def _given_items(given) -> list[tuple[str, str]]:
-    if not given:
-        return []
-    if isinstance(given, Mapping):
-        return [(str(a).strip(), str(b).strip()) for a, b in given.items()]
-    items = []
-    for part in str(given).split(","):
-        if part.strip():
-            left, _, right = part.partition("=")
-            items.append((left.strip(), right.strip()))
-    return items
-
-
-def reverse_given(text: str) -> str:
-    """The given condition seen from the other model: ``"p3=q3"`` becomes ``"q3=p3"``.
-
-    >>> reverse_given("p3=q3,p4=q5")
-    'q3=p3,q5=p4'
-    """
-    return canonical_given({b: a for a, b in _given_items(text)})
-
-
-def normalize_result_json(text: str) -> tuple[str, float | None]:
-    """Split a result's JSON into deterministic JSON (sorted keys, no ``seconds``) and seconds.
-
-    Examples
-    --------
-    >>> normalize_result_json('{"seconds": 1.5, "b": 1, "a": [2]}')
-    ('{"a":[2],"b":1}', 1.5)
-    """
-    data = json.loads(text)
-    seconds = data.pop("seconds", None)
-    return json.dumps(data, sort_keys=True, separators=(",", ":"), ensure_ascii=False), seconds
+        path = Path(platformdirs.user_data_dir("cas-plugin", appauthor=False)) / BASE_FILE
+    return path
 
 
 @dataclass(frozen=True)
@@ -619,7 +552,7 @@ class Store:
                       (name, path, model_a, model_b, given, source or "", origin))])
 
     def put_identifiability(self, digest: str, model: str, outcome: Mapping) -> None:
-        """Store a worker outcome (see :func:`cas_plugin.base.builder.run_payload`) for a model hash."""
+        """Store a worker outcome (see :func:`cas_plugin.base.outcome.run_payload`) for a model hash."""
         result, seconds, verdict, bounds, cert = _unpack(outcome)
         if result is not None:
             data = json.loads(result)
@@ -700,350 +633,3 @@ def _unpack(outcome: Mapping):
         return result, seconds, None, None, None
     verdict = "inconclusive" if status == "inconclusive" else None
     return None, outcome.get("seconds"), verdict, None, None
-
-
-class TheoremBase:
-    """Stored identifiability and distinguishability results, looked up in microseconds.
-
-    Open it with :meth:`open` (shipped + user base, or one file) rather than the
-    constructor.  Iterating yields model names.
-
-    Attributes
-    ----------
-    engine_calls : int
-        Engine computations this object performed in ``ensure_*`` (0 when every
-        result came from the base).
-
-    Examples
-    --------
-    >>> import tempfile, os
-    >>> from cas_plugin.model.contact_model import model_from_mapping
-    >>> d = tempfile.mkdtemp()
-    >>> tb = TheoremBase.open(os.path.join(d, "tb.sqlite"), writable=True)
-    >>> m = model_from_mapping({"name": "sq", "sensors": ["x"], "parameters": ["a"],
-    ...                         "equations": ["a**2*x - 1"]})
-    >>> tb.ensure_identifiability(m).verdict.value, tb.engine_calls
-    ('locally_identifiable', 1)
-    >>> tb.ensure_identifiability(m).solutions, tb.engine_calls
-    (2, 1)
-    >>> tb.identifiability("sq").verdict.value, tb.names()
-    ('locally_identifiable', ['sq'])
-    >>> tb.close()
-    """
-
-    def __init__(self, stores, write_path=None, write_store=None):
-        self._stores = list(stores)
-        self._write_path = None if write_path is None else Path(write_path)
-        self._write_store = write_store
-        self.engine_calls = 0
-        self.warnings: list[str] = []  # e.g. "no shipped theorem base" from layered()
-
-    @classmethod
-    def open(cls, path=None, *, writable: bool = False, user=True) -> "TheoremBase":
-        """Open a theorem base.
-
-        Parameters
-        ----------
-        path : str or Path, optional
-            ``None``: the shipped base, read-only, layered over the user base
-            (see :meth:`layered`).  Otherwise this one file.
-        writable : bool
-            With ``path``: open for writing (created when missing) so ``ensure_*`` can store.
-        user : bool or path
-            With ``path=None``: also read (and write misses to) the user base, or to
-            this file (see :meth:`layered`).
-
-        Raises
-        ------
-        TheoremBaseError
-            The file is missing (read-only), truncated, foreign or corrupt.
-        """
-        if path is None:
-            return cls.layered(user=user)
-        store = Store(path, writable=writable)
-        return cls([store], write_store=store if writable else None)
-
-    @classmethod
-    def layered(cls, shipped=None, user=True) -> "TheoremBase":
-        """The shipped base (read-only) with the user base behind it; misses go to the user base.
-
-        A missing shipped base is tolerated only when a user base is used (a
-        message in :attr:`warnings` says so); a corrupt one raises.
-
-        Parameters
-        ----------
-        shipped : path, optional
-            Default :func:`shipped_base_path`.
-        user : bool or path
-            ``True``: the user base at :func:`user_base_path`; a path: that file
-            instead; ``False``: no user base (``ensure_*`` then raises on a miss).
-            The user base is created on the first write.
-        """
-        shipped = shipped_base_path() if shipped is None else Path(shipped)
-        stores, warnings = [], []
-        if shipped.exists() or user is False:
-            stores.append(Store(shipped))
-        else:
-            warnings.append(f"{shipped}: no shipped theorem base; build it with "
-                            "`cas-plugin library build`")
-        write_path = write_store = None
-        if user is not False:
-            write_path = user_base_path() if user is True else Path(user)
-            if write_path.exists():
-                write_store = Store(write_path, writable=True)
-                stores.append(write_store)
-        tb = cls(stores, write_path=write_path, write_store=write_store)
-        tb.warnings = warnings
-        return tb
-
-    # -- lifecycle ---------------------------------------------------------------------
-    def close(self) -> None:
-        """Close every file."""
-        for store in self._stores:
-            store.close()
-        self._stores = []
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
-    @property
-    def paths(self) -> list[Path]:
-        """The files read, in look-up order."""
-        return [s.path for s in self._stores]
-
-    # -- names -------------------------------------------------------------------------
-    def names(self) -> list[str]:
-        """Model names of every layer (first layer first, then new names of later layers)."""
-        seen, out = set(), []
-        for store in self._stores:
-            for name in store.names():
-                if name not in seen:
-                    seen.add(name)
-                    out.append(name)
-        return out
-
-    def __iter__(self) -> Iterator[str]:
-        return iter(self.names())
-
-    def __contains__(self, name) -> bool:
-        return self._find_model(name) is not None
-
-    def condition_names(self) -> list[str]:
-        """Names of the stored given conditions (e.g. ``paper-ex4-known-angle``)."""
-        return sorted({n for s in self._stores for n in s.condition_names()})
-
-    def _find_model(self, name):
-        for store in self._stores:
-            digest = store.hash_of(name)
-            if digest is not None:
-                return store, digest
-        return None
-
-    def model_info(self, name: str) -> dict:
-        """The stored facts about a model: name, hash, path, title, sensors, angles, parameters,
-        text (the model file), origin and the base file it came from.
-
-        Raises
-        ------
-        KeyError
-            No model of that name.
-        """
-        for store in self._stores:
-            info = store.model_info(name)
-            if info is not None:
-                info["base"] = str(store.path)
-                return info
-        raise KeyError(self._unknown(name))
-
-    def condition(self, name: str) -> dict | None:
-        """A stored given condition by name, or ``None``."""
-        for store in self._stores:
-            found = store.condition(name)
-            if found is not None:
-                return found
-        return None
-
-    def _unknown(self, name) -> str:
-        names = self.names()
-        shown = ", ".join(names[:12]) + (" ..." if len(names) > 12 else "")
-        where = ", ".join(str(p) for p in self.paths) or "no base"
-        return f"no model named {name!r} in {where} (models: {shown or 'none'})"
-
-    # -- reads -------------------------------------------------------------------------
-    def entry(self, a: str, b: str | None = None, given=None) -> Entry | None:
-        """The stored row for model ``a`` (identifiability) or the pair ``a, b``, any status.
-
-        ``None`` when the names are known but nothing is stored for them.
-
-        Raises
-        ------
-        KeyError
-            A name is not in the base.
-        """
-        found_a = self._find_model(a)
-        if found_a is None:
-            raise KeyError(self._unknown(a))
-        if b is None:
-            return self._ident_entry(found_a[1], a)
-        found_b = self._find_model(b)
-        if found_b is None:
-            raise KeyError(self._unknown(b))
-        return self._pair_entry(found_a[1], found_b[1], canonical_given(given), a, b)
-
-    def _ident_entry(self, digest, name):
-        for store in self._stores:
-            row = store.identifiability_row(digest, name)
-            if row is not None:
-                return row
-        return None
-
-    def _pair_entry(self, ha, hb, given, a, b):
-        for store in self._stores:
-            row = store.pair_row(ha, hb, given, a, b)
-            if row is not None:
-                return row
-        return None
-
-    def verdict(self, a: str, b: str | None = None, given=None) -> str | None:
-        """Just the stored verdict of ``a`` (or of the pair ``a, b``): the fastest query.
-
-        Returns the verdict's value (``"globally_identifiable"``, ``"distinguishable"`` ...),
-        ``"inconclusive"`` for a row whose budget ran out, ``None`` when nothing usable is
-        stored (missing, skipped or failed).
-
-        Raises
-        ------
-        KeyError
-            A name is not in the base.
-        """
-        hashes = []
-        for name in (a, b) if b is not None else (a,):
-            found = self._find_model(name)
-            if found is None:
-                raise KeyError(self._unknown(name))
-            hashes.append(found[1])
-        key = canonical_given(given) if b is not None else ""
-        for store in self._stores:
-            row = store.verdict_of(*hashes, given=key) if b is not None else store.verdict_of(
-                hashes[0])
-            if row is not None:
-                return row[1] if row[0] in ("ok", "inconclusive") else None
-        return None
-
-    def identifiability(self, name: str) -> IdentifiabilityResult | None:
-        """The stored identifiability of model ``name`` (``None`` if not stored or not ``ok``).
-
-        Raises
-        ------
-        KeyError
-            No model of that name.
-        """
-        row = self.entry(name)
-        return None if row is None else row.result()
-
-    def distinguishability(self, a: str, b: str, given=None) -> DistinguishabilityResult | None:
-        """The stored distinguishability of the unordered pair ``a, b``.
-
-        The result is returned in the order it was computed: check ``.model_a``.
-        ``None`` when the pair is not stored or its row is not ``ok`` (see :meth:`entry`).
-
-        Raises
-        ------
-        KeyError
-            A name is not in the base.
-        """
-        row = self.entry(a, b, given)
-        return None if row is None else row.result()
-
-    # -- ensure (compute on a miss) --------------------------------------------------
-    def _target(self) -> Store:
-        if self._write_store is not None:
-            return self._write_store
-        if self._write_path is None:
-            raise TheoremBaseError(
-                "the result is not in this read-only theorem base; open it with "
-                "TheoremBase.open(path, writable=True) or use TheoremBase.open() (shipped base "
-                "plus user base) to compute and store it",
-                path=self._stores[0].path if self._stores else None)
-        self._write_store = Store(self._write_path, writable=True)
-        self._stores.append(self._write_store)
-        return self._write_store
-
-    def ensure_identifiability(self, model, budget: float | None = None) -> IdentifiabilityResult:
-        """The identifiability of ``model``: looked up by content hash, else computed and stored.
-
-        Parameters
-        ----------
-        model : ContactModel
-        budget : float, optional
-            Seconds allowed; the computation then runs in a separate process that is
-            killed when the budget is exceeded.  Default: compute in this process.
-
-        Raises
-        ------
-        BudgetExceededError
-            The budget (now or when the stored row was built) ran out.
-        ComputationError
-            The stored row records an engine failure.
-        TheoremBaseError
-            A miss on a read-only base opened with an explicit path.
-        """
-        from cas_plugin.base.builder import compute_outcome, model_hash, model_record
-
-        digest = model_hash(model)
-        row = self._ident_entry(digest, model.name)
-        if row is None or _retry(row, budget):
-            target = self._target()
-            record = model_record(model)
-            outcome = compute_outcome(model, None, "", budget)
-            self.engine_calls += 1
-            target.put_model(**record.index_fields(), origin="ensure")
-            target.put_identifiability(digest, model.name, outcome)
-            row = target.identifiability_row(digest, model.name)
-        elif self._write_store is not None and self._find_model(model.name) is None:
-            # same mathematics under a new name: index the name so later look-ups by name work
-            self._write_store.put_model(**model_record(model).index_fields(), origin="ensure")
-        return _result_or_raise(row)
-
-    def ensure_distinguishability(self, model_a, model_b, given=None,
-                                  budget: float | None = None) -> DistinguishabilityResult:
-        """The distinguishability of two models: looked up by content hashes, else computed.
-
-        A pair stored as ``(b, a)`` is returned as stored (check ``.model_a``).  The
-        parameters and exceptions are those of :meth:`ensure_identifiability`; ``given``
-        is as for :func:`cas_plugin.engine.distinguishability.distinguishability`.
-        """
-        from cas_plugin.base.builder import compute_outcome, model_hash, model_record
-
-        ha, hb, g = model_hash(model_a), model_hash(model_b), canonical_given(given)
-        row = self._pair_entry(ha, hb, g, model_a.name, model_b.name)
-        if row is None or _retry(row, budget):
-            target = self._target()
-            ra, rb = model_record(model_a), model_record(model_b)
-            outcome = compute_outcome(model_a, model_b, g, budget)
-            self.engine_calls += 1
-            for rec in (ra, rb):  # the row refers to both hashes: index both in its file
-                if target.hash_of(rec.name) != rec.digest:
-                    target.put_model(**rec.index_fields(), origin="ensure")
-            target.put_pair(ha, hb, g, model_a.name, model_b.name, outcome)
-            row = target.pair_row(ha, hb, g, model_a.name, model_b.name)
-        return _result_or_raise(row)
-
-
-def _retry(row: Entry, budget) -> bool:
-    """Recompute a budget-exceeded row when a larger (or no) budget is offered."""
-    if row.status != "inconclusive":
-        return False
-    return budget is None or (row.budget is not None and budget > row.budget)
-
-
-def _result_or_raise(row: Entry):
-    if row.status == "ok":
-        return row.result()
-    what = row.a if row.b is None else f"{row.a} vs {row.b}"
-    if row.status == "inconclusive":
-        raise BudgetExceededError(f"{what}: {row.reason}", budget=row.budget)
-    raise ComputationError(f"{what}: {row.status}: {row.reason}")

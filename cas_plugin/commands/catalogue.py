@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from cas_plugin.cli import emit
 from cas_plugin.paths import library_dir
 

@@ -51,8 +51,10 @@ def _positive(value, name, default):
 
 def run(args) -> int:
     from cas_plugin.errors import ModelError
-    from cas_plugin.numeric.crosscheck import crosscheck, library_targets
-    from cas_plugin.numeric.simulation import DEFAULT_PATH_LENGTH, DEFAULT_STARTS
+    from cas_plugin.numeric.crosscheck import crosscheck
+    from cas_plugin.numeric.fitting import DEFAULT_STARTS
+    from cas_plugin.numeric.simulation import DEFAULT_PATH_LENGTH
+    from cas_plugin.numeric.targets import library_targets
 
     if not args.names and not args.all_models:
         raise ModelError("nothing to check", field="NAME",
@@ -75,7 +77,8 @@ def _mark(agrees) -> str:
 
 def format_report(report) -> str:
     """The readable text: one line per check, then every finding."""
-    from cas_plugin.numeric.crosscheck import evidence_dict
+    from cas_plugin.numeric.findings import format_condition
+    from cas_plugin.numeric.summary import evidence_dict
 
     lines = [f"crosscheck: seed {report.seed}, path length {report.path_length}, "
              f"{report.starts} starts"]
@@ -88,7 +91,7 @@ def format_report(report) -> str:
                          "evidence (see findings)")
             continue
         n, b = c.numeric, c.numeric.baseline
-        cond = "inf" if b["condition_number"] is None else f"{b['condition_number']:.3g}"
+        cond = format_condition(b["condition_number"])
         mark = _mark(c.agrees)
         lines.append(
             f"  {mark}{c.model}: {c.symbolic['verdict']}, data "

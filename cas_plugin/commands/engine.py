@@ -55,9 +55,9 @@ def run_identify(args) -> int:
             import dataclasses
 
             from cas_plugin.engine.data_level import data_identifiability
-            from cas_plugin.engine.identifiability import DEFAULT_MAX_ORDER, _Prepared
+            from cas_plugin.engine.identifiability import DEFAULT_MAX_ORDER, PreparedModel
 
-            prep = _Prepared(model, DEFAULT_MAX_ORDER if args.order is None else args.order)
+            prep = PreparedModel(model, DEFAULT_MAX_ORDER if args.order is None else args.order)
             result = dataclasses.replace(result, data=data_identifiability(
                 prep, result, seed=args.seed, backend="flint"))
     else:

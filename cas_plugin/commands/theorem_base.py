@@ -54,7 +54,7 @@ def register(sub, library):
 
 
 def _open(args):
-    from cas_plugin.base.store import TheoremBase
+    from cas_plugin.base.queries import TheoremBase
 
     tb = TheoremBase.open(args.base)
     for warning in getattr(tb, "warnings", []):

@@ -20,137 +20,27 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from dataclasses import dataclass
-from itertools import combinations, permutations
-from typing import Mapping
 
-from cas_plugin.algebra.ideal import Ideal, unit_within
+from cas_plugin.algebra.ideal import Ideal
 from cas_plugin.algebra.polys import PointValue, Ring, Substitution, evaluate, poly_text, to_fmpz_primitive
 from cas_plugin.algebra.sampling import SAMPLE_SET_SIZE, Sampler
 from cas_plugin.engine.bounds import distinguishability_bounds
+from cas_plugin.engine.certificates import (TRIAL_SECONDS, UnitTest, shortest_contradiction,
+                                            smallest_contradiction)
+from cas_plugin.engine.data_distinction import data_distinguishability
+from cas_plugin.engine.pairs import (Pair, Side, common_sensors, given_label, parse_given,
+                                     preferred_by_suffix, prepare_pair, pretty_map)
 from cas_plugin.engine.results import (DirectionResult, DirectionVerdict, Distinguishability,
-                                       DistinguishabilityResult)
-from cas_plugin.engine.taylor import TaylorSeries, coefficient_rows, model_ring
-from cas_plugin.engine.witness import (affine_maps_through, affine_text, find_signed_maps, parse_affine,
-                                       prove_map)
-from cas_plugin.errors import ModelError
+                                       DistinguishabilityResult, with_data)
+from cas_plugin.engine.taylor import coefficient_rows
+from cas_plugin.engine.witness import affine_maps_through, find_signed_maps, prove_map
 from cas_plugin.model.contact_model import ContactModel
 
-__all__ = ["common_sensors", "distinguishability", "parse_given"]
+# common_sensors and parse_given live in cas_plugin.engine.pairs; they are exported here too
+__all__ = ["DEFAULT_MAX_ORDER", "common_sensors", "distinguishability", "parse_given"]
 
 DEFAULT_MAX_ORDER = 10
-EXHAUSTIVE_LIMIT = 200
 UNIFORM_MAX_UNKNOWNS = 12  # larger symbolic-p systems are left to the generic strength
-# trial systems (prefixes, certificate candidates) with more unknowns than this run under
-# TRIAL_SECONDS each: a consistent one can need a Gröbner basis that takes hours
-TRIAL_FORK_UNKNOWNS = 10
-TRIAL_SECONDS = 1.0
-
-
-def parse_given(text: str | None, model_a: ContactModel, model_b: ContactModel) -> dict[str, str]:
-    """Parse ``"p3=q3,p4=q4"`` into ``{"p3": "q3", ...}`` (A's parameter = B's parameter).
-
-    >>> from cas_plugin.model.contact_model import model_from_mapping
-    >>> a = model_from_mapping({"name": "a", "sensors": ["x"], "parameters": ["p"], "equations": ["p*x"]})
-    >>> b = model_from_mapping({"name": "b", "sensors": ["x"], "parameters": ["q"], "equations": ["q*x"]})
-    >>> parse_given("p=q", a, b)
-    {'p': 'q'}
-    """
-    out: dict[str, str] = {}
-    if not text:
-        return out
-    items = text.items() if isinstance(text, Mapping) else (
-        part.split("=", 1) if "=" in part else (part, None) for part in text.split(","))
-    for left, right in items:
-        left = (left or "").strip()
-        right = (right or "").strip() if right is not None else None
-        if right is None or not left or not right:
-            raise ModelError("a given condition must read A_PARAM=B_PARAM", field="--given",
-                             value=text, hint="e.g. --given \"p3=q3,p4=q4\"")
-        if left not in model_a.parameters:
-            raise ModelError(f"{left!r} is not a parameter of {model_a.name}", field="--given",
-                             value=text, hint=f"parameters of A: {', '.join(model_a.parameters)}")
-        if right not in model_b.parameters:
-            raise ModelError(f"{right!r} is not a parameter of {model_b.name}", field="--given",
-                             value=text, hint=f"parameters of B: {', '.join(model_b.parameters)}")
-        out[left] = right
-    return out
-
-
-class _Side:
-    """One model in the pair's common sensor ring, with its own renamed parameters."""
-
-    def __init__(self, model: ContactModel, tag: str, sensors, angles, clash: set):
-        self.model = model
-        self.tag = tag  # "a" or "b"
-        rename = {p: (f"{p}__{tag}" if p in clash else p) for p in model.parameters}
-        self.rename = rename
-        self.back = {v: k for k, v in rename.items()}
-        self.ring, _ = model_ring(model, rename, sensors, angles)
-        renamed = {p: r for p, r in rename.items() if p != r}
-        conv = lambda e, f: self.ring.from_sympy(e, path=model.path, field=f, rename=renamed)
-        self.equations = [conv(e, f"equations[{i}]") for i, e in enumerate(model.equations)]
-        self.constraints = [conv(h, f"constraints[{i}]") for i, h in enumerate(model.constraints)]
-        self.series = TaylorSeries(self.ring, self.equations, sensors, angles)
-        self.params = [rename[p] for p in model.parameters]
-
-
-def common_sensors(a: ContactModel, b: ContactModel) -> tuple[list[str], list[str]]:
-    """The sensors of a pair (those of ``a``, then the new ones of ``b``) and which are angles.
-
-    Raises
-    ------
-    ModelError
-        A shared sensor is an angle in one model and a position in the other.
-
-    Examples
-    --------
-    >>> from cas_plugin.model.contact_model import model_from_mapping
-    >>> a = model_from_mapping({"name": "a", "sensors": ["theta", "x"], "angles": ["theta"],
-    ...                         "parameters": ["p"], "equations": ["x - p*cos(theta)"]})
-    >>> b = model_from_mapping({"name": "b", "sensors": ["y", "theta"], "angles": ["theta"],
-    ...                         "parameters": ["q"], "equations": ["y - q*sin(theta)"]})
-    >>> common_sensors(a, b)
-    (['theta', 'x', 'y'], ['theta'])
-    """
-    for s in set(a.sensors) & set(b.sensors):
-        if (s in a.angles) != (s in b.angles):
-            raise ModelError(f"sensor {s!r} is an angle in one model and a position in the other",
-                             path=b.path, field="angles", value=s,
-                             hint="both models must give each sensor the same role")
-    sensors = list(a.sensors) + [s for s in b.sensors if s not in a.sensors]
-    angles = [s for s in sensors if s in a.angles or s in b.angles]
-    return sensors, angles
-
-
-@dataclass
-class _Pair:
-    a: _Side
-    b: _Side
-    sensors: list
-    angles: list
-    given: dict  # ring names: a-name -> b-name
-    assignments: list
-    rows_cache: dict = dataclasses.field(default_factory=dict)
-    consistent_rows: dict = dataclasses.field(default_factory=dict)
-    # proved witness maps (ring names) by (source is A, matching)
-    witnesses: dict = dataclasses.field(default_factory=dict)
-
-
-def _prepare(model_a, model_b, given):
-    sensors, angles = common_sensors(model_a, model_b)
-    clash = set(model_a.parameters) & set(model_b.parameters)
-    a = _Side(model_a, "a", sensors, angles, clash)
-    b = _Side(model_b, "b", sensors, angles, clash)
-    given_ring = {a.rename[k]: b.rename[v] for k, v in given.items()}
-    na, nb = len(model_a.equations), len(model_b.equations)
-    n = max(na, nb)
-    # equations of a multiple contact are unordered: compare under every matching
-    if n <= 3 and na == nb:
-        assignments = [list(p) for p in permutations(range(n))]
-    else:
-        assignments = [list(range(n))]
-    return _Pair(a, b, sensors, angles, given_ring, assignments)
 
 
 def distinguishability(model_a: ContactModel, model_b: ContactModel, *,
@@ -172,27 +62,27 @@ def distinguishability(model_a: ContactModel, model_b: ContactModel, *,
         With ``False`` only the generic strength is decided, without nu or certificates
         (used by benchmarks); a witness is still searched and proved.
     data : bool, optional
-        Also run the data-level test (Definition 1, :mod:`cas_plugin.engine.data_level`) and attach
-        it as ``.data``; default: with ``evidence``.
+        Whether to attach the data-level verdict (Definition 1, decided by
+        :mod:`cas_plugin.engine.data_distinction`) as ``.data``; by default when ``evidence``.
 
     Examples
     --------
     >>> from cas_plugin.model.contact_model import model_from_mapping
-    >>> a = model_from_mapping({"name": "a", "sensors": ["x"], "parameters": ["p"],
-    ...                         "equations": ["x - p"]})
-    >>> b = model_from_mapping({"name": "b", "sensors": ["x"], "parameters": ["q"],
-    ...                         "equations": ["x**2 - q"]})
-    >>> r = distinguishability(a, b)
-    >>> r.verdict.value          # the functions x - p and x**2 - q differ for every p, q
+    >>> point = model_from_mapping({"name": "point", "sensors": ["u"], "parameters": ["p"],
+    ...                             "equations": ["u - p"]})
+    >>> cube = model_from_mapping({"name": "cube", "sensors": ["u"], "parameters": ["q"],
+    ...                            "equations": ["u**3 - q"]})
+    >>> r = distinguishability(point, cube)
+    >>> r.verdict.value          # the functions u - p and u**3 - q differ for every p, q
     'distinguishable'
-    >>> r.data.verdict.value     # but the only sensor stays at x = p: q = p**2 fits that path
+    >>> r.data.verdict.value     # but the only sensor stays at u = p: q = p**3 fits that path
     'indistinguishable'
     """
     start = time.perf_counter()
     given_names = parse_given(given, model_a, model_b) if not isinstance(given, dict) else dict(given)
     if isinstance(given, dict):
         parse_given(given, model_a, model_b)
-    pair = _prepare(model_a, model_b, given_names)
+    pair = prepare_pair(model_a, model_b, given_names)
     directions = {}
     notes = []
     for name, src, dst in (("a_to_b", pair.a, pair.b), ("b_to_a", pair.b, pair.a)):
@@ -259,12 +149,9 @@ def distinguishability(model_a: ContactModel, model_b: ContactModel, *,
         probability=probability, second_point=second, notes=notes,
         seconds=round(time.perf_counter() - start, 4))
     if data if data is not None else evidence:
-        from cas_plugin.engine.data_level import data_distinguishability
-
         level = data_distinguishability(pair, result, seed=seed, backend=backend,
                                         second_point=second_point, evidence=evidence)
-        result = dataclasses.replace(result, data=level,
-                                     seconds=round(time.perf_counter() - start, 4))
+        result = with_data(result, level, start)
     return result
 
 
@@ -289,7 +176,7 @@ def _label(row, neq_a, neq_b, eq_a, eq_b):
     return f"{_side_label('a', row.index, eq_a, neq_a)}={_side_label('b', row.index, eq_b, neq_b)}"
 
 
-def _equation_records(pair: _Pair) -> list[dict]:
+def _equation_records(pair: Pair) -> list[dict]:
     rows, _, _ = coefficient_rows([pair.a.series, pair.b.series], 2, pair.assignments[0])
     out = []
     na, nb = len(pair.a.equations), len(pair.b.equations)
@@ -302,7 +189,7 @@ def _equation_records(pair: _Pair) -> list[dict]:
     return out
 
 
-def _direction(pair: _Pair, src: _Side, dst: _Side, name: str, strength: str, max_order: int,
+def _direction(pair: Pair, src: Side, dst: Side, name: str, strength: str, max_order: int,
                seed: int, backend: str, light: bool = False) -> DirectionResult:
     """Run one direction under every equation assignment; contradiction needs all of them."""
     runs = [_direction_assignment(pair, src, dst, name, strength, max_order, seed, backend,
@@ -367,7 +254,7 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
             labels = [label(row) for row in rows if not _identically_equal(row, src, dst)]
             base_labels = [f"H_{dst.tag}{j + 1}" for j, h in enumerate(dst.constraints)
                            if not h.is_zero()]
-            base_labels += [_given_label(pair, a, b) for a, b in pair.given.items()]
+            base_labels += [given_label(pair, a, b) for a, b in pair.given.items()]
             notes = ["witness: the inverse of the other direction's witness, proved for this "
                      "direction"]
             return (DirectionResult(name, strength, DirectionVerdict.WITNESS, closure, None,
@@ -423,7 +310,7 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
         s_name, d_name = (a_name, b_name) if a_first else (b_name, a_name)
         rhs = unknown.gen(s_name) if strength == "uniform" else unknown.constant(src_point[s_name])
         base.append(unknown.gen(d_name) - rhs)
-        base_labels.append(_given_label(pair, a_name, b_name))
+        base_labels.append(given_label(pair, a_name, b_name))
     beta = len(dst.constraints)
     # convert once: every ideal below is built from these integer polynomials
     base = [to_fmpz_primitive(b, unknown) for b in base]
@@ -433,12 +320,12 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
     hint_key = (src is pair.a, tuple(assign), max_order, seed)
     if strength == "uniform":
         consistent_rows = pair.consistent_rows.get(hint_key, 0)
-        is_unit = _UnitTest(unknown, backend,
+        is_unit = UnitTest(unknown, backend,
                             (Substitution(unknown, src_point, Ring.get(dst_unknowns)),
                              Ring.get(dst_unknowns)))
     else:
         consistent_rows = 0
-        is_unit = _UnitTest(unknown, backend)
+        is_unit = UnitTest(unknown, backend)
     full = Ideal(unknown, base + eqs, backend)
     if consistent_rows == len(rows):
         contradictory = False  # the generic system is consistent: so is the uniform one
@@ -452,7 +339,7 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
         pair.consistent_rows[hint_key] = len(rows)  # every row: the uniform run is consistent
     if contradictory:
         lo = sum(1 for r in row_of if r < consistent_rows)
-        n, proved = _shortest_contradiction(is_unit, base, eqs, lo)
+        n, proved = shortest_contradiction(is_unit, base, eqs, lo)
         order = orders[n - 1] if n else 0
         nu = n + beta
         prefix = labels[:n] + base_labels
@@ -467,8 +354,8 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
                                     [], [], False, None, False, assignment, notes), None)
 
         def certify():
-            cert, minimum = _smallest_contradiction(is_unit, base + eqs[:n],
-                                                    base_labels + labels[:n])
+            cert, minimum = smallest_contradiction(is_unit, base + eqs[:n],
+                                                   base_labels + labels[:n])
             if is_unit.undecided and not minimum:
                 notes.append(f"{is_unit.undecided} trial systems (consistent ones are the hard "
                              f"Gröbner bases) were undecided within {TRIAL_SECONDS:g} s each: "
@@ -504,117 +391,6 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
                             notes), None)
 
 
-class _UnitTest:
-    """Decide ``1 in ideal`` for subsets of one system: True, False or None (undecided).
-
-    At the uniform strength the source parameters are unknowns; substituting the generic
-    point for them is a slice, so a consistent sliced system proves the full one consistent
-    (its solutions extend).  Sliced systems have far fewer unknowns, which is what keeps the
-    prefix and certificate searches, whose consistent trials are the expensive Gröbner bases,
-    cheap.  A unit answer always comes from the full system; with many unknowns it gets
-    :data:`TRIAL_SECONDS` and may come back undecided.
-    """
-
-    def __init__(self, ring, backend, slice_=None):
-        self.ring, self.backend, self.slice = ring, backend, slice_
-        self.seconds = TRIAL_SECONDS if ring.nvars > TRIAL_FORK_UNKNOWNS else None
-        self.undecided = 0
-
-    def __call__(self, polys) -> bool | None:
-        if self.slice is not None:
-            sub, small = self.slice
-            sliced = []
-            for z in polys:
-                p = sub(self.ring.ctx.from_dict(dict(zip(z.monoms(), z.coeffs()))))
-                if p.is_constant() and not p.is_zero():
-                    sliced = None  # a nonzero constant: the slice says nothing
-                    break
-                sliced.append(p)
-            if sliced is not None and not Ideal(small, sliced, self.backend).is_unit:
-                return False
-        answer = unit_within(Ideal(self.ring, polys, self.backend), self.seconds)
-        self.undecided += answer is None
-        return answer
-
-
-def _shortest_contradiction(is_unit, base, eqs, lo: int = 0) -> tuple[int, int]:
-    """Fewest leading equations that, with ``base``, are contradictory (``lo`` known short).
-
-    Returns ``(n, consistent)``: ``base + eqs[:n]`` is contradictory (the caller knows the
-    whole system is) and ``base + eqs[:consistent]`` is proved consistent; ``n`` is the
-    shortest prefix exactly when ``consistent == n - 1`` (or ``n == 0``).  An undecided
-    trial counts as consistent for the search, not for the proof.
-    """
-    hi, consistent = len(eqs), lo - 1
-    while lo < hi:
-        mid = (lo + hi) // 2
-        answer = is_unit(base + eqs[:mid])
-        if answer:
-            hi = mid
-        else:
-            if answer is False:
-                consistent = max(consistent, mid)
-            lo = mid + 1
-    return lo, consistent
-
-
-def _smallest_contradiction(is_unit, polys, labels) -> tuple[list[str], bool]:
-    """A contradictory subset of ``polys`` (all of them are), and whether it is a minimum.
-
-    A deletion filter gives an irredundant subset; an exhaustive search over smaller
-    subsets (up to :data:`EXHAUSTIVE_LIMIT` Gröbner bases) then proves it a minimum or finds
-    one.  The search skips, without a basis, subsets of a set already found consistent and
-    subsets whose polynomials fall into several variable-disjoint groups (one group would be
-    a smaller contradiction, found earlier).  Undecided trials keep their equation and forgo
-    the minimum claim.
-    """
-    consistent: list[frozenset] = []
-    keep = list(range(len(polys)))
-    for i in reversed(range(len(polys))):
-        trial = [k for k in keep if k != i]
-        answer = is_unit([polys[k] for k in trial])
-        if answer:
-            keep = trial
-        elif answer is False:
-            consistent.append(frozenset(trial))
-    if len(keep) == 1:  # nothing smaller can be contradictory
-        return [labels[k] for k in keep], True
-    if is_unit.undecided:
-        return [labels[k] for k in keep], False
-    supports = [frozenset(i for i, e in enumerate(p.degrees()) if e) for p in polys]
-    tried = 0
-    for size in range(1, len(keep)):
-        for combo in combinations(range(len(polys)), size):
-            chosen = frozenset(combo)
-            if any(chosen <= known for known in consistent) or not _connected(combo, supports):
-                continue
-            tried += 1
-            if tried > EXHAUSTIVE_LIMIT:
-                return [labels[k] for k in keep], False
-            answer = is_unit([polys[k] for k in combo])
-            if answer:
-                return [labels[k] for k in combo], True
-            if answer is None:
-                return [labels[k] for k in keep], False
-            consistent.append(chosen)
-    return [labels[k] for k in keep], True
-
-
-def _connected(combo, supports) -> bool:
-    """Whether the polynomials ``combo`` form one group under sharing a variable."""
-    reached = set(supports[combo[0]])
-    pending = list(combo[1:])
-    grew = True
-    while pending and grew:
-        grew = False
-        for k in list(pending):
-            if supports[k] & reached:
-                reached |= supports[k]
-                pending.remove(k)
-                grew = True
-    return not pending
-
-
 def _witness(pair, src, dst, generic_ideal, src_point, assignment, a_first, backend, seed):
     """Search ``dst params = phi(src params)`` consistent at a generic point, then prove it.
 
@@ -625,15 +401,9 @@ def _witness(pair, src, dst, generic_ideal, src_point, assignment, a_first, back
     if generic_ideal is None:
         return None, False, "witnesses are searched at the generic strength"
     src_vals = {p: src_point[p] for p in src.params}
-    preferred = {}
-    for i, d in enumerate(dst.params):
-        # pair parameters by their numeric suffix (q3 <-> p3) before trying the others
-        suffix = "".join(ch for ch in dst.back[d] if ch.isdigit())
-        match = next((s for s in src.params if "".join(ch for ch in src.back[s] if ch.isdigit())
-                      == suffix), None)
-        if match:
-            preferred[d] = match
-    maps = find_signed_maps(generic_ideal, dst.params, src_vals, preferred, limit=4)
+    # pair parameters by their numeric suffix (q3 <-> p3) before trying the others
+    maps = find_signed_maps(generic_ideal, dst.params, src_vals, preferred_by_suffix(src, dst),
+                            limit=4)
     last = "no map of the form q = +-p, 0, +-1 fits"
     for mapping in maps:
         pretty, proved, why = _prove_witness(pair, src, dst, mapping, assignment, a_first, backend)
@@ -648,9 +418,7 @@ def _witness(pair, src, dst, generic_ideal, src_point, assignment, a_first, back
         last = why
     if not maps and not affine:
         return None, False, last + "; no affine map through the generic solutions fits"
-    first = (maps or affine)[0]
-    pretty = {dst.back[k]: _rename_expr(v, src.back) for k, v in first.items()}
-    return pretty, False, last
+    return pretty_map(src, dst, (maps or affine)[0]), False, last
 
 
 AFFINE_EXTRA_POINTS = 2
@@ -721,12 +489,7 @@ def _prove_witness(pair, src, dst, mapping, assignment, a_first, backend):
     if not proved:
         return None, False, "; ".join(reasons)
     pair.witnesses[(a_first, tuple(assignment))] = dict(mapping)
-    return {dst.back[k]: _rename_expr(v, src.back) for k, v in mapping.items()}, True, ""
-
-
-def _given_label(pair, a_name, b_name) -> str:
-    """``given p3=q3``: the label of a given condition, in the models' own names."""
-    return f"given {pair.a.back[a_name]}={pair.b.back[b_name]}"
+    return pretty_map(src, dst, mapping), True, ""
 
 
 def _identically_equal(row, src, dst) -> bool:
@@ -761,9 +524,3 @@ def _inverse_witness(pair, src, dst, assignment, a_first, backend):
     inverse = {d: inverse[d] for d in dst.params}  # the search's order
     pretty, proved, _ = _prove_witness(pair, src, dst, inverse, assignment, a_first, backend)
     return pretty if proved else None
-
-
-def _rename_expr(text: str, back: Mapping[str, str]) -> str:
-    """A map's text with ring names replaced by the models' own names."""
-    coeffs = parse_affine(text)
-    return affine_text({back.get(n, n): c for n, c in coeffs.items()})

@@ -19,7 +19,7 @@ from dataclasses import replace
 from cas_plugin.algebra.backends import run_singular, singular_path
 from cas_plugin.algebra.polys import Ring, cos_name, sin_name
 from cas_plugin.algebra.sampling import Sampler
-from cas_plugin.engine.identifiability import _Prepared, identifiability
+from cas_plugin.engine.identifiability import PreparedModel, identifiability
 from cas_plugin.engine.results import Identifiability, IdentifiabilityResult
 from cas_plugin.errors import BudgetExceededError, ComputationError
 from cas_plugin.model.contact_model import ContactModel
@@ -27,13 +27,13 @@ from cas_plugin.model.contact_model import ContactModel
 __all__ = ["exact_identifiability", "exact_system"]
 
 
-def _circle_pairs(prep: _Prepared):
+def _circle_pairs(prep: PreparedModel):
     """Parameters constrained as ``u**2 + v**2 - 1`` (pairs), from the model's constraints."""
-    from cas_plugin.algebra.sampling import _unit_sphere
+    from cas_plugin.algebra.sampling import unit_sphere
 
     pairs = []
     for h in prep.constraints:
-        names = _unit_sphere(prep.ring, h)
+        names = unit_sphere(prep.ring, h)
         if names and len(names) == 2:
             pairs.append(tuple(sorted(names, key=prep.model.parameters.index)))
     return pairs
@@ -50,7 +50,7 @@ def exact_system(model: ContactModel, order: int | None = None, symbolic_s0: boo
     Returns ``(field_parameters, unknowns, generators, hat_values, notes)`` where the
     generators are strings in the unknowns ``v1..vn`` over ``Q(field_parameters)``.
     """
-    prep = _Prepared(model, 10 if order is None else order)
+    prep = PreparedModel(model, 10 if order is None else order)
     unknowns = list(model.unknowns)
     var = {p: f"v{i + 1}" for i, p in enumerate(unknowns)}
     field, hat, s0, notes = [], {}, {}, []
@@ -102,9 +102,9 @@ def exact_system(model: ContactModel, order: int | None = None, symbolic_s0: boo
 
 
 def _is_pair(prep, h, pairs):
-    from cas_plugin.algebra.sampling import _unit_sphere
+    from cas_plugin.algebra.sampling import unit_sphere
 
-    names = _unit_sphere(prep.ring, h)
+    names = unit_sphere(prep.ring, h)
     return bool(names) and tuple(sorted(names, key=prep.model.parameters.index)) in pairs
 
 
@@ -267,7 +267,6 @@ def _sympy_worker(field, unknowns, gens, hat, queue):
         domain = sympy.QQ.frac_field(*[syms[f] for f in field])
         gb = sympy.groebner(exprs, *[syms[u] for u in unknowns], order="grevlex", domain=domain)
         lms = [g.monoms(order="grevlex")[0] for g in gb.polys]
-        from cas_plugin.algebra.ideal import Ideal  # noqa: F401  (dimension from leading monomials below)
         dim = _dimension_from_lms(lms, len(unknowns)) if not gb.exprs == [1] else -1
         members = {}
         for u in unknowns:

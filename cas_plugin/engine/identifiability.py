@@ -10,29 +10,25 @@ second independent point and any disagreement is reported.
 
 from __future__ import annotations
 
-import dataclasses
 import time
-from fractions import Fraction
-from itertools import combinations
-from typing import Sequence
 
-import flint
-
-from cas_plugin.algebra.ideal import Ideal, radical_contains, same_variety
-from cas_plugin.algebra.polys import (PointValue, Ring, Substitution, evaluate, poly_text, to_fmpz_primitive,
-                                      value_at)
+from cas_plugin.algebra.ideal import Ideal, same_variety
+from cas_plugin.algebra.polys import PointValue, Ring, Substitution, evaluate, poly_text, to_fmpz_primitive
 from cas_plugin.algebra.sampling import SAMPLE_SET_SIZE, Sampler
 from cas_plugin.engine.bounds import identifiability_bounds
-from cas_plugin.engine.results import Identifiability, IdentifiabilityResult
+from cas_plugin.engine.certificates import minimal_subset, shortest_prefix
+from cas_plugin.engine.data_level import data_identifiability
+from cas_plugin.engine.results import Identifiability, IdentifiabilityResult, with_data
+from cas_plugin.engine.solutions import (fraction_text, lex_family, parameter_verdicts, quantity_verdicts,
+                                         second_point_record)
 from cas_plugin.engine.taylor import TaylorSeries, coefficient_rows, model_ring
 from cas_plugin.engine.witness import find_signed_maps, prove_map
 from cas_plugin.errors import ComputationError
 from cas_plugin.model.contact_model import ContactModel
 
-__all__ = ["identifiability", "row_label"]
+__all__ = ["DEFAULT_MAX_ORDER", "PreparedModel", "identifiability", "row_label"]
 
 DEFAULT_MAX_ORDER = 10
-EXHAUSTIVE_LIMIT = 600  # subsets tried when searching a minimum certificate
 
 
 def row_label(row, letter="a", n_equations=1) -> str:
@@ -40,8 +36,23 @@ def row_label(row, letter="a", n_equations=1) -> str:
     return f"{letter}{row.index}" + (f".{row.equation + 1}" if n_equations > 1 else "")
 
 
-class _Prepared:
-    """Model converted to polynomials, with its Taylor rows (shared by both sample points)."""
+class PreparedModel:
+    """Model converted to polynomials, with its Taylor rows (shared by both sample points).
+
+    Parameters
+    ----------
+    model : ContactModel
+    max_order : int
+        Highest Taylor order of the coefficient rows.
+
+    Examples
+    --------
+    >>> from cas_plugin.model.contact_model import model_from_mapping
+    >>> prep = PreparedModel(model_from_mapping(
+    ...     {"name": "line", "sensors": ["s"], "parameters": ["k", "c"], "equations": ["k*s + c"]}), 3)
+    >>> prep.labels, prep.closure
+    (['a0', 'a1'], 1)
+    """
 
     def __init__(self, model: ContactModel, max_order: int):
         self.model = model
@@ -93,7 +104,7 @@ def identifiability(model: ContactModel, *, order: int | None = None, seed: int 
     ('locally_identifiable', 2)
     """
     start = time.perf_counter()
-    prep = _Prepared(model, DEFAULT_MAX_ORDER if order is None else order)
+    prep = PreparedModel(model, DEFAULT_MAX_ORDER if order is None else order)
     main = _analyse_at_point(prep, seed, backend, light=not evidence)
     if not evidence:
         main.update({"nu": 0, "prefix": [], "certificate": [], "certificate_minimum": False,
@@ -105,11 +116,7 @@ def identifiability(model: ContactModel, *, order: int | None = None, seed: int 
     second = {}
     if second_point:
         other = _analyse_at_point(prep, seed + 1, backend, light=True)
-        agrees = (other["verdict"] == main["verdict"] and other["solutions"] == main["solutions"]
-                  and other["dimension"] == main["dimension"])
-        second = {"seed": seed + 1, "verdict": other["verdict"].value,
-                  "solutions": other["solutions"], "dimension": other["dimension"],
-                  "agrees": agrees}
+        agrees, second = second_point_record(main, other, seed)
         if not agrees:
             notes.append(f"DISAGREEMENT: the point of seed {seed + 1} gives "
                          f"{other['verdict'].value} (solutions {other['solutions']}, dimension "
@@ -142,22 +149,19 @@ def identifiability(model: ContactModel, *, order: int | None = None, seed: int 
         probability=probability, second_point=second, notes=notes,
         multiplicity=main["multiplicity"], seconds=round(time.perf_counter() - start, 4))
     if data if data is not None else evidence:
-        from cas_plugin.engine.data_level import data_identifiability
-
         level = data_identifiability(prep, result, seed=seed, backend=backend,
                                      second_point=second_point, evidence=evidence)
-        result = dataclasses.replace(result, data=level,
-                                     seconds=round(time.perf_counter() - start, 4))
+        result = with_data(result, level, start)
     return result
 
 
-def _nu_star_max(prep: _Prepared) -> int:
+def _nu_star_max(prep: PreparedModel) -> int:
     """Non-zero coefficients distinct up to sign, up to the paper's k_max (eq. 33)."""
     kmax = 2 * len(prep.model.angles)
     return sum(1 for r in prep.rows if r.order <= max(kmax, 0))
 
 
-def _equation_records(prep: _Prepared) -> list[dict]:
+def _equation_records(prep: PreparedModel) -> list[dict]:
     out = []
     for label, row in zip(prep.labels, prep.rows):
         out.append({"label": label, "order": row.order, "derivative": row.derivative,
@@ -168,12 +172,7 @@ def _equation_records(prep: _Prepared) -> list[dict]:
     return out
 
 
-def _fmt(v) -> str:
-    f = Fraction(int(v.p), int(v.q)) if isinstance(v, flint.fmpq) else Fraction(v)
-    return str(f)
-
-
-def _analyse_at_point(prep: _Prepared, seed: int, backend: str, light: bool = False) -> dict:
+def _analyse_at_point(prep: PreparedModel, seed: int, backend: str, light: bool = False) -> dict:
     model, R, U = prep.model, prep.ring, prep.unknown_ring
     sampler = Sampler(seed)
     p_hat = sampler.parameters(R, prep.constraints, model.parameters)
@@ -218,18 +217,18 @@ def _analyse_at_point(prep: _Prepared, seed: int, backend: str, light: bool = Fa
     if light:
         return result
     # nu: shortest graded prefix (with all constraints) that already has the final solution set
-    n_prefix = _shortest_prefix(U, eqs, hs, full, backend, seed)
+    n_prefix = shortest_prefix(U, eqs, hs, full, backend, seed)
     prefix = labels[:n_prefix] + h_labels
     order_needed = max([r.order for lab, r in zip(prep.labels, prep.rows)
                         if lab in set(labels[:n_prefix])] + [0])
     # Krull: fewer than n - dim equations cannot cut out a set of dimension dim
-    cert, minimum = _minimal_subset(U, eqs[:n_prefix] + hs, labels[:n_prefix] + h_labels,
+    cert, minimum = minimal_subset(U, eqs[:n_prefix] + hs, labels[:n_prefix] + h_labels,
                                     lambda J: same_variety(J, full, seed), backend,
                                     min_size=max(1, U.nvars - dim))
-    params, values = _parameter_verdicts(full, U, model.unknowns, p_hat, seed)
-    quantities = _quantity_verdicts(full, R, U, prep.quantities, p_hat, known, seed)
+    params, values = parameter_verdicts(full, U, model.unknowns, p_hat, seed)
+    quantities = quantity_verdicts(full, R, U, prep.quantities, p_hat, known, seed)
     free = [U.names[i] for i in full.independent_set] if dim > 0 else []
-    family = _family(full, U, free) if dim > 0 else []
+    family = lex_family(full, U, free) if dim > 0 else []
     symmetries = []
     if dim == 0 and solutions and solutions > 1:
         symmetries = _symmetries(prep, full, p_hat)
@@ -239,107 +238,15 @@ def _analyse_at_point(prep: _Prepared, seed: int, backend: str, light: bool = Fa
         "order": order_needed, "parameters": params, "parameter_values": values,
         "quantities": quantities, "free_parameters": free, "family": family,
         "symmetries": symmetries,
-        "point": {"p_hat": {k: _fmt(v) for k, v in p_hat.items()},
-                  "s0": {k: _fmt(v) for k, v in s0.items() if k not in p_hat},
+        "point": {"p_hat": {k: fraction_text(v) for k, v in p_hat.items()},
+                  "s0": {k: fraction_text(v) for k, v in s0.items() if k not in p_hat},
                   "on_manifold": on_manifold},
     })
     return result
 
 
-def _shortest_prefix(U, eqs, hs, full, backend, seed) -> int:
-    lo, hi = 0, len(eqs)
-    while lo < hi:
-        mid = (lo + hi) // 2
-        if same_variety(Ideal(U, eqs[:mid] + hs, backend), full, seed):
-            hi = mid
-        else:
-            lo = mid + 1
-    return lo
-
-
-def _minimal_subset(ring, polys, labels, good, backend, min_size=1) -> tuple[list[str], bool]:
-    """A smallest subset with property ``good`` (exhaustive when small), else an irredundant one."""
-    keep = list(range(len(polys)))
-    for i in reversed(range(len(polys))):
-        trial = [k for k in keep if k != i]
-        if good(Ideal(ring, [polys[k] for k in trial], backend)):
-            keep = trial
-    greedy = keep
-    tried = 0
-    for size in range(min_size, len(greedy)):
-        for combo in combinations(range(len(polys)), size):
-            tried += 1
-            if tried > EXHAUSTIVE_LIMIT:
-                return [labels[k] for k in greedy], False
-            if good(Ideal(ring, [polys[k] for k in combo], backend)):
-                return [labels[k] for k in combo], True
-    return [labels[k] for k in greedy], True
-
-
-def _parameter_verdicts(full: Ideal, U: Ring, unknowns, p_hat, seed):
-    verdicts, values = {}, {}
-    for name in unknowns:
-        verdict, count = _value_verdict(full, U, U.gen(name), U.constant(p_hat[name]), seed)
-        verdicts[name], values[name] = verdict, count
-    return verdicts, values
-
-
-def _value_verdict(full: Ideal, U: Ring, poly, true_value, seed):
-    """Verdict for the values a polynomial function takes on the solution set."""
-    if full.dimension == 0:
-        count, _real = full.count_values(poly)
-        return (Identifiability.GLOBALLY if count == 1 else Identifiability.LOCALLY), count
-    if radical_contains(full, poly - true_value):
-        return Identifiability.GLOBALLY, 1
-    # finitely many values iff a random value is (generically) not taken
-    r = Sampler(seed + 7919).rational()
-    if Ideal(U, list(full.zbasis) + [poly - U.constant(r)], full.backend).is_unit:
-        return Identifiability.LOCALLY, None
-    return Identifiability.UNIDENTIFIABLE, None
-
-
-def _quantity_verdicts(full, R, U, quantities, p_hat, known, seed):
-    out = {}
-    sampler = Sampler(seed + 104729)
-    for name, comps in quantities:
-        polys = [evaluate(c, R, known, U) for c in comps]
-        truths = [value_at(c, R, p_hat) for c in comps]
-        form = U.zero()
-        true_form = flint.fmpq(0)
-        for poly, t in zip(polys, truths):
-            w = sampler.rational()
-            form = form + poly * flint.fmpq(w.numerator, w.denominator)
-            true_form += t * flint.fmpq(w.numerator, w.denominator)
-        verdict, count = _value_verdict(full, U, form, U.constant(true_form), seed)
-        if full.dimension != 0 and verdict is Identifiability.GLOBALLY:
-            # a random combination could be constant by accident: check each component
-            if not all(radical_contains(full, p - U.constant(t)) for p, t in zip(polys, truths)):
-                verdict, count = Identifiability.LOCALLY, None
-        out[name] = {"verdict": verdict.value, "values": count,
-                     "components": [str(c) for c in comps]}
-    return out
-
-
-def _family(full: Ideal, U: Ring, free: Sequence[str]) -> list[str]:
-    """The solution set as a lex Gröbner basis with the free parameters smallest."""
-    order = [n for n in U.names if n not in free] + list(free)
-    lex = flint.fmpz_mpoly_ctx.get(tuple(order), "lex")
-    gens = []
-    for z in full.zbasis:
-        terms = {}
-        for monom, coeff in z.to_dict().items():
-            terms[tuple(monom[U.index[n]] for n in order)] = coeff
-        gens.append(lex.from_dict(terms))
-    try:
-        basis = flint.fmpz_mpoly_vec(gens, lex).buchberger_naive().autoreduction()
-    except Exception:  # pragma: no cover - flint raises only on resource exhaustion
-        return [poly_text(g) + " = 0" for g in full.basis]
-    return sorted((poly_text(g) + " = 0" for g in basis), key=lambda s: (len(s), s))
-
-
-def _symmetries(prep: _Prepared, full: Ideal, p_hat) -> list[dict]:
+def _symmetries(prep: PreparedModel, full: Ideal, p_hat) -> list[dict]:
     model = prep.model
-    U = prep.unknown_ring
     values = {p: p_hat[p] for p in model.unknowns}
     maps = find_signed_maps(full, list(model.unknowns), values,
                             preferred={p: p for p in model.unknowns}, limit=16)

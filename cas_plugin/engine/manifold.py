@@ -27,635 +27,33 @@ whose common manifold fixes angles), the point is drawn jointly, eliminating the
 variables the equations are affine in and solving the remaining relations on
 circles.  The branch is always the one through that point; the other branches of
 the algebraic zero set (a flipped object, say) are never visited.
+
+The branch itself is :class:`cas_plugin.engine.branch.Branch` (exact series at a rational
+point), :class:`cas_plugin.engine.real_branch.RealBranch` (at a real point) or, without a
+smooth point, :class:`cas_plugin.engine.contact_ideal.ContactIdeal`; this module chooses
+among them (:func:`observe`) and draws the points.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from fractions import Fraction
-from typing import Mapping, Sequence
+from typing import Iterator, Sequence
 
 import flint
 
 from cas_plugin.algebra.polys import PointValue, Ring, cos_name, evaluate, sin_name
-from cas_plugin.algebra.sampling import Sampler, _solve_affine, _unit_sphere
+from cas_plugin.algebra.sampling import Sampler, solve_affine, unit_sphere
+from cas_plugin.engine.branch import Branch, NotSmoothError
+from cas_plugin.engine.contact_ideal import ContactIdeal
+from cas_plugin.engine.real_branch import RealBranch, real_point
+from cas_plugin.engine.taylor import sensor_variables
 from cas_plugin.errors import ComputationError
 
-__all__ = ["Branch", "ContactIdeal", "NotSmoothError", "RealBranch", "incidence_point",
-           "observe", "real_point"]
+__all__ = ["incidence_point", "joint_points", "observe"]
 
-START_PRECISION = 12
-MAX_PRECISION = 96
-MAX_LINES = 64
-
-
-class NotSmoothError(ComputationError):
-    """The point is not a smooth point of the contact manifold (the chart does not exist)."""
-
-
-def _fq(v) -> flint.fmpq:
-    if isinstance(v, flint.fmpq):
-        return v
-    f = Fraction(v)
-    return flint.fmpq(f.numerator, f.denominator)
-
-
-class _Rationals:
-    """Exact arithmetic of the branch: rational series and matrices."""
-
-    exact = True
-
-    @staticmethod
-    def series(coeffs, prec):
-        return flint.fmpq_series(coeffs, prec=prec)
-
-    @staticmethod
-    def number(v):
-        return _fq(v)
-
-    @staticmethod
-    def zero(c) -> bool:
-        return c == 0
-
-    @staticmethod
-    def rank(rows, ncols) -> int:
-        return flint.fmpq_mat(len(rows), ncols, [c for r in rows for c in r]).rank() if rows else 0
-
-    @staticmethod
-    def pivots(rows, ncols) -> list[int]:
-        """Pivot columns of the row echelon form (the columns that add rank, left to right)."""
-        if not rows:
-            return []
-        mat, rank = flint.fmpq_mat(len(rows), ncols, [c for r in rows for c in r]).rref()
-        return [next(c for c in range(ncols) if mat[r, c] != 0) for r in range(rank)]
-
-    @staticmethod
-    def basis(rows) -> list[list]:
-        return _rref_rows(rows)
-
-
-REAL_BITS = 1000  # working precision of a real branch
-_TOLERANCE_EXPONENT = -300  # |x| < 2^this (relative to the row scale) counts as zero
-RECONSTRUCTION_DENOMINATOR = 10 ** 60
-
-
-def _arb(v):
-    if isinstance(v, flint.arb):
-        return v
-    if isinstance(v, Fraction):
-        v = flint.fmpq(v.numerator, v.denominator)
-    return flint.arb(v)
-
-
-def _mid_fraction(x) -> Fraction:
-    mant, exp = x.mid().man_exp()
-    mant, exp = int(mant), int(exp)
-    return Fraction(mant * 2 ** exp) if exp >= 0 else Fraction(mant, 2 ** -exp)
-
-
-class _Reals:
-    """High-precision real arithmetic of a branch through an irrational point.
-
-    Ranks and pivots come from Gaussian elimination with partial pivoting on rows scaled to
-    unit maximum, an entry below ``2^-300`` of its row's scale counting as zero (the working
-    precision is ``REAL_BITS``, and the point is exact to it); the reduced basis of ``W`` is
-    rational whenever the branch is defined over Q, and is recovered entry by entry
-    (best approximations with denominators below ``10^60``, each within ``10^-180``).
-    """
-
-    exact = False
-
-    @staticmethod
-    def series(coeffs, prec):
-        return flint.arb_series([_arb(c) for c in coeffs], prec=prec)
-
-    @staticmethod
-    def number(v):
-        return _arb(v)
-
-    @staticmethod
-    def zero(c) -> bool:
-        return abs(_mid_fraction(c)) < Fraction(2) ** _TOLERANCE_EXPONENT
-
-    @staticmethod
-    def _echelon(rows, ncols):
-        """Gauss-Jordan elimination with partial pivoting on the balls' midpoints (in C)."""
-        tol = flint.arb(2) ** _TOLERANCE_EXPONENT
-        work = []
-        for r in rows:
-            r = [_arb(c).mid() for c in r]
-            scale = max((abs(c) for c in r), key=_mid_fraction, default=flint.arb(0))
-            if not scale.is_zero():
-                work.append([(c / scale).mid() for c in r])
-        pivots, row = [], 0
-        for col in range(ncols):
-            if row >= len(work):
-                break
-            best = max(range(row, len(work)), key=lambda k: _mid_fraction(abs(work[k][col])))
-            if abs(work[best][col]) < tol:
-                for k in range(row, len(work)):
-                    work[k][col] = flint.arb(0)
-                continue
-            work[row], work[best] = work[best], work[row]
-            inv = 1 / work[row][col]
-            work[row] = [(c * inv).mid() for c in work[row]]
-            for k in range(len(work)):
-                if k != row and not work[k][col].is_zero():
-                    f = work[k][col]
-                    work[k] = [(a - f * b).mid() for a, b in zip(work[k], work[row])]
-                    work[k][col] = flint.arb(0)
-            pivots.append(col)
-            row += 1
-        return pivots, [[_mid_fraction(c) for c in r] for r in work[:len(pivots)]]
-
-    @classmethod
-    def rank(cls, rows, ncols) -> int:
-        return len(cls._echelon(rows, ncols)[0])
-
-    @classmethod
-    def pivots(cls, rows, ncols) -> list[int]:
-        return cls._echelon(rows, ncols)[0]
-
-    @classmethod
-    def basis(cls, rows) -> list[list]:
-        if not rows:
-            return []
-        pivots, reduced = cls._echelon(rows, len(rows[0]))
-        out = []
-        bound = Fraction(1, 10 ** 180)
-        for r in reduced:
-            exact = []
-            for c in r:
-                q = c.limit_denominator(RECONSTRUCTION_DENOMINATOR)
-                if abs(q - c) > bound:
-                    raise NotSmoothError("the observable space of the branch is not rational: "
-                                         "its branch is not defined over Q")
-                exact.append(flint.fmpq(q.numerator, q.denominator))
-            out.append(exact)
-        return out
-
-
-@dataclass
-class _Chart:
-    independent: list[int]  # sensor positions (indices into sensors) kept free
-    dependent: list[int]  # sensor positions solved for
-    equations: list[int]  # equations whose Jacobian rows are independent
-
-
-class Branch:
-    """The branch through ``s0`` of ``{s : G(s) = 0}`` for polynomials ``G`` of a sensor ring.
-
-    Parameters
-    ----------
-    ring : Ring
-        The sensor ring (positions, and ``c_t``/``s_t`` per angle ``t``).
-    equations : sequence of fmpq_mpoly
-        ``F(p_hat, s)``, polynomials of ``ring``.
-    sensors, angles : sequence of str
-    point : mapping
-        ``s0``: a value per ring variable, with every equation vanishing there.
-    seed : int
-        Seed of the random line directions.
-
-    Examples
-    --------
-    >>> R = Ring(["x", "y"])
-    >>> x, y = R.gen("x"), R.gen("y")
-    >>> b = Branch(R, [x - y], ["x", "y"], [], {"x": 1, "y": 1}, seed=0)
-    >>> b.dimension
-    1
-    >>> W = b.observable_space([(0, 0), (1, 0), (0, 1)])   # 1, x, y on the line x = y
-    >>> W.rank
-    2
-    """
-
-    field = _Rationals
-
-    def __init__(self, ring: Ring, equations: Sequence, sensors: Sequence[str],
-                 angles: Sequence[str], point: Mapping[str, object], seed: int = 0):
-        self.ring = ring
-        self.sensors = list(sensors)
-        self.angles = set(angles)
-        F = self.field
-        self.point = {n: F.number(point[n]) for n in ring.names}
-        self.equations = [e for e in equations if not e.is_zero()]
-        self.rng = Sampler(seed + 4241)
-        at = self._at_point()
-        for i, e in enumerate(self.equations):
-            if not F.zero(at(e)):
-                raise NotSmoothError(f"equation {i + 1} does not vanish at s0")
-        # the derivative of every equation by every sensor coordinate (angle: d/dtheta)
-        ops = [ring.derivative_operator(s, s in self.angles) for s in self.sensors]
-        self.jacobian = [[op(e) for op in ops] for e in self.equations]
-        self.chart = self._chart(at)
-        self.dimension = len(self.chart.independent)
-        self.lines: list[dict] = []
-
-    def _at_point(self):
-        return PointValue(self.ring, self.point)
-
-    def _is_zero(self, series) -> bool:
-        return all(self.field.zero(c) for c in series.coeffs())
-
-    # -- the chart ---------------------------------------------------------------------------
-    def _chart(self, at) -> _Chart:
-        n = len(self.sensors)
-        F = self.field
-        rows = [[at(d) for d in row] for row in self.jacobian]
-        chosen, basis = [], []
-        for i, row in enumerate(rows):
-            trial = basis + [row]
-            if F.rank(trial, n) == len(trial):
-                chosen.append(i)
-                basis = trial
-        r = len(chosen)
-        if r == 0:
-            if self.equations:
-                raise NotSmoothError("every equation is singular at s0 (zero Jacobian)")
-            return _Chart(list(range(n)), [], [])
-        # positions first as dependent coordinates: they enter polynomially (cheaper series)
-        order = [k for k in range(n) if self.sensors[k] not in self.angles] + \
-                [k for k in range(n) if self.sensors[k] in self.angles]
-        dependent: list[int] = []
-        for k in order:
-            trial = dependent + [k]
-            sub = [[basis[i][c] for c in trial] for i in range(r)]
-            if F.rank(sub, len(trial)) == len(trial):
-                dependent = trial
-            if len(dependent) == r:
-                break
-        independent = [k for k in range(n) if k not in dependent]
-        return _Chart(independent, sorted(dependent), chosen)
-
-    # -- series along a line -----------------------------------------------------------------
-    def _variable_series(self, coords: dict, prec: int) -> list:
-        """Series of every ring variable from the series of the sensor coordinates."""
-        out = [None] * self.ring.nvars
-        for k, s in enumerate(self.sensors):
-            series = coords[k]
-            if s in self.angles:
-                c0, s0 = self.point[cos_name(s)], self.point[sin_name(s)]
-                cd, sd = series.cos(), series.sin()  # series = deviation from theta0
-                out[self.ring.index[cos_name(s)]] = cd * c0 - sd * s0
-                out[self.ring.index[sin_name(s)]] = cd * s0 + sd * c0
-            else:
-                out[self.ring.index[s]] = series
-        return out
-
-    def _evaluate(self, poly, values, prec, powers):
-        series, number = self.field.series, self.field.number
-        total = series([0], prec)
-        for exps, coeff in poly.terms():
-            coeff = number(coeff)
-            term = _monomial(exps, values, powers)
-            total += (term * coeff) if term is not None else series([coeff], prec)
-        return total
-
-    def _line(self, direction: list, prec: int) -> dict:
-        chart = self.chart
-        coords = {}
-        for k, v in zip(chart.independent, direction):
-            base = 0 if self.sensors[k] in self.angles else self.point[self.sensors[k]]
-            coords[k] = self.field.series([base, v], prec)
-        for k in chart.dependent:
-            base = 0 if self.sensors[k] in self.angles else self.point[self.sensors[k]]
-            coords[k] = self.field.series([base], prec)
-        eqs = [self.equations[i] for i in chart.equations]
-        jac = [[self.jacobian[i][k] for k in chart.dependent] for i in chart.equations]
-        # Newton's method: the error order doubles per step (exact series arithmetic)
-        for _ in range(2 * max(1, math.ceil(math.log2(prec))) + 4):
-            values = self._variable_series(coords, prec)
-            powers = [dict() for _ in values]
-            residual = [self._evaluate(e, values, prec, powers) for e in eqs]
-            if all(self._is_zero(r) for r in residual):
-                break
-            matrix = [[self._evaluate(d, values, prec, powers) for d in row] for row in jac]
-            step = _solve_series(matrix, residual, self.field.zero)
-            for k, dk in zip(chart.dependent, step):
-                coords[k] = coords[k] - dk
-        else:
-            raise NotSmoothError("Newton's method did not converge on the branch")
-        values = self._variable_series(coords, prec)
-        powers = [dict() for _ in values]
-        for i, e in enumerate(self.equations):
-            if i not in chart.equations and not self._is_zero(self._evaluate(e, values, prec,
-                                                                             powers)):
-                raise NotSmoothError(
-                    f"equation {i + 1} does not vanish on the branch cut out by the others: "
-                    "s0 is not a smooth point of the expected dimension")
-        return {"direction": direction, "prec": prec, "values": values, "powers": powers}
-
-    def _jets(self, line: dict, monomials: Sequence[tuple]) -> list[list]:
-        """Rows: the t^k coefficients (k < prec) of every monomial's series."""
-        prec, values, powers = line["prec"], line["values"], line["powers"]
-        cols = []
-        for exps in monomials:
-            term = _monomial(exps, values, powers)
-            number = self.field.number
-            coeffs = [number(1)] if term is None else list(term.coeffs())
-            cols.append(coeffs + [number(0)] * (prec - len(coeffs)))
-        return [[cols[j][k] for j in range(len(monomials))] for k in range(prec)]
-
-    def observable_space(self, monomials: Sequence[tuple]) -> "ObservableSpace":
-        """The span of the monomials' value vectors on the branch (see the module text)."""
-        J = len(monomials)
-        if J == 0:
-            return ObservableSpace([], 0, 0, 0, [])
-        F = self.field
-        if self.dimension == 0:
-            at = self._at_point()
-            row = [at(self.ring.ctx.term(coeff=flint.fmpq(1), exp_vec=m)) for m in monomials]
-            return ObservableSpace(F.basis([row]), 0, 1, 0, [1])
-        stacked: list[list] = []
-        rank, orders, i = 0, [], 0
-        while True:
-            if i >= MAX_LINES:
-                raise NotSmoothError(f"the observable space did not settle within {MAX_LINES} lines")
-            rows, used = self._line_jets(i, monomials)
-            orders.append(used)
-            stacked += rows
-            new_rank = F.rank(stacked, J)
-            if new_rank == rank and i > 0:
-                break
-            rank = new_rank
-            i += 1
-            if rank == J:
-                break  # nothing can be added: every monomial is independent on the branch
-        basis = F.basis(stacked)
-        return ObservableSpace(basis, len(orders), rank, max(orders), orders)
-
-    def _line_jets(self, i: int, monomials) -> tuple[list[list], int]:
-        """Jets of line ``i`` up to the order where their span stops growing."""
-        while len(self.lines) <= i:
-            direction = [_fq(self.rng.rational()) for _ in self.chart.independent]
-            self.lines.append(self._line(direction, START_PRECISION))
-        J = len(monomials)
-        while True:
-            line = self.lines[i]
-            rows = self._jets(line, monomials)
-            prec = line["prec"]
-            # columns = orders: the pivots of the transpose are the orders that add rank
-            pivots = self.field.pivots([[rows[k][j] for k in range(prec)] for j in range(J)],
-                                       prec)
-            rank = len(pivots)
-            last = pivots[-1] if pivots else 0
-            if last <= prec - 3 or rank == J:
-                return rows[:last + 2], last + 1
-            if prec >= MAX_PRECISION:
-                raise NotSmoothError(f"the jets along a line did not settle by order {prec}")
-            self.lines[i] = self._line(line["direction"], 2 * prec)
-
-
-class RealBranch(Branch):
-    """The branch through a real, irrational point, in :data:`REAL_BITS`-bit arithmetic.
-
-    Used when the contact manifold has no smooth rational point and its zero set splits over
-    Q (a face that can lie on a plane either way up): the branch through a real point is
-    then still one component, and its observable space, rational since the component is
-    defined over Q, is recovered exactly from the high-precision jets (see :class:`_Reals`).
-    """
-
-    field = _Reals
-
-    def __init__(self, *args, **kwargs):
-        old = flint.ctx.prec
-        flint.ctx.prec = REAL_BITS
-        try:
-            super().__init__(*args, **kwargs)
-        finally:
-            flint.ctx.prec = old
-
-    def observable_space(self, monomials):
-        old = flint.ctx.prec
-        flint.ctx.prec = REAL_BITS
-        try:
-            space = super().observable_space(monomials)
-            # check: a further random line's jets lie in the recovered rational space
-            if space.basis and self.dimension:
-                direction = [_fq(self.rng.rational()) for _ in self.chart.independent]
-                line = self._line(direction, START_PRECISION)
-                extra = self._jets(line, monomials)
-                stacked = [[_arb(c) for c in r] for r in space.basis] + extra
-                if self.field.rank(stacked, len(monomials)) != space.rank:
-                    raise NotSmoothError("the recovered observable space does not contain a "
-                                         "further line's jets: the branch is not rational")
-            return space
-        finally:
-            flint.ctx.prec = old
-
-    def _at_point(self):
-        return lambda poly: _eval_arb(poly, self.ring, self.point)
-
-
-def real_point(ring: Ring, equations: Sequence, sensors: Sequence[str], angles: Sequence[str],
-               seed: int, tries: int = 24) -> dict | None:
-    """A real point of ``G = 0`` (values of the ring variables), by Gauss-Newton steps.
-
-    From random starts in the sensor coordinates (angles as angles) the minimum-norm
-    Newton step ``-J^T (J J^T)^-1 G`` converges quadratically to a nearby point of the
-    manifold when one exists; the point is then polished to :data:`REAL_BITS` bits.
-    """
-    import random
-
-    rng = random.Random(seed + 7777)
-    old = flint.ctx.prec
-    flint.ctx.prec = REAL_BITS
-    try:
-        ops = [ring.derivative_operator(x, x in angles) for x in sensors]
-        jac = [[op(e) for op in ops] for e in equations]
-        for _ in range(tries):
-            sigma = [flint.arb(rng.uniform(-1.5, 1.5)) for _ in sensors]
-            for step in range(80):
-                values = _ring_values(ring, sensors, angles, sigma)
-                g = [_eval_arb(e, ring, values) for e in equations]
-                norm = max((abs(_mid_fraction(x)) for x in g), default=Fraction(0))
-                if norm < Fraction(2) ** (-(REAL_BITS * 7 // 10)):
-                    return values
-                if norm > 10 ** 8 or step == 79:
-                    break
-                J = [[_eval_arb(d, ring, values) for d in row] for row in jac]
-                delta = _min_norm_step(J, g)
-                if delta is None:
-                    break
-                sigma = [x - d for x, d in zip(sigma, delta)]
-        return None
-    finally:
-        flint.ctx.prec = old
-
-
-def _ring_values(ring, sensors, angles, sigma) -> dict:
-    values = {}
-    for name, x in zip(sensors, sigma):
-        if name in angles:
-            values[cos_name(name)], values[sin_name(name)] = x.cos(), x.sin()
-        else:
-            values[name] = x
-    return values
-
-
-def _eval_arb(poly, ring, values):
-    point = [values[n] for n in ring.names]
-    total = flint.arb(0)
-    for exps, coeff in poly.terms():
-        term = _arb(coeff)
-        for v, e in zip(point, exps):
-            if e:
-                term = term * v ** e
-        total += term
-    return total
-
-
-def _min_norm_step(J, g):
-    """``J^T (J J^T)^-1 g`` for the rows of ``J`` that are independent (None if none)."""
-    rows = [i for i in range(len(J))]
-    m = flint.arb_mat(len(J), len(J[0]), [c for r in J for c in r])
-    JJt = m * m.transpose()
-    try:
-        y = JJt.solve(flint.arb_mat(len(g), 1, g))
-    except (ZeroDivisionError, ValueError):
-        # dependent rows: drop rows one by one until the Gram matrix is invertible
-        for drop in rows:
-            keep = [i for i in rows if i != drop]
-            if not keep:
-                return None
-            sub = flint.arb_mat(len(keep), len(J[0]), [c for i in keep for c in J[i]])
-            try:
-                y = (sub * sub.transpose()).solve(flint.arb_mat(len(keep), 1, [g[i] for i in keep]))
-            except (ZeroDivisionError, ValueError):
-                continue
-            step = sub.transpose() * y
-            return [step[k, 0] for k in range(len(J[0]))]
-        return None
-    step = m.transpose() * y
-    return [step[k, 0] for k in range(len(J[0]))]
-
-
-@dataclass(frozen=True)
-class ObservableSpace:
-    """``W`` in reduced row echelon form, with how it was obtained."""
-
-    basis: list  # rows (lists of fmpq) over the requested monomials
-    lines: int
-    rank: int
-    order: int  # highest order of a jet that added to W along a line
-    orders: list
-
-
-def _monomial(exps, values, powers):
-    """The series of a monomial from the variables' series (powers cached); None for 1."""
-    term = None
-    for i, e in enumerate(exps):
-        if e:
-            p = powers[i].get(e)
-            if p is None:
-                p = powers[i][e] = values[i] ** e
-            term = p if term is None else term * p
-    return term
-
-
-def _solve_series(matrix, rhs, zero=lambda c: c == 0):
-    """Solve ``matrix * x = rhs`` over power series (constant-term matrix invertible)."""
-    n = len(rhs)
-    a = [list(row) + [rhs[i]] for i, row in enumerate(matrix)]
-    is_zero = lambda ser: all(zero(c) for c in ser.coeffs())
-    for col in range(n):
-        piv = next(r for r in range(col, n) if a[r][col].coeffs()
-                   and not zero(a[r][col].coeffs()[0]))
-        a[col], a[piv] = a[piv], a[col]
-        inv = 1 / a[col][col]
-        a[col] = [v * inv for v in a[col]]
-        for r in range(n):
-            if r != col and not is_zero(a[r][col]):
-                f = a[r][col]
-                a[r] = [v - f * w for v, w in zip(a[r], a[col])]
-    return [a[r][n] for r in range(n)]
-
-
-def _rref_rows(rows) -> list[list]:
-    if not rows:
-        return []
-    J = len(rows[0])
-    mat, rank = flint.fmpq_mat(len(rows), J, [c for r in rows for c in r]).rref()
-    return [[mat[r, j] for j in range(J)] for r in range(rank)]
-
-
-class ContactIdeal:
-    """The contact manifold as an ideal, when it has no smooth rational point to expand at.
-
-    ``W`` is then read from normal forms: ``sum_j c_j m_j`` vanishes on the zero set of
-    ``I = (G(s), cos^2 + sin^2 - 1)`` iff it lies in ``I`` (the ideal is checked to be the ideal
-    of one irreducible component over Q, so the zero set *is* the branch: see
-    :meth:`irreducible`), i.e. iff ``sum_j c_j NF(m_j) = 0``; the rows of the matrix of the
-    normal forms span ``W``.  A component is the whole zero set only when the zero set does
-    not split over Q; a split one (flipped branches) is refused, since mixing branches would
-    report too few free directions.
-
-    Examples
-    --------
-    >>> R = Ring(["x", "y"])
-    >>> x, y = R.gen("x"), R.gen("y")
-    >>> c = ContactIdeal(R, [x**2 - 2*y**2 - 1], seed=0)   # a conic without chart at a point
-    >>> c.dimension, c.irreducible()
-    (1, True)
-    >>> c.observable_space([(0, 0), (2, 0), (0, 2)]).rank   # 1, x^2, y^2: one relation
-    2
-    """
-
-    def __init__(self, ring: Ring, equations: Sequence, seed: int = 0):
-        from cas_plugin.algebra.ideal import Ideal
-
-        self.ring = ring
-        trig = [ring.gen(ring.names[c]) ** 2 + ring.gen(ring.names[s]) ** 2 - ring.one()
-                for c, s in ring.trig]
-        self.ideal = Ideal(ring, [e for e in equations if not e.is_zero()] + trig)
-        self.seed = seed
-        if self.ideal.is_unit:
-            raise NotSmoothError("the contact manifold is empty (even over the complex numbers)")
-        # each trig pair is one coordinate: its relation is in the ideal
-        self.dimension = self.ideal.dimension
-
-    def irreducible(self) -> bool:
-        """Whether the zero set is one component over Q (with high probability).
-
-        The variables of a maximal independent set are given random rational values: the
-        fibre is finite, and by Hilbert's irreducibility theorem it stays irreducible over Q
-        for almost every value when the variety is, so its points form one Galois orbit: the
-        minimal polynomial of a random linear form on them (squarefree part) is irreducible.
-        Two components over Q give two factors.
-        """
-        from cas_plugin.algebra.ideal import Ideal
-
-        rng = Sampler(self.seed + 9973)
-        ring = self.ring
-        free = [ring.names[i] for i in self.ideal.independent_set]
-        values = {n: rng.rational() for n in free}
-        rest = Ring.get([n for n in ring.names if n not in values])
-        fibre = Ideal(rest, [evaluate(g, ring, values, rest) for g in self.ideal.basis])
-        if fibre.dimension != 0:
-            return False
-        form = rest.zero()
-        for k, n in enumerate(rest.names):
-            form = form + rest.gen(n) * (rng.rng.randint(1, 97) + k)
-        factors = fibre.value_polynomial(form).factor()[1]
-        return len(factors) == 1
-
-    def observable_space(self, monomials: Sequence[tuple]) -> "ObservableSpace":
-        if not monomials:
-            return ObservableSpace([], 0, 0, 0, [])
-        ring = self.ring
-        forms = [self.ideal.normal_form(ring.ctx.term(coeff=flint.fmpq(1), exp_vec=m))
-                 for m in monomials]
-        support: dict[tuple, int] = {}
-        for f in forms:
-            for m in f.monoms():
-                support.setdefault(m, len(support))
-        rows = [[flint.fmpq(0)] * len(monomials) for _ in support]
-        for j, f in enumerate(forms):
-            for m, c in f.terms():
-                rows[support[m]][j] = c
-        basis = _rref_rows(rows) if rows else []
-        return ObservableSpace(basis, 0, len(basis), 0, [])
+JOINT_TRIES = 12  # joint points drawn before giving up
+JOINT_SEED_OFFSET = 15485863  # the joint points' random stream: seed + this
 
 
 def observe(ring: Ring, equations: Sequence, constraints: Sequence, params: Sequence[str],
@@ -667,9 +65,29 @@ def observe(ring: Ring, equations: Sequence, constraints: Sequence, params: Sequ
     solved on a degenerate configuration, e.g. an edge of length zero, is refused).  With
     no such point, the :class:`ContactIdeal` at a random ``p_hat`` is used when its zero set
     is irreducible over Q; otherwise :class:`NotSmoothError`.
-    """
-    from cas_plugin.engine.taylor import sensor_variables
 
+    Parameters
+    ----------
+    ring : Ring
+        The model ring (parameters first).
+    equations, constraints : sequence of fmpq_mpoly
+        ``F(p, s)`` and ``H(p)``.
+    params, sensors, angles : sequence of str
+    seed : int
+
+    Returns
+    -------
+    tuple
+        ``(p_hat, s0, branch)``: ``s0`` is None for a contact ideal or a real branch.
+
+    Examples
+    --------
+    >>> R = Ring(["p", "x", "y"])
+    >>> p, x, y = R.gen("p"), R.gen("x"), R.gen("y")
+    >>> p_hat, s0, branch = observe(R, [y - p * x], [], ["p"], ["x", "y"], [], seed=0)
+    >>> branch.dimension, s0["y"] == p_hat["p"] * s0["x"]
+    (1, True)
+    """
     svars = sensor_variables(sensors, angles)
     S = Ring.get(svars, [(cos_name(a), sin_name(a)) for a in angles])
     sampler = Sampler(seed)
@@ -690,19 +108,8 @@ def observe(ring: Ring, equations: Sequence, constraints: Sequence, params: Sequ
         # floor and a face on a wall need the held faces' angle to match the corner's), so
         # only joint points of the incidence variety are generic
         generic = None
-    rng = Sampler(seed + 15485863)
-    exclude: set = set()
-    for _ in range(12):
-        try:
-            found = _joint_point(ring, equations, constraints, params, sensors, angles, rng,
-                                 frozenset(exclude))
-        except _Degenerate as exc:
-            exclude |= set(exc.names)
-            continue
-        if found is None:
-            continue
-        joint_p = {p: found[p] for p in params}
-        joint_s = {k: v for k, v in found.items() if k not in params}
+    for joint_p, joint_s in joint_points(ring, equations, constraints, params, sensors, angles,
+                                         seed):
         try:
             branch = branch_at(joint_p, joint_s)
         except NotSmoothError:
@@ -735,7 +142,7 @@ def observe(ring: Ring, equations: Sequence, constraints: Sequence, params: Sequ
 
 def incidence_point(ring: Ring, equations: Sequence, constraints: Sequence,
                     params: Sequence[str], sensors: Sequence[str], angles: Sequence[str],
-                    seed: int, tries: int = 12) -> tuple[dict, dict] | None:
+                    seed: int, tries: int = JOINT_TRIES) -> tuple[dict, dict] | None:
     """A random rational ``(p_hat, s0)`` with ``H(p_hat) = 0`` and ``F(p_hat, s0) = 0``.
 
     First a point of the constraint set and a sensor point solved on its manifold (the
@@ -748,7 +155,41 @@ def incidence_point(ring: Ring, equations: Sequence, constraints: Sequence,
     s0, on = sampler.sensor_point(ring, equations, sensors, angles, p_hat)
     if on:
         return p_hat, {k: v for k, v in s0.items() if k not in p_hat}
-    rng = Sampler(seed + 15485863)
+    return next(joint_points(ring, equations, constraints, params, sensors, angles, seed,
+                             tries), None)
+
+
+def joint_points(ring: Ring, equations: Sequence, constraints: Sequence, params: Sequence[str],
+                 sensors: Sequence[str], angles: Sequence[str], seed: int,
+                 tries: int = JOINT_TRIES) -> Iterator[tuple[dict, dict]]:
+    """Random rational points ``(p, s)`` of the incidence variety, drawn jointly.
+
+    The variables the equations are jointly affine in are solved for, the remaining
+    relations on circles (see the module text); a variable solved to 0 (a degenerate
+    configuration, e.g. an edge of length zero) is moved among the others for the next
+    draws.  Yields up to ``tries`` points, from the stream of ``seed + JOINT_SEED_OFFSET``.
+
+    Parameters
+    ----------
+    ring, equations, constraints, params, sensors, angles, seed
+        As for :func:`observe`.
+    tries : int
+        Draws before giving up.
+
+    Yields
+    ------
+    tuple of dict
+        ``(values of the parameters, values of the other ring variables)``.
+
+    Examples
+    --------
+    >>> R = Ring(["p", "x"])
+    >>> p, x = R.gen("p"), R.gen("x")
+    >>> point, sensor = next(joint_points(R, [x - p], [], ["p"], ["x"], [], seed=0))
+    >>> point["p"] == sensor["x"]
+    True
+    """
+    rng = Sampler(seed + JOINT_SEED_OFFSET)
     exclude: set = set()
     for _ in range(tries):
         try:
@@ -758,16 +199,14 @@ def incidence_point(ring: Ring, equations: Sequence, constraints: Sequence,
             exclude |= set(exc.names)
             continue
         if found is not None:
-            values = found
-            return ({p: values[p] for p in params},
-                    {k: v for k, v in values.items() if k not in params})
-    return None
+            yield ({p: found[p] for p in params},
+                   {k: v for k, v in found.items() if k not in params})
 
 
 def _circle_pairs(ring, constraints, angles):
     pairs = [(cos_name(a), sin_name(a)) for a in angles]
     for h in constraints:
-        sphere = _unit_sphere(ring, h)
+        sphere = unit_sphere(ring, h)
         if sphere and len(sphere) == 2:
             pairs.append(tuple(sphere))
     return pairs
@@ -777,8 +216,8 @@ def _joint_point(ring, equations, constraints, params, sensors, angles, rng, exc
     names = list(params) + [v for v in ring.names if v not in params]
     pairs = _circle_pairs(ring, constraints, angles)
     circle_vars = {v for pair in pairs for v in pair}
-    other_constraints = [h for h in constraints if not (_unit_sphere(ring, h) and
-                                                        len(_unit_sphere(ring, h)) == 2)]
+    other_constraints = [h for h in constraints if not (unit_sphere(ring, h) and
+                                                        len(unit_sphere(ring, h)) == 2)]
     constrained = {ring.names[i] for h in other_constraints
                    for i, d in enumerate(h.degrees()) if d}
     # variables the equations are jointly affine in (no product of two of them)
@@ -929,7 +368,7 @@ def _solve_residual(ring, g, values, pairs, rng) -> bool:
                     trial[pair[0]], trial[pair[1]] = rng.circle()
                 else:
                     trial[n] = rng.rational()
-        solved = _solve_affine(ring, g, var, trial)
+        solved = solve_affine(ring, g, var, trial)
         if solved is not None:
             trial[var] = solved
             values.update(trial)

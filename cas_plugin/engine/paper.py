@@ -6,7 +6,6 @@ computed by the engine.  Where they differ the row carries the reason.
 
 from __future__ import annotations
 
-from fractions import Fraction
 from pathlib import Path
 
 import flint

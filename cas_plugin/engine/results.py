@@ -6,6 +6,7 @@ import dataclasses
 import enum
 import functools
 import json
+import time
 import types
 import typing
 from dataclasses import dataclass, field
@@ -21,6 +22,8 @@ __all__ = [
     "DistinguishabilityResult",
     "Identifiability",
     "IdentifiabilityResult",
+    "Record",
+    "with_data",
 ]
 
 
@@ -50,7 +53,7 @@ class DirectionVerdict(str, enum.Enum):
     OPEN = "open"  # maximum order reached without contradiction or closure
 
 
-class _Record:
+class Record:
     """Mixin: ``to_dict``/``from_dict``/``to_json``/``from_json`` for frozen dataclasses."""
 
     def to_dict(self) -> dict:
@@ -82,7 +85,7 @@ def _type_hints(cls) -> dict:
 def _plain(value):
     if isinstance(value, enum.Enum):
         return value.value
-    if isinstance(value, _Record):
+    if isinstance(value, Record):
         return value.to_dict()
     if isinstance(value, dict):
         return {str(k): _plain(v) for k, v in value.items()}
@@ -107,7 +110,7 @@ def _revive(hint, value):
         return value
     if isinstance(hint, type) and issubclass(hint, enum.Enum):
         return hint(value)
-    if isinstance(hint, type) and issubclass(hint, _Record):
+    if isinstance(hint, type) and issubclass(hint, Record):
         return hint.from_dict(value)
     if origin is dict and args:
         return {k: _revive(args[1], v) for k, v in value.items()}
@@ -117,7 +120,7 @@ def _revive(hint, value):
 
 
 @dataclass(frozen=True)
-class DataIdentifiability(_Record):
+class DataIdentifiability(Record):
     """Identifiability from sensor data (paper Definition 2): what paths on the branch tell.
 
     ``dimension``/``solutions`` describe the parameters that fit every sensor path of the
@@ -161,7 +164,7 @@ class DataIdentifiability(_Record):
 
 
 @dataclass(frozen=True)
-class DataDirection(_Record):
+class DataDirection(Record):
     """One direction at the data level: do generic paths of the source fit the destination?"""
 
     direction: str  # "a_to_b": paths of A, parameters of B
@@ -179,7 +182,7 @@ class DataDirection(_Record):
 
 
 @dataclass(frozen=True)
-class DataDistinguishability(_Record):
+class DataDistinguishability(Record):
     """Distinguishability from sensor data (paper Definition 1), both directions."""
 
     verdict: Distinguishability
@@ -196,7 +199,7 @@ class DataDistinguishability(_Record):
 
 
 @dataclass(frozen=True)
-class IdentifiabilityResult(_Record):
+class IdentifiabilityResult(Record):
     """Identifiability of one model (Definition 4) with its evidence."""
 
     model: str
@@ -236,7 +239,7 @@ class IdentifiabilityResult(_Record):
 
 
 @dataclass(frozen=True)
-class DirectionResult(_Record):
+class DirectionResult(Record):
     """One direction of Definition 3 ("given p of A, is there a q of B?") at one strength."""
 
     direction: str  # "a_to_b" or "b_to_a"
@@ -254,7 +257,7 @@ class DirectionResult(_Record):
 
 
 @dataclass(frozen=True)
-class DistinguishabilityResult(_Record):
+class DistinguishabilityResult(Record):
     """Distinguishability of two models (Definition 3) with its evidence."""
 
     model_a: str
@@ -279,3 +282,12 @@ class DistinguishabilityResult(_Record):
     notes: list[str] = field(default_factory=list)
     seconds: float = 0.0
     data: DataDistinguishability | None = None  # Definition 1, beside the coefficient test
+
+
+def with_data(result, level, start: float):
+    """``result`` with the data-level verdict ``level`` attached as ``.data``.
+
+    ``seconds`` is then the time since ``start`` (a :func:`time.perf_counter` reading), so
+    that it covers both tests.
+    """
+    return dataclasses.replace(result, data=level, seconds=round(time.perf_counter() - start, 4))

@@ -13,9 +13,9 @@ from cas_plugin.geometry.frames import (AXES, PLANAR_SENSORS, SPATIAL_SENSORS, A
                                         PoseSpec, Slot, gripper_pose, reduce_circles)
 
 __all__ = [
-    "AXES", "CONVENTIONS", "Edge", "FEATURE_KINDS", "Face", "PLANAR_SENSORS", "PRINCIPAL_CONTACTS",
-    "ParameterBook", "Pose", "PoseSpec", "SPATIAL_SENSORS", "Side", "Slot", "AngleSlot", "Vertex",
-    "contact_formation", "edge_edge", "edge_face", "edge_vertex", "face_edge", "face_face",
-    "face_vertex", "feature_from_data", "gripper_pose", "planar_edge_edge", "reduce_circles",
-    "vertex_edge", "vertex_face",
+    "AXES", "AngleSlot", "CONVENTIONS", "Edge", "FEATURE_KINDS", "Face", "PLANAR_SENSORS",
+    "PRINCIPAL_CONTACTS", "ParameterBook", "Pose", "PoseSpec", "SPATIAL_SENSORS", "Side", "Slot",
+    "Vertex", "contact_formation", "edge_edge", "edge_face", "edge_vertex", "face_edge",
+    "face_face", "face_vertex", "feature_from_data", "gripper_pose", "planar_edge_edge",
+    "reduce_circles", "vertex_edge", "vertex_face",
 ]

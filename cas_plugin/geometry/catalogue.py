@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Callable
 import yaml
 
 from cas_plugin.errors import GeometryError, ModelError
+from cas_plugin.model.yaml_text import read_yaml
 from cas_plugin.paths import library_dir, write_atomic
 
 if TYPE_CHECKING:  # the model layer (SymPy) is imported only when models are built
@@ -128,14 +129,7 @@ def _fail(msg, path, field, value=None, hint=""):
 
 
 def _read_spec(path: Path) -> list:
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ModelError(f"cannot read the catalogue spec: {exc.strerror}", path=path) from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark else ""
-        raise ModelError(f"invalid YAML{where}", path=path) from None
+    data = read_yaml(path, "the catalogue spec")
     if not isinstance(data, dict) or not isinstance(data.get("families"), list):
         _fail("the catalogue spec needs a list 'families'", path, "families")
     return data["families"]
@@ -215,12 +209,7 @@ def catalogue_entries(spec_path=None) -> list[CatalogueEntry]:
     entries, seen = [], {}
     for i, fam in enumerate(families):
         where = f"families[{i}]"
-        if not isinstance(fam, dict):
-            _fail("a family must be a mapping", path, where, fam)
-        extra = sorted(set(fam) - set(_FAMILY_KEYS))
-        if extra:
-            _fail("unknown family field", path, f"{where}.{extra[0]}",
-                  hint=f"fields: {', '.join(_FAMILY_KEYS)}")
+        _check_fields(fam, _FAMILY_KEYS, "family", path, where)
         contact = fam.get("contact")
         if contact not in _CONTACTS:
             _fail("unknown contact", path, f"{where}.contact", contact,
@@ -240,13 +229,18 @@ def catalogue_entries(spec_path=None) -> list[CatalogueEntry]:
     return entries
 
 
-def _entry(fam, var, contact, dim, slug, path, where) -> CatalogueEntry:
-    if not isinstance(var, dict):
-        _fail("a variant must be a mapping", path, where, var)
-    extra = sorted(set(var) - set(_VARIANT_KEYS))
+def _check_fields(mapping, allowed, what, path, where):
+    """A family or variant is a mapping of known fields only."""
+    if not isinstance(mapping, dict):
+        _fail(f"a {what} must be a mapping", path, where, mapping)
+    extra = sorted(set(mapping) - set(allowed))
     if extra:
-        _fail("unknown variant field", path, f"{where}.{extra[0]}",
-              hint=f"fields: {', '.join(_VARIANT_KEYS)}")
+        _fail(f"unknown {what} field", path, f"{where}.{extra[0]}",
+              hint=f"fields: {', '.join(allowed)}")
+
+
+def _entry(fam, var, contact, dim, slug, path, where) -> CatalogueEntry:
+    _check_fields(var, _VARIANT_KEYS, "variant", path, where)
     sides = {"env": copy.deepcopy(fam.get("env") or {}), "obj": copy.deepcopy(fam.get("obj") or {})}
     for dotted, value in (var.get("set") or {}).items():
         side, _, rest = str(dotted).partition(".")

@@ -418,15 +418,13 @@ def _formation(kind: str, dim: int, pcs: str, count: int, doc: str):
     return build
 
 
-planar_edge_edge = _formation("planar_edge_edge", 2, "vertex-edge", 2,
-                              "Planar edge-edge formation: two vertices of the manipulated "
-                              "object on one environment edge (two vertex-edge PCs).")
-edge_face = _formation("edge_face", 3, "vertex-face", 2,
-                       "Edge-face formation: the two end vertices of a manipulated edge on one "
-                       "environment face (two vertex-face PCs).")
-face_edge = _formation("face_edge", 3, "face-vertex", 2,
-                       "Face-edge formation: the two end vertices of an environment edge on "
-                       "one face of the manipulated object (two face-vertex PCs).")
-face_face = _formation("face_face", 3, "vertex-face", 3,
-                       "Face-face formation: three vertices of a manipulated face on one "
-                       "environment face (three vertex-face PCs).")
+planar_edge_edge, edge_face, face_edge, face_face = (_formation(*spec) for spec in (
+    ("planar_edge_edge", 2, "vertex-edge", 2, "Planar edge-edge formation: two vertices of the "
+     "manipulated object on one environment edge (two vertex-edge PCs)."),
+    ("edge_face", 3, "vertex-face", 2, "Edge-face formation: the two end vertices of a manipulated "
+     "edge on one environment face (two vertex-face PCs)."),
+    ("face_edge", 3, "face-vertex", 2, "Face-edge formation: the two end vertices of an environment "
+     "edge on one face of the manipulated object (two face-vertex PCs)."),
+    ("face_face", 3, "vertex-face", 3, "Face-face formation: three vertices of a manipulated face "
+     "on one environment face (three vertex-face PCs)."),
+))

@@ -23,7 +23,7 @@ from typing import Mapping, Union
 from cas_plugin.errors import GeometryError
 from cas_plugin.geometry.frames import Slot, _number
 
-__all__ = ["Edge", "Face", "FEATURE_KINDS", "Feature", "Vertex", "feature_from_data"]
+__all__ = ["Edge", "FEATURE_KINDS", "Face", "Feature", "Vertex", "feature_from_data"]
 
 FEATURE_KINDS = ("vertex", "edge", "face")
 

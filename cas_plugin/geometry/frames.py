@@ -23,12 +23,12 @@ from cas_plugin.errors import GeometryError
 
 __all__ = [
     "AXES",
-    "PLANAR_SENSORS",
-    "SPATIAL_SENSORS",
     "AngleSlot",
+    "PLANAR_SENSORS",
     "ParameterBook",
     "Pose",
     "PoseSpec",
+    "SPATIAL_SENSORS",
     "Slot",
     "gripper_pose",
     "planar_rotation",
@@ -46,6 +46,12 @@ _SPATIAL_ANGLES = ("alpha", "beta", "gamma")
 _UNKNOWN = ("u", "unknown")
 _KNOWN = ("k", "known")
 _EXACT_DEGREES = {0: (1, 0), 90: (0, 1), 180: (-1, 0), 270: (0, -1)}
+
+
+def _status_word(raw) -> str | None:
+    """``"unknown"`` or ``"known"`` for the words (and their letters) a spec writes, else None."""
+    word = raw.strip().lower() if isinstance(raw, str) else None
+    return "unknown" if word in _UNKNOWN else "known" if word in _KNOWN else None
 
 
 def _number(raw, where: str) -> Fraction:
@@ -66,12 +72,24 @@ def _number(raw, where: str) -> Fraction:
                         hint="write an integer, a decimal or a fraction such as '3/5'")
 
 
+class _Parsed:
+    """The front both slot kinds share: an instance passes, ``u``/``k`` words give a status."""
+
+    @classmethod
+    def parse(cls, raw, where: str | None = None):
+        """Read ``u``/``unknown``, ``k``/``known`` or the slot's fixed form (``_fixed``)."""
+        if isinstance(raw, cls):
+            return raw
+        word = _status_word(raw)
+        return cls(word) if word else cls._fixed(raw, where or cls._FIELD)
+
+
 def _rational(value: Fraction) -> sympy.Rational:
     return sympy.Rational(value.numerator, value.denominator)
 
 
 @dataclass(frozen=True)
-class Slot:
+class Slot(_Parsed):
     """How one scalar enters a model: ``unknown``, ``known`` or ``fixed`` to ``value``.
 
     Examples
@@ -83,15 +101,11 @@ class Slot:
     status: str
     value: Fraction | None = None
 
+    _FIELD = "slot"
+
     @classmethod
-    def parse(cls, raw, where: str = "slot") -> "Slot":
-        """Read ``u``/``unknown``, ``k``/``known`` or an exact number."""
-        if isinstance(raw, Slot):
-            return raw
-        if isinstance(raw, str) and raw.strip().lower() in _UNKNOWN:
-            return cls("unknown")
-        if isinstance(raw, str) and raw.strip().lower() in _KNOWN:
-            return cls("known")
+    def _fixed(cls, raw, where: str) -> "Slot":
+        """Read an exact number (``parse`` reads ``u``/``unknown`` and ``k``/``known``)."""
         try:
             return cls("fixed", _number(raw, where))
         except GeometryError:
@@ -107,7 +121,7 @@ class Slot:
 
 
 @dataclass(frozen=True)
-class AngleSlot:
+class AngleSlot(_Parsed):
     """An angle: ``unknown``/``known`` (a cos/sin pair) or ``fixed`` to an exact (cos, sin).
 
     Examples
@@ -119,15 +133,11 @@ class AngleSlot:
     status: str
     value: tuple[Fraction, Fraction] | None = None
 
+    _FIELD = "angle"
+
     @classmethod
-    def parse(cls, raw, where: str = "angle") -> "AngleSlot":
-        """Read ``u``, ``k``, a multiple of 90 (degrees) or a rational ``[cos, sin]`` pair."""
-        if isinstance(raw, AngleSlot):
-            return raw
-        if isinstance(raw, str) and raw.strip().lower() in _UNKNOWN:
-            return cls("unknown")
-        if isinstance(raw, str) and raw.strip().lower() in _KNOWN:
-            return cls("known")
+    def _fixed(cls, raw, where: str) -> "AngleSlot":
+        """Read a multiple of 90 (degrees) or a rational ``[cos, sin]`` pair (``parse``: also u, k)."""
         if isinstance(raw, (list, tuple)):
             if len(raw) != 2:
                 raise GeometryError("a fixed angle pair needs exactly [cos, sin]", field=where,

@@ -6,15 +6,16 @@ import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import Sequence
 
 import sympy
 import yaml
 
 from cas_plugin.errors import ModelError
 from cas_plugin.model.expressions import parse_expression
+from cas_plugin.model.yaml_text import read_yaml
 
-__all__ = ["ContactModel", "load_model", "model_from_mapping", "dump_model"]
+__all__ = ["ContactModel", "dump_model", "load_model", "model_from_mapping"]
 
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 _MODEL_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")
@@ -98,11 +99,8 @@ class ContactModel:
 
     def to_mapping(self) -> dict:
         """A plain mapping in the model-file schema (expressions as strings)."""
-        data = {"name": self.name}
-        if self.title:
-            data["title"] = self.title
-        if self.description:
-            data["description"] = self.description
+        data = {"name": self.name, **{k: v for k, v in (("title", self.title),
+                                                        ("description", self.description)) if v}}
         data["sensors"] = list(self.sensors)
         data["angles"] = list(self.angles)
         data["parameters"] = list(self.parameters)
@@ -310,66 +308,18 @@ def _quantities(data, path, psymbols, definitions):
     return tuple(out)
 
 
-_SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
-
-
-def yaml_safe_load(text):
-    """``yaml.safe_load`` on libyaml's parser when available (the build parses a lot)."""
-    return yaml.load(text, Loader=_SAFE_LOADER)
-
-
-class _DuplicateKey(Exception):
-    def __init__(self, key):
-        self.key = key
-
-
-class _UniqueKeyLoader(_SAFE_LOADER):
-    """SafeLoader that refuses duplicate mapping keys (YAML silently keeps the last one).
-
-    Built on libyaml's parser when PyYAML has it (several times faster; the theorem-base
-    build parses every model once per test); the constructors are the same safe ones.
-    """
-
-    def construct_mapping(self, node, deep=False):
-        seen = set()
-        for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=deep)
-            if key in seen:
-                raise _DuplicateKey(str(key))
-            seen.add(key)
-        return super().construct_mapping(node, deep)
-
-
-_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
-                                 lambda loader, node: loader.construct_mapping(node))
-
-
 def load_model(path) -> ContactModel:
     """Load and validate a model file (YAML).
 
     Examples
     --------
     >>> from pathlib import Path
-    >>> import cas_plugin
-    >>> root = Path(cas_plugin.__file__).resolve().parent.parent
-    >>> load_model(root / "library" / "paper" / "A.yaml").parameters
+    >>> from cas_plugin.paths import library_dir
+    >>> load_model(library_dir() / "paper" / "A.yaml").parameters
     ('p1', 'p2', 'p3', 'p4', 'p5')
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ModelError(f"cannot read model file: {exc.strerror}", path=path) from None
-    try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)
-    except _DuplicateKey as exc:
-        raise ModelError("duplicate key in the YAML mapping", path=path, field=exc.key,
-                         hint="each field appears once; merge the two entries") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        raise ModelError(f"invalid YAML{where}", path=path,
-                         hint="check indentation and quoting") from None
+    data = read_yaml(path, "model file", unique_keys=True)
     return model_from_mapping(data, path=os.fspath(path))
 
 

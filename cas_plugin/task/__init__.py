@@ -3,12 +3,12 @@
 A task (peg-in-hole, cube-in-corner, the paper's Fig. 3) is a set of contact
 states, each one or several principal contacts, and the transitions between them
 (:mod:`.spec`).  Each state gets one model (:mod:`.compose`); the verdicts come from
-the theorem base, missing ones are computed and cached (:mod:`.verdicts`); the
-analysis (:mod:`.analysis`) gives per-state identifiability, pairwise
-distinguishability (all pairs or the transition edges), the indistinguishability
-classes, a feasibility verdict and, for every failure, remedies found by search and
-re-checked by the engine (:mod:`.remedies`).  :mod:`.export` writes the state graph
-as GraphML, DOT or JSON.
+the theorem base, missing ones are computed and cached (:mod:`.verdicts`) and
+judged (:mod:`.decisions`); the analysis (:mod:`.analysis`) gives per-state
+identifiability, pairwise distinguishability (all pairs or the transition edges),
+the indistinguishability classes, a feasibility verdict and, for every failure,
+remedies found by search and re-checked by the engine (:mod:`.remedies`).
+:mod:`.export` writes the state graph as GraphML, DOT or JSON.
 
 Examples
 --------
@@ -51,7 +51,7 @@ _EXPORTS = {
     "export_text": "export",
     "load_task": "spec",
     "open_base": "verdicts",
-    "pair_given": "analysis",
+    "pair_given": "decisions",
     "search_remedies": "remedies",
     "task_from_mapping": "spec",
     "task_graph": "export",

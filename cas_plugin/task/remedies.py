@@ -31,6 +31,7 @@ import sympy
 from cas_plugin.engine.results import Distinguishability
 from cas_plugin.errors import ModelError
 from cas_plugin.task.compose import ComposedState, compose_state, known_task_parameters
+from cas_plugin.task.decisions import decide_pair, pair_given, pair_verdict, state_verdict
 from cas_plugin.task.results import Failure, PairRecord, Remedy, RemedyCheck, RemedyKind, StateRecord
 from cas_plugin.task.spec import Task
 
@@ -177,8 +178,6 @@ class _Search:
 
     def check_state(self, task: Task, state: str) -> RemedyCheck:
         cs = compose_state(task, task.state(state), known_task_parameters(task))
-        from cas_plugin.task.analysis import state_verdict
-
         outcome = self.ev.identifiability(cs.ident_model)
         verdict, identifiable, _, evidence = state_verdict(outcome)
         return RemedyCheck(test="identifiability", states=[state], models=[cs.ident_model.name],
@@ -188,8 +187,6 @@ class _Search:
                            evidence=evidence)
 
     def check_pair(self, task: Task, a: str, b: str) -> RemedyCheck:
-        from cas_plugin.task.analysis import decide_pair, pair_given, pair_verdict
-
         known = known_task_parameters(task)
         ca, cb = (compose_state(task, task.state(n), known) for n in (a, b))
         given = pair_given(ca, cb)

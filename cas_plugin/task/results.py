@@ -6,12 +6,12 @@ import enum
 from dataclasses import dataclass, field
 from typing import Any
 
-from cas_plugin.engine.results import Distinguishability, Identifiability, _Record
+from cas_plugin.engine.results import Distinguishability, Identifiability, Record
 
 __all__ = [
     "ContactRecord",
-    "Feasibility",
     "Failure",
+    "Feasibility",
     "PairRecord",
     "PairScope",
     "Remedy",
@@ -46,7 +46,7 @@ class RemedyKind(str, enum.Enum):
 
 
 @dataclass(frozen=True)
-class ContactRecord(_Record):
+class ContactRecord(Record):
     """One principal-contact instance of a state."""
 
     model: str
@@ -60,7 +60,7 @@ class ContactRecord(_Record):
 
 
 @dataclass(frozen=True)
-class StateRecord(_Record):
+class StateRecord(Record):
     """A state, its model and its identifiability.
 
     ``verdict`` and ``identifiable`` are the data-level decision (Definition 2: what sensor
@@ -93,7 +93,7 @@ class StateRecord(_Record):
 
 
 @dataclass(frozen=True)
-class PairRecord(_Record):
+class PairRecord(Record):
     """Distinguishability of two states.
 
     ``verdict`` and ``distinguishable`` are the data-level decision (Definition 1);
@@ -117,7 +117,7 @@ class PairRecord(_Record):
 
 
 @dataclass(frozen=True)
-class RemedyCheck(_Record):
+class RemedyCheck(Record):
     """The engine's re-check of one test after a remedy is applied."""
 
     test: str  # "identifiability" or "distinguishability"
@@ -132,7 +132,7 @@ class RemedyCheck(_Record):
 
 
 @dataclass(frozen=True)
-class Remedy(_Record):
+class Remedy(Record):
     """A change that makes a failing state identifiable or a failing pair distinguishable.
 
     ``change`` is the edit of the task file: ``{"known": [...]}`` (task parameters),
@@ -151,7 +151,7 @@ class Remedy(_Record):
 
 
 @dataclass(frozen=True)
-class Failure(_Record):
+class Failure(Record):
     """A state that is not identifiable or a pair that is not distinguishable, with remedies."""
 
     target: str  # "state S" or "pair A | B"
@@ -165,7 +165,7 @@ class Failure(_Record):
 
 
 @dataclass(frozen=True)
-class TaskAnalysis(_Record):
+class TaskAnalysis(Record):
     """The analysis of a task: per-state identifiability, pairwise distinguishability,
     indistinguishability classes, feasibility and remedies."""
 

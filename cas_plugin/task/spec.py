@@ -36,6 +36,7 @@ from pathlib import Path
 import yaml
 
 from cas_plugin.errors import ModelError
+from cas_plugin.model.yaml_text import read_yaml
 
 __all__ = [
     "ContactSpec",
@@ -401,17 +402,7 @@ def load_task(path, registry: ModelRegistry | None = None) -> Task:
     ['paper-Cprime', 'paper-D']
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ModelError(f"cannot read task file: {exc.strerror}", path=path) from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        raise ModelError(f"invalid YAML{where}", path=path,
-                         hint="check indentation and quoting") from None
+    data = read_yaml(path, "task file")
     return task_from_mapping(data, path=path, registry=registry)
 
 

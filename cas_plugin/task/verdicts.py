@@ -1,8 +1,8 @@
 """Where task verdicts come from: the theorem base, computing and caching what is missing.
 
-This is the one place that talks to :mod:`cas_plugin.base.store`.  A verdict is
-looked up by model name when the stored hash under that name is the model's own
-(a dictionary look-up, no hashing of sympy expressions per pair); otherwise
+This is the one place that talks to the theorem base (:mod:`cas_plugin.base.queries`).
+A verdict is looked up by model name when the stored hash under that name is the
+model's own (a dictionary look-up, no hashing of sympy expressions per pair); otherwise
 ``ensure_*`` looks it up by content hash and, on a miss, runs the engine and
 stores the result in the user base, so a second analysis needs no engine call.
 """
@@ -14,12 +14,11 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from cas_plugin.base.keys import DEFAULT_BUDGET, model_hash
 from cas_plugin.errors import BudgetExceededError, ComputationError
 
 __all__ = ["DEFAULT_BUDGET", "Outcome", "VerdictSource", "open_base"]
 
-DEFAULT_BUDGET = 30.0
-"""Seconds allowed for one missing verdict (then it is ``inconclusive``; raise it to retry)."""
 
 
 @dataclass(frozen=True)
@@ -53,7 +52,8 @@ def open_base(user_path=None):
     ``user_path`` replaces the user base location (default
     :func:`cas_plugin.base.store.user_base_path`, ``$CAS_PLUGIN_USER_BASE``).
     """
-    from cas_plugin.base.store import Store, TheoremBase, shipped_base_path
+    from cas_plugin.base.queries import TheoremBase
+    from cas_plugin.base.store import Store, shipped_base_path
 
     if user_path is None:
         return TheoremBase.open()
@@ -109,8 +109,6 @@ class VerdictSource:
         """The model's content hash (computed once per model object)."""
         key = id(model)
         if key not in self._digests:
-            from cas_plugin.base.builder import model_hash
-
             self._digests[key] = (model, model_hash(model))  # keep the model alive: id stays valid
         return self._digests[key][1]
 

@@ -20,15 +20,20 @@ from pathlib import Path
 
 import pytest
 
-from cas_plugin.base.builder import build, check, dask_task, discover, model_hash, model_record, run_payload
-from cas_plugin.base.store import Store, TheoremBase
+from cas_plugin.base.builder import build, check
+from cas_plugin.base.executors import dask_task
+from cas_plugin.base.keys import model_hash
+from cas_plugin.base.outcome import run_payload
+from cas_plugin.base.queries import TheoremBase
+from cas_plugin.base.records import discover, model_record
+from cas_plugin.base.store import Store
 from cas_plugin.engine.distinguishability import distinguishability
 from cas_plugin.engine.identifiability import identifiability
 from cas_plugin.engine.results import Distinguishability, Identifiability
 from cas_plugin.errors import BudgetExceededError, ModelError, TheoremBaseError
 from cas_plugin.model.contact_model import load_model, model_from_mapping
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "library" / "paper"
 TINY = """\
 name: tiny
@@ -92,7 +97,7 @@ def built(models_dir, tmp_path_factory):
 
 def test_hash_is_stable_across_processes_and_hash_seeds():
     code = ("import json; from pathlib import Path; from cas_plugin.model.contact_model import load_model; "
-            "from cas_plugin.base.builder import model_hash; "
+            "from cas_plugin.base.keys import model_hash; "
             f"print(json.dumps({{p.name: model_hash(load_model(p)) for p in "
             f"sorted(Path({str(PAPER)!r}).glob('[A-D]*.yaml'))}}))")
     outs = [json.loads(subprocess.run([sys.executable, "-c", code], capture_output=True,
@@ -217,7 +222,7 @@ def test_api_query_never_imports_sympy(built):
     base, _ = built
     out = _fresh_interpreter(f"""
 import json, sys
-from cas_plugin.base.store import TheoremBase
+from cas_plugin.base.queries import TheoremBase
 with TheoremBase.open({str(base)!r}) as tb:
     print(json.dumps([tb.identifiability("tiny").verdict.value,
                       tb.distinguishability("paper-A", "tiny").verdict.value,
@@ -464,6 +469,23 @@ def test_ensure_computes_once_and_stores(built, tmp_path):
     with TheoremBase.open(built[0]) as tb:
         with pytest.raises(TheoremBaseError, match="read-only"):
             tb.ensure_identifiability(new)
+
+
+def test_ensure_computes_misses_through_the_injected_compute(tmp_path):
+    """The read API does not know the engine: a miss goes to the ``compute`` it was opened with."""
+    calls = []
+
+    def compute(model_a, model_b, given, budget):
+        calls.append((model_a.name, model_b, given, budget))
+        return {"status": "inconclusive", "reason": "not computed here", "seconds": 0.0}
+
+    new = model_from_mapping(LINEAR)
+    with TheoremBase.open(tmp_path / "tb.sqlite", writable=True, compute=compute) as tb:
+        with pytest.raises(BudgetExceededError, match="not computed here"):
+            tb.ensure_identifiability(new, budget=5)
+        assert calls == [("linear", None, "", 5)] and tb.engine_calls == 1
+        row = tb.entry("linear")
+        assert (row.status, row.reason) == ("inconclusive", "not computed here")
 
 
 def test_read_only_reader_sees_another_writers_commit(built, tmp_path):

@@ -19,15 +19,16 @@ import pytest
 import yaml
 
 from cas_plugin.algebra.polys import Ring, cos_name, evaluate, sin_name
+from cas_plugin.engine.branch import Branch
 from cas_plugin.engine.distinguishability import distinguishability
 from cas_plugin.engine.identifiability import identifiability
-from cas_plugin.engine.manifold import Branch, incidence_point
+from cas_plugin.engine.manifold import incidence_point
 from cas_plugin.engine.results import DataIdentifiability, IdentifiabilityResult
 from cas_plugin.engine.taylor import model_ring, sensor_variables
 from cas_plugin.model.contact_model import load_model, model_from_mapping
 
-REPO = Path(__file__).resolve().parents[1]
-DATA = Path(__file__).resolve().parent / "data" / "data_level"
+REPO = Path(__file__).resolve().parents[2]
+DATA = Path(__file__).resolve().parents[1] / "data" / "data_level"
 TABLE = yaml.safe_load((DATA / "known_answers.yaml").read_text(encoding="utf-8"))
 
 

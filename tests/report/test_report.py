@@ -19,6 +19,11 @@ from pathlib import Path
 import pytest
 
 from cas_plugin import report as R
+from cas_plugin.paths import library_dir
+from cas_plugin.report import jobs, outputs
+from cas_plugin.report import task as report_task
+from cas_plugin.report.builder import finish_view, model_notation
+from cas_plugin.report.notation import tex_width
 
 HOSTILE_TITLE = "</h1><script>alert(1)</script>"
 HOSTILE_TEXT = r"50% \input{/etc/passwd} & $x$ #1 ~ ^ _ {} | \\"
@@ -57,9 +62,9 @@ def hostile_view():
         "name": "hostile", "title": HOSTILE_TITLE, "description": HOSTILE_TEXT,
         "source": "%\\end{document}", "sensors": ["theta", "x"], "angles": ["theta"],
         "parameters": ["p1", "p2"], "equations": ["p1*cos(theta) + x - p2"]})
-    b = R._Builder()
+    b = R.ViewBuilder()
     block = R.model_block(b, model, "a", HOSTILE_TITLE)
-    return R._finish(b, HOSTILE_TITLE, [R._text(HOSTILE_TEXT)],
+    return finish_view(b, HOSTILE_TITLE, [R.prose(HOSTILE_TEXT)],
                      [{"id": "s", "title": HOSTILE_TEXT, "blocks": [block]}], 0,
                      stem="hostile")
 
@@ -182,9 +187,9 @@ def test_environments_are_strict():
 # --------------------------------------------------------------------------- typesetting (paper eqs. 14-15)
 
 def test_coefficients_of_model_b_match_paper_eq15(paper_model):
-    b = R._Builder()
+    b = R.ViewBuilder()
     listing = b.listing(paper_model("B"), "b")
-    n = R._model_notation(paper_model("B"))
+    n = model_notation(paper_model("B"))
     # eq. (15): b2 = q2 cos(theta0) + q1 sin(theta0), b3 = -q1 cos(theta0) + q2 sin(theta0)
     assert n.inline(listing.terms["b2"]) == r"q_{2} \cos {\theta_{0}} + q_{1} \sin {\theta_{0}}"
     assert n.inline(listing.terms["b3"]) == r"- q_{1} \cos {\theta_{0}} + q_{2} \sin {\theta_{0}}"
@@ -196,13 +201,13 @@ def test_coefficients_of_model_b_match_paper_eq15(paper_model):
 
 
 def test_long_expressions_are_broken_into_lines(paper_model):
-    b = R._Builder()
+    b = R.ViewBuilder()
     listing = b.listing(paper_model("C"), "a")
-    lines = R.typeset(listing.terms["a0"], R._model_notation(paper_model("C")))
+    lines = R.typeset(listing.terms["a0"], model_notation(paper_model("C")))
     assert len(lines) >= 5
-    assert all(R._width(line) <= R.LINE_BUDGET + 40 for line in lines)
+    assert all(tex_width(line) <= R.LINE_BUDGET + 40 for line in lines)
     # the first-order coefficient in x is K1 of eq. (20)
-    assert R._model_notation(paper_model("C")).inline(listing.terms["a1"]) == \
+    assert model_notation(paper_model("C")).inline(listing.terms["a1"]) == \
         "p_{1} p_{4} p_{5} + p_{2} p_{6}"
 
 
@@ -327,7 +332,7 @@ def test_missing_tools_are_named(monkeypatch, hostile_view):
     monkeypatch.setenv("PATH", "/nonexistent")
     with pytest.raises(R.ReportError, match="pdflatex"):
         R.compile_pdf("x")
-    monkeypatch.setattr(R, "pandoc_path", lambda: None)
+    monkeypatch.setattr(outputs, "pandoc_path", lambda: None)
     with pytest.raises(R.ReportError, match="pandoc"):
         R.convert_html("<p>x</p>", "docx")
 
@@ -452,11 +457,11 @@ def test_main_job_without_arguments(monkeypatch, tmp_path, hostile_task_files):
     """``cas-plugin report`` alone: the default task and the paper, into ./reports."""
     from cas_plugin.cli import main
 
-    assert R.default_task_path() == R.library_dir() / "tasks" / "planar-peg-in-hole.yaml"
+    assert R.default_task_path() == library_dir() / "tasks" / "planar-peg-in-hole.yaml"
     # the planar task's cold analysis takes minutes without a shipped base: the wiring is
     # exercised with the small two-state task instead
     small = Path(hostile_task_files[1]["tex"]).parent / "task.yaml"
-    monkeypatch.setattr(R, "default_task_path", lambda: small)
+    monkeypatch.setattr(jobs, "default_task_path", lambda: small)
     monkeypatch.chdir(tmp_path)
     assert main(["report", "--format", "html,tex", "--json"]) == 0
     names = sorted(p.name for p in (tmp_path / "reports").iterdir())
@@ -483,8 +488,8 @@ def _visible(page: str) -> str:
 
 
 def _one_block_view(b, blocks, title="data level"):
-    return R._finish(b, title, [], [{"id": "s", "title": title, "blocks": blocks}], 0,
-                     stem="data")
+    return finish_view(b, title, [], [{"id": "s", "title": title, "blocks": blocks}], 0,
+                       stem="data")
 
 
 @pytest.fixture(scope="module")
@@ -497,7 +502,7 @@ def model_a_ident(paper_model):
 def test_model_a_shows_both_levels(paper_model, model_a_ident):
     """Model A: globally identifiable from its coefficients (Example 2), but F and -F have the
     same zero set, so sensor data leave 2 solutions (p1, p2, p5 -> -p1, -p2, -p5)."""
-    b = R._Builder()
+    b = R.ViewBuilder()
     block = R.identifiability_block(b, paper_model("A"), model_a_ident)
     assert block["verdict"] == "globally_identifiable" and block["solutions"] == 1
     data = block["data"]
@@ -551,7 +556,7 @@ def test_face_on_plane_data_level(data_dir):
 
     model = load_model(data_dir / "data_level" / "face-on-plane.yaml")
     result = identify(model)
-    b = R._Builder()
+    b = R.ViewBuilder()
     block = R.identifiability_block(b, model, result)
     data = block["data"]
     assert block["verdict"] == "globally_identifiable"
@@ -581,7 +586,7 @@ def test_pair_data_level_witness_where_coefficients_differ(paper_model, data_dir
 
     a, doubled = paper_model("A"), load_model(data_dir / "data_level" / "paper-A-doubled.yaml")
     result = distinguish(a, doubled)
-    b = R._Builder()
+    b = R.ViewBuilder()
     block = R.distinguishability_block(b, a, doubled, result)
     assert block["verdict"] == "distinguishable"
     data = block["data"]
@@ -605,7 +610,7 @@ def test_results_without_a_data_level_render_as_before(paper_model, model_a_iden
     import dataclasses
 
     old = dataclasses.replace(model_a_ident, data=None)
-    b = R._Builder()
+    b = R.ViewBuilder()
     block = R.identifiability_block(b, paper_model("A"), old)
     assert block["data"] is None and R.data_identifiability_block(b, paper_model("A"), old) is None
     text = R.render(_one_block_view(b, [block]), "html")
@@ -619,7 +624,7 @@ def test_hostile_data_level_strings_are_escaped(paper_model, model_a_ident):
     data = dataclasses.replace(model_a_ident.data, agrees=False,
                                reasons=[HOSTILE_TITLE, HOSTILE_TEXT])
     result = dataclasses.replace(model_a_ident, data=data)
-    b = R._Builder()
+    b = R.ViewBuilder()
     view = _one_block_view(b, [R.identifiability_block(b, paper_model("A"), result)],
                            title=HOSTILE_TITLE)
     html_text = R.render(view, "html")
@@ -642,15 +647,15 @@ def test_state_and_pair_levels_of_old_rows():
                             coefficient_verdict=None, reason="no data-level verdict",
                             evidence={"solutions": 1, "dimension": 0, "free_parameters": [],
                                       "coefficient_verdict": "globally_identifiable"})
-    levels = R._state_levels(state)
+    levels = report_task._state_levels(state)
     assert levels == {"verdict": "not_computed", "coefficient": "globally_identifiable",
                       "differs": False, "reasons": []}
-    assert R._state_detail(state) == "no data-level verdict"
-    assert R._coefficient_detail(state) == "1 solution"
+    assert report_task._state_detail(state) == "no data-level verdict"
+    assert report_task._coefficient_detail(state) == "1 solution"
     pair = SimpleNamespace(coefficient_verdict=Distinguishability.DISTINGUISHABLE,
                            uniform_verdict=None, evidence={})
-    assert R._pair_levels(pair)["coefficient"] == "distinguishable"
-    assert R._pair_levels(pair)["differs"] is False
+    assert report_task._pair_levels(pair)["coefficient"] == "distinguishable"
+    assert report_task._pair_levels(pair)["differs"] is False
 
 
 DIFF_TASK = {

@@ -17,7 +17,7 @@ from cas_plugin.geometry import (Edge, PoseSpec, Side, Slot, contact_formation, 
                                  planar_edge_edge, reduce_circles, vertex_edge, vertex_face)
 from cas_plugin.model.contact_model import dump_model, load_model
 
-PAPER = Path(__file__).resolve().parent.parent / "library" / "paper"
+PAPER = Path(__file__).resolve().parents[2] / "library" / "paper"
 G, L, U = (Identifiability.GLOBALLY, Identifiability.LOCALLY, Identifiability.UNIDENTIFIABLE)
 
 

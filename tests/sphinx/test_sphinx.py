@@ -96,7 +96,7 @@ transitions:
 @pytest.fixture(scope="module")
 def project(tmp_path_factory, paper_dir):
     """A project folder with a theorem base of the paper's models A, B, C', D."""
-    from cas_plugin.base.store import TheoremBase
+    from cas_plugin.base.queries import TheoremBase
     from cas_plugin.model.contact_model import load_model
 
     root = tmp_path_factory.mktemp("sphinx")
@@ -283,7 +283,7 @@ def test_task_page_shows_both_levels(project, html_build):
 
 def test_old_rows_without_a_data_level():
     """A task analysis stored by an older engine (no ``data``): coefficient verdicts only."""
-    from cas_plugin.sphinx import _normalise_task
+    from cas_plugin.sphinx.tasks import _normalise_task
 
     d = {"task": "t", "states": [{"name": "s", "contacts": [{"model": "m"}], "status": "ok",
                                   "verdict": "globally_identifiable", "evidence": {}}],

@@ -25,7 +25,7 @@ from cas_plugin.engine.identifiability import identifiability
 from cas_plugin.errors import ComputationError
 from cas_plugin.model.contact_model import load_model
 
-PAPER_DIR = Path(__file__).resolve().parents[1] / "library" / "paper"
+PAPER_DIR = Path(__file__).resolve().parents[2] / "library" / "paper"
 HAVE_SINGULAR = shutil.which("Singular") is not None
 needs_singular = pytest.mark.skipif(not HAVE_SINGULAR,
                                     reason="Singular not on PATH (CI installs it)")

@@ -37,8 +37,8 @@ from cas_plugin.engine.identifiability import identifiability
 from cas_plugin.model.contact_model import load_model, model_from_mapping
 from cas_plugin.model.expressions import parse_expression
 
-REPO = Path(__file__).resolve().parents[1]
-TABLE_DIR = Path(__file__).resolve().parent / "data" / "known_answers"
+REPO = Path(__file__).resolve().parents[2]
+TABLE_DIR = Path(__file__).resolve().parents[1] / "data" / "known_answers"
 
 
 def _entries():

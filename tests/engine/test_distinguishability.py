@@ -17,8 +17,8 @@ import sympy
 
 from cas_plugin.algebra.ideal import Ideal
 from cas_plugin.algebra.polys import Ring, Substitution, to_fmpz_primitive
-from cas_plugin.engine.distinguishability import (_connected, _shortest_contradiction,
-                                                  _smallest_contradiction, _UnitTest)
+from cas_plugin.engine.certificates import (UnitTest, _connected, shortest_contradiction,
+                                            smallest_contradiction)
 from cas_plugin.engine.witness import find_signed_maps
 from cas_plugin.model.expressions import parse_expression
 
@@ -34,12 +34,12 @@ def test_shortest_prefix_reports_what_is_proved():
     R = Ring(["x", "y"])
     x, y = R.gen("x"), R.gen("y")
     eqs = [to_fmpz_primitive(p, R) for p in (x - 1, y - 2, x + y, x * y)]
-    test = _UnitTest(R, "flint")
-    n, consistent = _shortest_contradiction(test, [], eqs)
+    test = UnitTest(R, "flint")
+    n, consistent = shortest_contradiction(test, [], eqs)
     # {x-1, y-2} is consistent, adding x+y makes it contradictory
     assert (n, consistent) == (3, 2)
     # a known-consistent start skips the short prefixes and proves nothing new below it
-    n, consistent = _shortest_contradiction(test, [], eqs, lo=2)
+    n, consistent = shortest_contradiction(test, [], eqs, lo=2)
     assert n == 3 and consistent >= 1
 
 
@@ -63,7 +63,7 @@ def test_minimum_certificate_matches_brute_force(texts):
     R = Ring(["x", "y", "z"])
     polys = _parse(texts, R)
     labels = [f"e{i}" for i in range(len(polys))]
-    cert, minimum = _smallest_contradiction(_UnitTest(R, "flint"), polys, labels)
+    cert, minimum = smallest_contradiction(UnitTest(R, "flint"), polys, labels)
     assert minimum
     chosen = [polys[labels.index(c)] for c in cert]
     assert Ideal(R, chosen).is_unit
@@ -82,7 +82,7 @@ def test_uniform_slice_proves_consistency_and_unit_comes_from_the_full_system():
     R = Ring(["p", "q"])
     p, q = R.gen("p"), R.gen("q")
     small = Ring(["q"])
-    test = _UnitTest(R, "flint", (Substitution(R, {"p": Fraction(2)}, small), small))
+    test = UnitTest(R, "flint", (Substitution(R, {"p": Fraction(2)}, small), small))
     assert test([to_fmpz_primitive(q - p, R)]) is False
     # contradictory only at p = 2: the slice says unit, the full system is consistent
     assert test([to_fmpz_primitive((p - 2) * q - 1, R)]) is False

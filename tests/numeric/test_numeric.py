@@ -1,4 +1,4 @@
-"""Numeric evidence (cas_plugin.numeric.simulation): simulated paths, multistart fits, Jacobian SVD.
+"""Numeric evidence (cas_plugin.numeric): simulated paths, multistart fits, Jacobian SVD.
 
 The expected answers are derived by hand in the comments (or are the paper's);
 none is read back from the code under test.
@@ -14,10 +14,12 @@ import pytest
 from cas_plugin.engine.results import Distinguishability, Identifiability
 from cas_plugin.errors import ModelError
 from cas_plugin.model.contact_model import model_from_mapping
-from cas_plugin.numeric.simulation import (CONDITION_RULE, CompiledModel, NumericDistinguishability,
-                                           NumericIdentifiability, compile_model, fit_evidence,
-                                           identifiability_evidence, relation, sample_parameters,
-                                           simulate_path)
+from cas_plugin.numeric.compiled import CompiledModel, compile_model
+from cas_plugin.numeric.distinguishability import NumericDistinguishability, fit_evidence
+from cas_plugin.numeric.fitting import relation
+from cas_plugin.numeric.identifiability import (CONDITION_RULE, NumericIdentifiability,
+                                                identifiability_evidence)
+from cas_plugin.numeric.simulation import sample_parameters, simulate_path
 
 G, L, U = (Identifiability.GLOBALLY, Identifiability.LOCALLY, Identifiability.UNIDENTIFIABLE)
 

@@ -19,7 +19,7 @@ from cas_plugin.geometry.catalogue import (HEADER, catalogue_entries, catalogue_
                                            default_spec_path, generate_catalogue)
 from cas_plugin.model.contact_model import dump_model, load_model
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 PAPER = REPO / "library" / "paper"
 NAME = re.compile(r"^[23]d-[a-z]+-[a-z]+-env(k|\dt?)-obj(k|\dt?)(-[a-z0-9-]+)?$")
 

@@ -36,7 +36,7 @@ from cas_plugin.task import (Feasibility, ModelRegistry, PairScope, RemedyKind, 
                              analyse_task, apply_remedy, catalogue_variants, compose_task, export_text,
                              load_task, open_base, task_from_mapping, write_export)
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 TASKS = REPO / "library" / "tasks"
 SHIPPED = sorted(TASKS.glob("*.yaml"))
 # the two-contact pair (two-point | line) of the planar task runs for minutes in the engine's

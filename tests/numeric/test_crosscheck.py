@@ -19,8 +19,10 @@ from cas_plugin.engine.results import DirectionVerdict, Distinguishability, Iden
 from cas_plugin.errors import ModelError
 from cas_plugin.model.contact_model import model_from_mapping
 from cas_plugin.numeric.crosscheck import (CrosscheckReport, IdentifiabilityCheck, check_distinguishability,
-                                           check_identifiability, crosscheck, library_targets,
-                                           numeric_evidence, symbolic_identifiability)
+                                           check_identifiability, crosscheck)
+from cas_plugin.numeric.summary import numeric_evidence
+from cas_plugin.numeric.symbolic import symbolic_identifiability
+from cas_plugin.numeric.targets import library_targets
 
 FAST = {"path_length": 10, "starts": 8, "use_base": False}
 
@@ -205,7 +207,7 @@ def test_a_wrong_distinguishability_verdict_is_a_disagreement(paper_model):
 # -- where the symbolic verdict comes from ---------------------------------------------------
 
 def test_theorem_base_is_used_only_for_the_same_mathematics(tmp_path):
-    from cas_plugin.base.store import TheoremBase
+    from cas_plugin.base.queries import TheoremBase
 
     m = tiny("tb-model", ["a**2*x + y - 1"], ["a"])
     base = TheoremBase.open(tmp_path / "tb.sqlite", writable=True)

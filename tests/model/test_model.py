@@ -17,7 +17,7 @@ from cas_plugin import errors
 from cas_plugin.errors import ModelError
 from cas_plugin.model.contact_model import ContactModel, dump_model, load_model, model_from_mapping
 
-MALFORMED = Path(__file__).resolve().parent / "data" / "malformed"
+MALFORMED = Path(__file__).resolve().parents[1] / "data" / "malformed"
 CASES = yaml.safe_load((MALFORMED / "_cases.yaml").read_text(encoding="utf-8"))
 SENTINEL = Path("/tmp/cas_plugin_malformed_pwned")  # named inside two malformed files
 

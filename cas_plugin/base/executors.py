@@ -1,0 +1,330 @@
+"""Where the tests of a build run: killable worker processes, locally or inside Dask.
+
+Each test runs in a worker *process* (:mod:`cas_plugin.base.worker`) that receives
+the models' file text as JSON lines and answers with the result's JSON, so no SymPy
+object ever crosses a process boundary.  A worker that exceeds the per-test budget is
+killed (``SIGKILL``) and replaced; its test becomes an ``inconclusive`` outcome saying
+so (:func:`cas_plugin.base.outcome.over_budget`).  Workers run with
+``PYTHONHASHSEED=0`` and die with the coordinator, even after a ``kill -9`` of it.
+
+:class:`ProcessExecutor` runs ``jobs`` such workers; :class:`DaskExecutor` runs the
+same workers inside Dask workers (a ``distributed.LocalCluster`` of processes, or an
+existing scheduler); :func:`compute_outcome` runs one test on model objects, in this
+process or, under a budget, in one killable worker.  The executors only yield
+outcomes: the coordinator (:func:`cas_plugin.base.builder.build`) writes SQLite.
+
+Why not a pool library: ``pebble.ProcessPool`` (per-task timeouts) starts its workers
+with :mod:`multiprocessing`, which refuses to start children inside a Dask worker (a
+daemonic process: "daemonic processes are not allowed to have children"), forks them
+with the coordinator's random hash seed (or gives spawned ones a fresh random seed)
+instead of ``PYTHONHASHSEED=0``, and leaves a worker busy in a test running after a
+``kill -9`` of the coordinator; ``loky`` has no per-task timeout (a running future
+cannot be cancelled).  A worker here is a plain ``subprocess`` speaking JSON lines.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import selectors
+import subprocess
+import sys
+import threading
+import time
+from collections import deque
+from typing import Iterator
+
+from cas_plugin.base.outcome import compute_here, over_budget
+from cas_plugin.base.records import model_record
+from cas_plugin.errors import TheoremBaseError
+from cas_plugin.paths import ROOT
+
+__all__ = ["DaskExecutor", "ProcessExecutor", "STARTUP_TIMEOUT", "WORKER_COMMAND", "compute_outcome",
+           "dask_task"]
+
+STARTUP_TIMEOUT = 120.0
+"""Seconds a fresh worker may take to import the engine."""
+
+WORKER_COMMAND = (sys.executable, "-m", "cas_plugin.base.worker", "--serve")
+"""How a worker process is started (see :mod:`cas_plugin.base.worker`)."""
+
+_ROOT = ROOT
+
+
+def compute_outcome(model_a, model_b=None, given: str = "", budget: float | None = None) -> dict:
+    """Outcome of one test on model objects: in this process, or in a killable worker if budgeted.
+
+    This is the default ``compute`` of :class:`cas_plugin.base.queries.TheoremBase`.
+    """
+    if budget is None:
+        return compute_here(model_a, model_b, given)
+    specs = [model_record(m).payload() for m in (model_a, model_b) if m is not None]
+    child = _Child()
+    try:
+        return child.run({"models": specs, "given": given}, budget)
+    finally:
+        child.close()
+
+
+class _Child:
+    """One worker process speaking JSON lines; killed when a test overruns its budget."""
+
+    def __init__(self):
+        env = dict(os.environ, PYTHONHASHSEED="0")
+        env["PYTHONPATH"] = os.pathsep.join(
+            [str(_ROOT)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+        command = list(WORKER_COMMAND)
+        if threading.current_thread() is threading.main_thread():
+            # the kernel's parent-death signal follows the spawning thread: only the main
+            # thread lives as long as the coordinator (Dask runs tasks in pool threads)
+            command.append("--die-with-parent")
+        self.proc = subprocess.Popen(command,
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     stderr=subprocess.DEVNULL, env=env, cwd=str(_ROOT))
+        self.fd = self.proc.stdout.fileno()
+        self.buffer = b""
+        self.ready = False
+        self.started = time.monotonic()
+        self.task = None  # (key, deadline or None, start)
+
+    def send(self, payload: dict) -> None:
+        self.proc.stdin.write(json.dumps(payload).encode("utf-8") + b"\n")
+        self.proc.stdin.flush()
+
+    def read_lines(self) -> list[bytes] | None:
+        """Lines now available (``None`` at end of file: the worker died)."""
+        data = os.read(self.fd, 1 << 20)
+        if not data:
+            return None
+        self.buffer += data
+        *lines, self.buffer = self.buffer.split(b"\n")
+        return lines
+
+    def died(self) -> dict:
+        code = self.proc.wait()
+        return {"status": "error", "reason": f"the worker process died (exit code {code}) "
+                                             "during the test"}
+
+    def kill(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+        self.proc.wait()
+        self._close_pipes()
+
+    def close(self) -> None:
+        """Ask the worker to exit (end of input); kill it if it does not within 5 s."""
+        try:
+            self.proc.stdin.close()
+        except OSError:
+            pass
+        try:
+            self.proc.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+        self._close_pipes()
+
+    def _close_pipes(self):
+        for pipe in (self.proc.stdin, self.proc.stdout):
+            try:
+                pipe.close()
+            except OSError:
+                pass
+
+    def _wait_line(self, deadline):
+        while True:
+            timeout = None if deadline is None else deadline - time.monotonic()
+            if timeout is not None and timeout <= 0:
+                return "timeout"
+            with selectors.DefaultSelector() as sel:
+                sel.register(self.fd, selectors.EVENT_READ)
+                if not sel.select(timeout):
+                    return "timeout"
+            lines = self.read_lines()
+            if lines is None:
+                return None
+            if lines:
+                return lines[0]
+
+    def run(self, payload: dict, budget: float | None) -> dict:
+        """Run one payload synchronously; a budget overrun kills the worker (it is then dead)."""
+        if not self.ready:
+            line = self._wait_line(time.monotonic() + STARTUP_TIMEOUT)
+            if line in (None, "timeout"):
+                self.kill()
+                return {"status": "error", "reason": "the worker process did not start"}
+            self.ready = True
+        start = time.monotonic()
+        self.send(payload)
+        line = self._wait_line(None if budget is None else start + budget)
+        if line == "timeout":
+            self.kill()
+            return over_budget(budget, time.monotonic() - start)
+        if line is None:
+            return self.died()
+        return json.loads(line)
+
+
+
+class ProcessExecutor:
+    """Run payloads on ``jobs`` local worker processes, killing any that overrun the budget."""
+
+    name = "process"
+
+    def __init__(self, jobs: int = 1):
+        self.jobs = max(1, int(jobs))
+        self._warm: list[_Child] = []
+
+    def prestart(self) -> None:
+        """Start the workers now, so that their imports overlap the coordinator's work."""
+        while len(self._warm) < self.jobs:
+            self._warm.append(_Child())
+
+    def discard(self) -> None:
+        """Kill prestarted workers that were not needed."""
+        while self._warm:
+            self._warm.pop().kill()
+
+    def run(self, items, budget: float | None) -> Iterator[tuple[object, dict]]:
+        """Yield ``(key, outcome)`` as tests finish, for ``items`` of ``(key, payload)``."""
+        pending = deque(items)
+        children: list[_Child] = []
+        sel = selectors.DefaultSelector()
+
+        def spawn():
+            child = self._warm.pop() if self._warm else _Child()
+            children.append(child)
+            sel.register(child.fd, selectors.EVENT_READ, child)
+
+        def retire(child):
+            sel.unregister(child.fd)
+            children.remove(child)
+
+        try:
+            for _ in range(min(self.jobs, len(pending))):
+                spawn()
+            while children:
+                for child in list(children):
+                    if child.ready and child.task is None:
+                        if not pending:
+                            retire(child)
+                            child.close()
+                            continue
+                        key, payload = pending.popleft()
+                        start = time.monotonic()
+                        child.task = (key, None if budget is None else start + budget, start)
+                        child.send(payload)
+                if not children:
+                    break
+                deadlines = [c.task[1] for c in children if c.task and c.task[1] is not None]
+                deadlines += [c.started + STARTUP_TIMEOUT for c in children if not c.ready]
+                timeout = max(0.0, min(deadlines) - time.monotonic()) if deadlines else None
+                for event, _ in sel.select(timeout):
+                    child = event.data
+                    lines = child.read_lines()
+                    if lines is None:
+                        retire(child)
+                        if child.task is None:
+                            raise TheoremBaseError(
+                                "a worker process exited unexpectedly (exit code "
+                                f"{child.proc.wait()}); try `python -m cas_plugin.base.worker --serve`"
+                                " to see why")
+                        yield child.task[0], child.died()
+                        child.kill()
+                        if pending:
+                            spawn()
+                        continue
+                    for line in lines:
+                        if not child.ready:
+                            child.ready = True
+                        else:
+                            key, child.task = child.task[0], None
+                            yield key, json.loads(line)
+                now = time.monotonic()
+                for child in list(children):
+                    if child.task and child.task[1] is not None and now >= child.task[1]:
+                        retire(child)
+                        child.kill()
+                        yield child.task[0], over_budget(budget, now - child.task[2])
+                        if pending:
+                            spawn()
+                    elif not child.ready and now >= child.started + STARTUP_TIMEOUT:
+                        child.kill()
+                        raise TheoremBaseError("a worker process did not start within "
+                                               f"{STARTUP_TIMEOUT:g} s")
+        finally:
+            for child in children:
+                child.kill()
+            self.discard()
+            sel.close()
+
+
+_DASK_LOCAL = threading.local()  # one engine process per Dask worker thread
+
+
+def dask_task(payload: dict, budget: float | None) -> dict:
+    """Run one payload inside a Dask worker, through a persistent killable worker process.
+
+    Each worker thread keeps its own engine process, so workers with several
+    threads run several tests at once; an overrun kills that process and the
+    next test starts a fresh one.
+    """
+    child = getattr(_DASK_LOCAL, "child", None)
+    if child is None or child.proc.poll() is not None:
+        child = _DASK_LOCAL.child = _Child()
+    outcome = child.run(payload, budget)
+    if child.proc.poll() is not None or outcome.get("status") == "inconclusive":
+        _DASK_LOCAL.child = None
+    return outcome
+
+
+class DaskExecutor:
+    """Run payloads on a Dask cluster: a new LocalCluster of processes, or ``scheduler``."""
+
+    name = "dask"
+
+    def __init__(self, jobs: int = 1, scheduler: str | None = None):
+        self.jobs = max(1, int(jobs))
+        self.scheduler = scheduler
+
+    def prestart(self) -> None:
+        """Nothing to warm up locally: the cluster starts when there is work."""
+
+    def discard(self) -> None:
+        """Nothing to discard."""
+
+    def run(self, items, budget: float | None) -> Iterator[tuple[object, dict]]:
+        """Yield ``(key, outcome)`` as tests finish; the caller (coordinator) writes SQLite."""
+        items = list(items)
+        if not items:
+            return
+        try:
+            import logging
+
+            from distributed import Client, LocalCluster, as_completed
+        except ImportError:
+            raise TheoremBaseError("--executor dask needs the [dask] extra: "
+                                   "pip install 'cas-plugin[dask]'") from None
+        cluster = None
+        if self.scheduler:
+            client = Client(self.scheduler)
+        else:
+            cluster = LocalCluster(n_workers=self.jobs, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=logging.ERROR)
+            client = Client(cluster)
+        try:
+            futures = {}
+            for key, payload in items:
+                name = "cas-plugin-" + hashlib.sha256(repr(key).encode()).hexdigest()[:24]
+                futures[client.submit(dask_task, payload, budget, key=name, pure=False)] = key
+            for future in as_completed(futures):
+                try:
+                    outcome = future.result()
+                except Exception as exc:  # the dask worker itself failed
+                    outcome = {"status": "error", "reason": f"dask task failed: {exc!r}"}
+                yield futures[future], outcome
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()

@@ -1,0 +1,299 @@
+"""Certificates: the shortest prefix and the smallest subset of a system that decide it.
+
+Every test of the engine solves a polynomial system built in graded order (coefficient
+rows, or data-level rows, with the constraints ``H``).  Its evidence is the shortest
+prefix that already decides the verdict (the paper's ``nu``) and a smallest subset that
+does (the certificate).  Identifiability asks for the same solution set
+(:func:`shortest_prefix`, :func:`minimal_subset`); distinguishability for a contradiction,
+``1`` in the ideal (:func:`shortest_contradiction`, :func:`smallest_contradiction`), whose
+trials are decided by a :class:`UnitTest` under time limits.
+"""
+
+from __future__ import annotations
+
+import time
+from itertools import combinations
+
+from cas_plugin.algebra.ideal import Ideal, same_variety, unit_within
+
+__all__ = ["CONTRADICTION_TRIES", "EXHAUSTIVE_LIMIT", "TRIAL_FORK_UNKNOWNS", "TRIAL_SECONDS",
+           "UnitTest", "minimal_subset", "shortest_contradiction", "shortest_prefix",
+           "smallest_contradiction"]
+
+EXHAUSTIVE_LIMIT = 600  # subsets tried when searching a minimum certificate of a solution set
+CONTRADICTION_TRIES = 200  # Gröbner bases tried when searching a smallest contradiction
+# trial systems (prefixes, certificate candidates) with more unknowns than this run under
+# TRIAL_SECONDS each: a consistent one can need a Gröbner basis that takes hours
+TRIAL_FORK_UNKNOWNS = 10
+TRIAL_SECONDS = 1.0
+
+
+def shortest_prefix(ring, eqs, hs, full: Ideal, backend, seed) -> int:
+    """Fewest leading ``eqs`` that, with all of ``hs``, have the solution set of ``full``.
+
+    Parameters
+    ----------
+    ring : Ring
+    eqs, hs : sequence of fmpz_mpoly
+        The graded equations and the constraints (always kept).
+    full : Ideal
+        The whole system.
+    backend : str
+    seed : int
+        Seed of the random comparison of solution sets.
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> from cas_plugin.algebra.polys import Ring
+    >>> R = Ring(["x", "y"])
+    >>> x, y = R.gen("x"), R.gen("y")
+    >>> eqs = [x - 1, y - 2, x + y - 3]
+    >>> shortest_prefix(R, eqs, [], Ideal(R, eqs), "flint", 0)
+    2
+    """
+    lo, hi = 0, len(eqs)
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if same_variety(Ideal(ring, eqs[:mid] + hs, backend), full, seed):
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo
+
+
+def minimal_subset(ring, polys, labels, good, backend, min_size=1,
+                   limit: int = EXHAUSTIVE_LIMIT) -> tuple[list[str], bool]:
+    """A smallest subset with property ``good`` (exhaustive when small), else an irredundant one.
+
+    Parameters
+    ----------
+    ring : Ring
+    polys : sequence of polynomials
+        The whole set has the property.
+    labels : sequence of str
+        One per polynomial.
+    good : callable
+        ``good(Ideal) -> bool``, monotone in the subset.
+    backend : str
+    min_size : int
+        No subset below this size can be good (Krull: fewer than ``n - dim`` equations
+        cannot cut out a set of dimension ``dim``).
+    limit : int
+        Subsets tried by the exhaustive search.
+
+    Returns
+    -------
+    labels : list of str
+        The subset found.
+    minimum : bool
+        Whether no smaller subset has the property.
+
+    Examples
+    --------
+    >>> from cas_plugin.algebra.polys import Ring
+    >>> R = Ring(["x"])
+    >>> x = R.gen("x")
+    >>> minimal_subset(R, [x**2 - 1, x - 1, x**2 - x], ["a", "b", "c"],
+    ...                lambda J: not J.is_unit and J.dimension == 0 and J.count_solutions() == 1,
+    ...                "flint")
+    (['b'], True)
+    """
+    keep = list(range(len(polys)))
+    for i in reversed(range(len(polys))):
+        trial = [k for k in keep if k != i]
+        if good(Ideal(ring, [polys[k] for k in trial], backend)):
+            keep = trial
+    greedy = keep
+    tried = 0
+    for size in range(min_size, len(greedy)):
+        for combo in combinations(range(len(polys)), size):
+            tried += 1
+            if tried > limit:
+                return [labels[k] for k in greedy], False
+            if good(Ideal(ring, [polys[k] for k in combo], backend)):
+                return [labels[k] for k in combo], True
+    return [labels[k] for k in greedy], True
+
+
+class UnitTest:
+    """Decide ``1 in ideal`` for subsets of one system: True, False or None (undecided).
+
+    With a ``slice_`` ``(substitution, small ring)`` (at the uniform strength the source
+    parameters are unknowns, and substituting the generic point for them is a slice) a
+    consistent sliced system proves the full one consistent (its solutions extend).  Sliced
+    systems have far fewer unknowns, which is what keeps the prefix and certificate searches,
+    whose consistent trials are the expensive Gröbner bases, cheap.  A unit answer always
+    comes from the full system; with more than ``fork_unknowns`` unknowns it gets
+    :data:`TRIAL_SECONDS` and may come back undecided.  A ``budget`` (seconds) is shared by
+    all trials: once spent, every further trial is undecided.
+
+    Parameters
+    ----------
+    ring : Ring
+    backend : str
+    slice_ : tuple, optional
+    fork_unknowns : int
+    budget : float, optional
+
+    Examples
+    --------
+    >>> from cas_plugin.algebra.polys import Ring
+    >>> R = Ring(["x"])
+    >>> x = R.gen("x")
+    >>> is_unit = UnitTest(R, "flint")
+    >>> is_unit([x - 1, x - 2]), is_unit([x - 1]), is_unit.undecided
+    (True, False, 0)
+    """
+
+    def __init__(self, ring, backend, slice_=None, *, fork_unknowns: int = TRIAL_FORK_UNKNOWNS,
+                 budget: float | None = None):
+        self.ring, self.backend, self.slice = ring, backend, slice_
+        self.seconds = TRIAL_SECONDS if ring.nvars > fork_unknowns else None
+        self.deadline = None if budget is None else time.monotonic() + budget
+        self.undecided = 0
+
+    def __call__(self, polys) -> bool | None:
+        seconds = self.seconds
+        if self.deadline is not None:
+            left = self.deadline - time.monotonic()
+            if left <= 0:
+                self.undecided += 1
+                return None
+            if seconds is not None:
+                seconds = min(seconds, max(left, 0.05))
+        if self.slice is not None:
+            sub, small = self.slice
+            sliced = []
+            for z in polys:
+                p = sub(self.ring.ctx.from_dict(dict(zip(z.monoms(), z.coeffs()))))
+                if p.is_constant() and not p.is_zero():
+                    sliced = None  # a nonzero constant: the slice says nothing
+                    break
+                sliced.append(p)
+            if sliced is not None and not Ideal(small, sliced, self.backend).is_unit:
+                return False
+        answer = unit_within(Ideal(self.ring, polys, self.backend), seconds)
+        self.undecided += answer is None
+        return answer
+
+
+def shortest_contradiction(is_unit, base, eqs, lo: int = 0) -> tuple[int, int]:
+    """Fewest leading equations that, with ``base``, are contradictory (``lo`` known short).
+
+    Returns ``(n, consistent)``: ``base + eqs[:n]`` is contradictory (the caller knows the
+    whole system is) and ``base + eqs[:consistent]`` is proved consistent; ``n`` is the
+    shortest prefix exactly when ``consistent == n - 1`` (or ``n == 0``).  An undecided
+    trial counts as consistent for the search, not for the proof.
+
+    Examples
+    --------
+    >>> from cas_plugin.algebra.polys import Ring
+    >>> R = Ring(["x"])
+    >>> x = R.gen("x")
+    >>> shortest_contradiction(UnitTest(R, "flint"), [x - 1], [x**2 - 1, x - 2, x - 3])
+    (2, 1)
+    """
+    hi, consistent = len(eqs), lo - 1
+    while lo < hi:
+        mid = (lo + hi) // 2
+        answer = is_unit(base + eqs[:mid])
+        if answer:
+            hi = mid
+        else:
+            if answer is False:
+                consistent = max(consistent, mid)
+            lo = mid + 1
+    return lo, consistent
+
+
+def smallest_contradiction(is_unit, polys, labels, *, try_limit: int = CONTRADICTION_TRIES,
+                           visit_limit: int | None = None,
+                           connected_only: bool = True) -> tuple[list[str], bool]:
+    """A contradictory subset of ``polys`` (all of them are), and whether it is a minimum.
+
+    A deletion filter gives an irredundant subset; an exhaustive search over smaller
+    subsets then proves it a minimum or finds one.  The search skips, without a basis,
+    subsets of a set already found consistent and, with ``connected_only``, subsets whose
+    polynomials fall into several variable-disjoint groups (one group would be a smaller
+    contradiction, found earlier).  It stops, without the minimum claim, before a Gröbner
+    basis beyond ``try_limit`` or a subset beyond ``visit_limit`` (tried or skipped: data-level
+    systems have many rows, one per observable function and equation).  Undecided trials
+    keep their equation and forgo the minimum claim.
+
+    Parameters
+    ----------
+    is_unit : UnitTest
+    polys : sequence of fmpz_mpoly
+    labels : sequence of str
+    try_limit : int
+        Default :data:`CONTRADICTION_TRIES`.
+    visit_limit : int, optional
+    connected_only : bool
+
+    Returns
+    -------
+    tuple
+        ``(labels of the subset, whether it is a minimum)``.
+
+    Examples
+    --------
+    >>> from cas_plugin.algebra.polys import Ring
+    >>> R = Ring(["x", "y"])
+    >>> x, y = R.gen("x"), R.gen("y")
+    >>> smallest_contradiction(UnitTest(R, "flint"), [x - 1, y, x - 2, y - 1],
+    ...                        ["a", "b", "c", "d"])
+    (['a', 'c'], True)
+    """
+    consistent: list[frozenset] = []
+    keep = list(range(len(polys)))
+    for i in reversed(range(len(polys))):
+        trial = [k for k in keep if k != i]
+        answer = is_unit([polys[k] for k in trial])
+        if answer:
+            keep = trial
+        elif answer is False:
+            consistent.append(frozenset(trial))
+    if len(keep) == 1:  # nothing smaller can be contradictory
+        return [labels[k] for k in keep], True
+    if is_unit.undecided:
+        return [labels[k] for k in keep], False
+    supports = [frozenset(i for i, e in enumerate(p.degrees()) if e) for p in polys]
+    visited = tried = 0
+    for size in range(1, len(keep)):
+        for combo in combinations(range(len(polys)), size):
+            visited += 1
+            if visit_limit is not None and visited > visit_limit:
+                return [labels[k] for k in keep], False
+            chosen = frozenset(combo)
+            if any(chosen <= known for known in consistent) or (
+                    connected_only and not _connected(combo, supports)):
+                continue
+            if tried >= try_limit:
+                return [labels[k] for k in keep], False
+            tried += 1
+            answer = is_unit([polys[k] for k in combo])
+            if answer:
+                return [labels[k] for k in combo], True
+            if answer is None:
+                return [labels[k] for k in keep], False
+            consistent.append(chosen)
+    return [labels[k] for k in keep], True
+
+
+def _connected(combo, supports) -> bool:
+    """Whether the polynomials ``combo`` form one group under sharing a variable."""
+    reached = set(supports[combo[0]])
+    pending = list(combo[1:])
+    grew = True
+    while pending and grew:
+        grew = False
+        for k in list(pending):
+            if supports[k] & reached:
+                reached |= supports[k]
+                pending.remove(k)
+                grew = True
+    return not pending

@@ -1,0 +1,183 @@
+"""A contact model compiled to vectorised NumPy functions: equations, constraints, derivatives.
+
+Expressions are the model's already-parsed SymPy objects, turned into NumPy
+functions by :func:`sympy.lambdify`; no string is ever evaluated.  Compiling
+(differentiating and lambdifying) is the slow part of a numeric check, so
+:func:`compile_model` caches its results.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from itertools import combinations
+from typing import Mapping, Sequence
+
+import numpy as np
+import sympy
+
+from cas_plugin.errors import ModelError
+from cas_plugin.model.contact_model import ContactModel
+
+__all__ = [
+    "CompiledModel",
+    "compile_model",
+]
+
+
+def _vector_fn(exprs: Sequence[sympy.Expr], args: Sequence[sympy.Symbol]):
+    """A NumPy function of ``args`` returning ``exprs`` stacked as ``(len(exprs), *shape)``."""
+    exprs = list(exprs)
+    fn = sympy.lambdify(list(args), exprs, modules="numpy", cse=True) if exprs else None
+
+    def call(*values):
+        shape = np.broadcast_shapes(*(np.shape(v) for v in values)) if values else ()
+        if fn is None:
+            return np.zeros((0,) + shape)
+        out = fn(*values)
+        # complex parameters (the complex fit) keep their imaginary parts
+        dtype = complex if any(np.iscomplexobj(v) for v in values) else float
+        return np.stack([np.broadcast_to(np.asarray(o, dtype=dtype), shape) for o in out])
+
+    return call
+
+
+class CompiledModel:
+    """A model's equations, constraints and derivatives as vectorised NumPy functions.
+
+    Parameters
+    ----------
+    model : ContactModel
+    sensors, angles : sequence of str, optional
+        The sensor space (default: the model's own); a superset for model pairs.
+    free : sequence of str, optional
+        Parameters that are fitted (default: the model's unknowns); the others
+        are held at the values of the point passed in.
+
+    Examples
+    --------
+    >>> from cas_plugin.model.contact_model import model_from_mapping
+    >>> m = model_from_mapping({"name": "l", "sensors": ["x"], "parameters": ["a"],
+    ...                         "equations": ["a*x - 1"]})
+    >>> cm = CompiledModel(m)
+    >>> cm.f(np.array([2.0]), np.array([[0.5], [1.0]])).tolist()
+    [[0.0], [1.0]]
+    """
+
+    def __init__(self, model: ContactModel, sensors=None, angles=None, free=None):
+        self.model = model
+        self.sensors = tuple(model.sensors if sensors is None else sensors)
+        angle_set = set(model.angles if angles is None else angles)
+        missing = [s for s in model.sensors if s not in self.sensors]
+        if missing:
+            raise ModelError("sensor space misses a sensor of the model", path=model.path,
+                             field="sensors", value=missing[0])
+        self.angle_index = [i for i, s in enumerate(self.sensors) if s in angle_set]
+        self.position_index = [i for i, s in enumerate(self.sensors) if s not in angle_set]
+        self.parameters = tuple(model.parameters)
+        self.free = tuple(model.unknowns if free is None else free)
+        self.free_index = np.array([self.parameters.index(p) for p in self.free], dtype=int)
+        psym = [sympy.Symbol(p) for p in self.parameters]
+        ssym = [sympy.Symbol(s) for s in self.sensors]
+        fsym = [sympy.Symbol(p) for p in self.free]
+        args = psym + ssym
+        eqs = list(model.equations)
+        self.n_eq, self.n_free, self.n_sensors = len(eqs), len(fsym), len(ssym)
+        self._f = _vector_fn(eqs, args)
+        self._fp = _vector_fn([sympy.diff(e, v) for e in eqs for v in fsym], args)
+        self._fs = _vector_fn([sympy.diff(e, v) for e in eqs for v in ssym], args)
+        self._h = _vector_fn(model.constraints, psym)
+        self._hp = _vector_fn([sympy.diff(h, v) for h in model.constraints for v in fsym], psym)
+        self.quantities = tuple(q for q, _ in model.quantities)
+        self._q = {q: _vector_fn(c, psym) for q, c in model.quantities}
+        self._qp = {q: _vector_fn([sympy.diff(e, v) for e in c for v in fsym], psym)
+                    for q, c in model.quantities}
+        self._terms = [sympy.Add.make_args(sympy.expand(e)) for e in eqs]
+
+    # -- evaluation -------------------------------------------------------------------------
+    def vector(self, values: Mapping[str, float]) -> np.ndarray:
+        """The full parameter vector (model order) from a name -> value mapping."""
+        try:
+            return np.array([float(values[p]) for p in self.parameters])
+        except KeyError as exc:
+            raise ModelError("no value for a parameter", path=self.model.path,
+                             field="parameters", value=exc.args[0]) from None
+
+    def with_free(self, p: np.ndarray, u: np.ndarray) -> np.ndarray:
+        out = np.array(p, dtype=complex if np.iscomplexobj(u) else float)
+        out[self.free_index] = u
+        return out
+
+    def f(self, p, S) -> np.ndarray:
+        """``F(p, s_i)`` as an ``(N, n_eq)`` array."""
+        return self._f(*p, *np.asarray(S, float).T).T
+
+    def f_p(self, p, S) -> np.ndarray:
+        """``dF/dp_free`` as ``(N, n_eq, n_free)``."""
+        S = np.asarray(S, float)
+        return self._fp(*p, *S.T).T.reshape(len(S), self.n_eq, self.n_free)
+
+    def f_s(self, p, S) -> np.ndarray:
+        """``dF/ds`` as ``(N, n_eq, n_sensors)``."""
+        S = np.asarray(S, float)
+        return self._fs(*p, *S.T).T.reshape(len(S), self.n_eq, self.n_sensors)
+
+    def h(self, p) -> np.ndarray:
+        return self._h(*p)
+
+    def h_p(self, p) -> np.ndarray:
+        return self._hp(*p).reshape(-1, self.n_free)
+
+    def quantity(self, name, p) -> np.ndarray:
+        return self._q[name](*p)
+
+    def quantity_p(self, name, p) -> np.ndarray:
+        return self._qp[name](*p).reshape(-1, self.n_free)
+
+    # -- which sensors to solve for ---------------------------------------------------------
+    def _affine_in(self, names: set) -> bool:
+        """Every equation has total degree <= 1 in these (position) sensors.
+
+        Positions enter polynomially (the parser allows sin/cos of angles only),
+        so the degree of each expanded term is the sum of its powers of them.
+        """
+        for terms in self._terms:
+            for term in terms:
+                powers = term.as_powers_dict()
+                if sum(int(e) for b, e in powers.items() if str(b) in names
+                       and isinstance(b, sympy.Symbol)) > 1:
+                    return False
+        return True
+
+    def solve_plans(self) -> list[tuple[tuple[int, ...], bool]]:
+        """Sensor subsets to solve the equations for, affine position subsets first."""
+        m = self.n_eq
+        plans = []
+        for pool in (self.position_index, list(range(self.n_sensors))):
+            for combo in combinations(pool, m):
+                plan = (combo, all(i in self.position_index for i in combo)
+                        and self._affine_in({self.sensors[i] for i in combo}))
+                if plan not in plans:
+                    plans.append(plan)
+        plans.sort(key=lambda pl: (not pl[1], any(i in self.angle_index for i in pl[0])))
+        return plans
+
+
+@lru_cache(maxsize=64)
+def _compiled_cached(model, sensors, angles, free) -> CompiledModel:
+    return CompiledModel(model, sensors, angles, free)
+
+
+def compile_model(model: ContactModel, sensors=None, angles=None, free=None) -> CompiledModel:
+    """A cached :class:`CompiledModel` (differentiating and lambdifying is the slow part).
+
+    Examples
+    --------
+    >>> from cas_plugin.model.contact_model import model_from_mapping
+    >>> m = model_from_mapping({"name": "l", "sensors": ["x"], "parameters": ["a"],
+    ...                         "equations": ["a*x - 1"]})
+    >>> compile_model(m) is compile_model(m)
+    True
+    """
+    key = lambda v: None if v is None else tuple(v)
+    return _compiled_cached(model, key(sensors), key(angles), key(free))
+
