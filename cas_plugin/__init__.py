@@ -31,6 +31,7 @@ _EXPORTS = {
     "GeometryError": "errors",
     "Identifiability": "engine.results",
     "IdentifiabilityResult": "engine.results",
+    "MissingExtraError": "errors",
     "ModelError": "errors",
     "TaskAnalysis": "task",
     "TheoremBase": "base.queries",
@@ -46,6 +47,7 @@ _EXPORTS = {
     "load_model": "model.contact_model",
     "load_task": "task",
     "model_from_mapping": "model.contact_model",
+    "task_graph": "task",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -8,13 +8,72 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import math
 import sys
 
-from cas_plugin.errors import CasPluginError, ComputationError, ModelError
+from cas_plugin.errors import CasPluginError, ComputationError, ModelError, quote
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_COMPUTATION", "EXIT_OK", "build_parser", "emit", "main"]
+__all__ = ["EXIT_BAD_INPUT", "EXIT_COMPUTATION", "EXIT_OK", "build_parser", "cap_jobs", "emit",
+           "main", "non_negative_int", "positive_int", "seconds", "seconds_or_zero"]
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_COMPUTATION = 0, 2, 3
+
+
+def _number(text: str, kind):
+    try:
+        return kind(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{quote(text, 40)!s} is not {'an integer' if kind is int else 'a number'}") from None
+
+
+def seconds(text: str) -> float:
+    """An argparse type: a finite number of seconds > 0 (``nan``, ``inf``, 0 and -1 refused)."""
+    value = _number(text, float)
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"{quote(text, 40)} seconds: the budget must be a "
+                                         "finite number > 0")
+    return value
+
+
+def seconds_or_zero(text: str) -> float:
+    """An argparse type: a finite number of seconds >= 0 (0 has a documented meaning)."""
+    value = _number(text, float)
+    if not math.isfinite(value) or value < 0:
+        raise argparse.ArgumentTypeError(f"{quote(text, 40)} seconds: the budget must be a "
+                                         "finite number >= 0")
+    return value
+
+
+def non_negative_int(text: str) -> int:
+    """An argparse type: an integer >= 0 (seeds)."""
+    value = _number(text, int)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{value} is negative; use an integer >= 0")
+    return value
+
+
+def positive_int(text: str) -> int:
+    """An argparse type: an integer >= 1 (worker counts)."""
+    value = _number(text, int)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value}: use an integer >= 1")
+    return value
+
+
+def cap_jobs(jobs: int, items: int | None = None) -> int:
+    """``jobs`` capped by the CPUs of this machine (and ``items``, the work items), noted on stderr."""
+    import os
+
+    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    limit = max(1, cpus or 1)
+    reason = f"{limit} CPU(s)"
+    if items is not None and 0 < items < limit:
+        limit, reason = items, f"{items} work item(s)"
+    if jobs > limit:
+        print(f"cas-plugin: note: --jobs {jobs} capped to {limit} ({reason})", file=sys.stderr)
+        return limit
+    return jobs
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -24,6 +83,9 @@ def build_parser() -> argparse.ArgumentParser:
         prog="cas-plugin",
         description="Distinguishability and identifiability of contact-state models.")
     parser.add_argument("--version", action="version", version="cas-plugin 0.1.0")
+    parser.add_argument("--library", metavar="DIR", type=_library_folder,
+                        help="model library folder to use instead of the shipped one (sets "
+                             "$CAS_PLUGIN_LIBRARY for this run and its workers)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     library = sub.add_parser("library", help="the principal-contact catalogue and theorem base")
     library_sub = library.add_subparsers(dest="library_command", metavar="ACTION")
@@ -39,6 +101,16 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _library_folder(text: str) -> str:
+    """``--library DIR``: an existing folder, exported as ``$CAS_PLUGIN_LIBRARY`` at parse time."""
+    import os
+
+    if not os.path.isdir(text):
+        raise argparse.ArgumentTypeError(f"{quote(text)}: not a folder")
+    os.environ["CAS_PLUGIN_LIBRARY"] = os.path.abspath(text)
+    return text
+
+
 def _usage(parser) -> int:
     parser.print_help(sys.stderr)
     return EXIT_BAD_INPUT
@@ -50,7 +122,16 @@ def emit(data, as_json: bool, text: str | None = None) -> None:
         json.dump(data, sys.stdout, indent=2, sort_keys=True)
         sys.stdout.write("\n")
     else:
-        sys.stdout.write((text if text is not None else json.dumps(data, indent=2)) + "\n")
+        text = text if text is not None else json.dumps(data, indent=2)
+        sys.stdout.write(_printable(text) + "\n")
+
+
+_CONTROL = {c: f"\\x{c:02x}" for c in (*range(0x00, 0x09), *range(0x0b, 0x20), 0x7f)}
+
+
+def _printable(text: str) -> str:
+    """Text for a terminal: control characters (ESC ...) escaped; newlines and tabs kept."""
+    return text.translate(_CONTROL)
 
 
 def main(argv=None) -> int:
@@ -62,15 +143,19 @@ def main(argv=None) -> int:
     try:
         return int(args.func(args) or 0)
     except ModelError as exc:
-        print(f"cas-plugin: error: {exc}", file=sys.stderr)
+        print(f"cas-plugin: error: {_printable(str(exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except ComputationError as exc:
         detail = f"\n{exc.detail}" if getattr(exc, "detail", None) else ""
-        print(f"cas-plugin: computation failed: {exc}{detail}", file=sys.stderr)
+        print(f"cas-plugin: computation failed: {_printable(str(exc) + detail)}", file=sys.stderr)
         return EXIT_COMPUTATION
     except CasPluginError as exc:
-        print(f"cas-plugin: error: {exc}", file=sys.stderr)
+        print(f"cas-plugin: error: {_printable(str(exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except MemoryError:
+        print("cas-plugin: computation failed: out of memory (the input is too large; see "
+              "'Security and limits' in the README)", file=sys.stderr)
+        return EXIT_COMPUTATION
 
 
 if __name__ == "__main__":  # pragma: no cover

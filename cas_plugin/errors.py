@@ -13,9 +13,43 @@ __all__ = [
     "ComputationError",
     "ExpressionError",
     "GeometryError",
+    "MAX_QUOTED",
+    "MissingExtraError",
     "ModelError",
     "TheoremBaseError",
+    "quote",
 ]
+
+
+MAX_QUOTED = 200
+"""Characters of an offending value (or field, or path) quoted in a message at most."""
+
+_CONTROL = {c: f"\\x{c:02x}" for c in (*range(0x00, 0x09), *range(0x0b, 0x20), 0x7f)}
+_CONTROL.update({c: f"\\u{c:04x}" for c in (*range(0x80, 0xa0), 0x2028, 0x2029)})
+
+
+def quote(text, limit: int = MAX_QUOTED) -> str:
+    """``text`` safe to print on a terminal: control characters escaped, at most ``limit`` chars.
+
+    >>> quote("a\\x1b[31mred")
+    'a\\\\x1b[31mred'
+    >>> quote("x" * 300)[195:]
+    'xxxxx... (300 characters in all)'
+    """
+    text = str(text)
+    total = len(text)
+    text = text[: 4 * limit].translate(_CONTROL)
+    if total > limit or len(text) > limit:
+        text = f"{text[:limit]}... ({total} characters in all)"
+    return text
+
+
+def _quote_value(value) -> str:
+    if isinstance(value, str) and len(value) > MAX_QUOTED:
+        # the repr of a huge string is never built
+        return quote(repr(value[:MAX_QUOTED])[:-1], 4 * MAX_QUOTED) + \
+            f"... ({len(value)} characters in all)"
+    return quote(repr(value))
 
 
 class CasPluginError(Exception):
@@ -44,13 +78,13 @@ class ModelError(CasPluginError, ValueError):
         self.hint = hint
         parts = []
         if self.path:
-            parts.append(self.path)
+            parts.append(quote(self.path, 4 * MAX_QUOTED))
         if field:
-            parts.append(f"field {field!s}")
+            parts.append(f"field {quote(field)}")
         where = ": ".join(parts)
         text = f"{where}: {message}" if where else message
         if value is not None:
-            text += f" (value: {value!r})"
+            text += f" (value: {_quote_value(value)})"
         if hint:
             text += f". {hint}"
         super().__init__(text)
@@ -79,6 +113,24 @@ class BudgetExceededError(ComputationError, TimeoutError):
     def __init__(self, message, *, budget=None, backend=None):
         self.budget = budget
         super().__init__(message, backend=backend)
+
+
+class MissingExtraError(CasPluginError, ImportError):
+    """A feature needs an optional extra that is not installed (exit 2 on the command line).
+
+    The message ends with the line that installs it.
+
+    >>> print(MissingExtraError("crosscheck", "numeric"))
+    crosscheck needs the optional [numeric] extra; install it with:
+      pip install "cas-plugin[numeric]"
+    """
+
+    def __init__(self, feature: str, extra: str):
+        self.feature = feature
+        self.extra = extra
+        self.install = f'pip install "cas-plugin[{extra}]"'
+        super().__init__(f"{feature} needs the optional [{extra}] extra; install it with:\n"
+                         f"  {self.install}")
 
 
 class TheoremBaseError(CasPluginError, OSError):

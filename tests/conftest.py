@@ -116,3 +116,26 @@ def hard_system():
     symbols = {n: sympy.Symbol(n) for n in ring.names}
     return ring, [to_fmpz_primitive(ring.from_sympy(parse_expression(
         t.replace("^", "**"), symbols, rational=True)), ring) for t in data["polys"]]
+
+
+class _FakePrinter:
+    """The part of IPython's ``PrettyPrinter`` that ``_repr_pretty_`` uses."""
+
+    def __init__(self):
+        self.out = []
+
+    def text(self, s):
+        self.out.append(s)
+
+
+@pytest.fixture(scope="session")
+def pretty_printed():
+    """``record -> [output, output in a cycle]`` of ``_repr_pretty_`` (IPython need not be installed)."""
+    def run(record):
+        outputs = []
+        for cycle in (False, True):
+            printer = _FakePrinter()
+            record._repr_pretty_(printer, cycle)
+            outputs.append(printer.out)
+        return outputs
+    return run

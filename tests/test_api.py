@@ -103,6 +103,8 @@ def test_error_hierarchy():
     assert issubclass(errors.BudgetExceededError, errors.ComputationError)
     assert issubclass(errors.BudgetExceededError, TimeoutError)
     assert issubclass(errors.TheoremBaseError, OSError)
+    assert issubclass(errors.MissingExtraError, errors.CasPluginError)
+    assert issubclass(errors.MissingExtraError, ImportError)
     err = errors.ModelError("bad", path="m.yaml", field="sensors", value="x, y", hint="use a list")
     assert str(err) == "m.yaml: field sensors: bad (value: 'x, y'). use a list"
     assert (err.path, err.field, err.value, err.hint) == ("m.yaml", "sensors", "x, y", "use a list")

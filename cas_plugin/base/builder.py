@@ -170,8 +170,12 @@ class _BuildLock:
     def __enter__(self):
         import fcntl
 
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.handle = open(self.path, "a+")
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.handle = open(self.path, "a+")
+        except OSError as exc:
+            raise TheoremBaseError(f"cannot create the lock file: {exc.strerror or exc}",
+                                   path=self.path) from None
         try:
             fcntl.flock(self.handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -262,7 +266,7 @@ class _Progress:
 
 def build(paths=None, base=None, *, jobs: int = 1, budget: float | None = DEFAULT_BUDGET,
           executor: str = "process", scheduler: str | None = None, rebuild: bool = False,
-          progress: bool = True, wait: bool = True) -> BuildSummary:
+          progress: bool = True, wait: bool = True, prune: bool = False) -> BuildSummary:
     """Bring the theorem base up to date with the model files.
 
     Parameters
@@ -285,6 +289,11 @@ def build(paths=None, base=None, *, jobs: int = 1, budget: float | None = DEFAUL
         Show a progress bar on stderr.
     wait : bool
         Wait for another builder's lock instead of failing.
+    prune : bool
+        Delete the rows of models and conditions that are not in ``paths`` (and results no
+        model refers to any more).  Without it a build only adds and updates rows, so
+        ``paths`` naming a few files never loses the others.  Pruning the shipped base needs
+        ``rebuild`` too.
 
     Returns
     -------
@@ -297,6 +306,13 @@ def build(paths=None, base=None, *, jobs: int = 1, budget: float | None = DEFAUL
         raise ModelError("the budget must be positive", field="--budget", value=budget)
     start = time.perf_counter()
     base = Path(shipped_base_path() if base is None else base)
+    if prune and not rebuild and _same_file(base, shipped_base_path()):
+        raise ModelError("--prune on the shipped theorem base needs --rebuild", field="--prune",
+                         hint="add --rebuild (recomputes the base from the model files given), "
+                              "or prune a copy with --base")
+    if base.exists() and not base.is_file():
+        raise TheoremBaseError("not a theorem base file (a directory, device or other "
+                               "non-regular file)", path=base)
     runner = DaskExecutor(jobs, scheduler) if executor == "dask" else ProcessExecutor(jobs)
     with _BuildLock(base, wait=wait):
         target = base.with_name(base.name + ".rebuild") if rebuild else base
@@ -315,7 +331,7 @@ def build(paths=None, base=None, *, jobs: int = 1, budget: float | None = DEFAUL
                 if store.condition(c.name) != {**asdict(c), "origin": "build"}:
                     store.put_condition(**asdict(c), origin="build")
             pruned = store.prune([m.name for m in catalogue.models],
-                                 [c.name for c in catalogue.conditions])
+                                 [c.name for c in catalogue.conditions]) if prune or rebuild else 0
             tasks, skips, settled = _plan(store, catalogue, budget)
             if not tasks:
                 runner.discard()
@@ -351,6 +367,13 @@ def build(paths=None, base=None, *, jobs: int = 1, budget: float | None = DEFAUL
         errors=counts["error"], skipped_pairs=len(skips), pruned=pruned,
         seconds=round(time.perf_counter() - start, 3), jobs=runner.jobs, executor=runner.name,
         budget=budget, verdicts=verdicts, failures=sorted(failures))
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return a.resolve() == Path(b).resolve() or a.samefile(b)
+    except OSError:
+        return False
 
 
 def check(paths=None, base=None) -> list[str]:

@@ -37,7 +37,7 @@ from typing import Iterator
 
 from cas_plugin.base.outcome import compute_here, over_budget
 from cas_plugin.base.records import model_record
-from cas_plugin.errors import TheoremBaseError
+from cas_plugin.errors import MissingExtraError, TheoremBaseError
 from cas_plugin.paths import ROOT
 
 __all__ = ["DaskExecutor", "ProcessExecutor", "STARTUP_TIMEOUT", "WORKER_COMMAND", "compute_outcome",
@@ -49,7 +49,9 @@ STARTUP_TIMEOUT = 120.0
 WORKER_COMMAND = (sys.executable, "-m", "cas_plugin.base.worker", "--serve")
 """How a worker process is started (see :mod:`cas_plugin.base.worker`)."""
 
-_ROOT = ROOT
+_ROOT = ROOT if (ROOT / "pyproject.toml").is_file() else None
+"""The source checkout workers import the package from (their ``PYTHONPATH`` and working
+folder); ``None`` in an installed wheel, where the interpreter finds the package itself."""
 
 
 def compute_outcome(model_a, model_b=None, given: str = "", budget: float | None = None) -> dict:
@@ -72,8 +74,9 @@ class _Child:
 
     def __init__(self):
         env = dict(os.environ, PYTHONHASHSEED="0")
-        env["PYTHONPATH"] = os.pathsep.join(
-            [str(_ROOT)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+        if _ROOT is not None:
+            env["PYTHONPATH"] = os.pathsep.join(
+                [str(_ROOT)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
         command = list(WORKER_COMMAND)
         if threading.current_thread() is threading.main_thread():
             # the kernel's parent-death signal follows the spawning thread: only the main
@@ -81,7 +84,8 @@ class _Child:
             command.append("--die-with-parent")
         self.proc = subprocess.Popen(command,
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                     stderr=subprocess.DEVNULL, env=env, cwd=str(_ROOT))
+                                     stderr=subprocess.DEVNULL, env=env,
+                                     cwd=None if _ROOT is None else str(_ROOT))
         self.fd = self.proc.stdout.fileno()
         self.buffer = b""
         self.ready = False
@@ -285,6 +289,10 @@ class DaskExecutor:
     name = "dask"
 
     def __init__(self, jobs: int = 1, scheduler: str | None = None):
+        import importlib.util
+
+        if importlib.util.find_spec("distributed") is None:  # refuse before any work starts
+            raise MissingExtraError("--executor dask", "dask")
         self.jobs = max(1, int(jobs))
         self.scheduler = scheduler
 
@@ -304,8 +312,7 @@ class DaskExecutor:
 
             from distributed import Client, LocalCluster, as_completed
         except ImportError:
-            raise TheoremBaseError("--executor dask needs the [dask] extra: "
-                                   "pip install 'cas-plugin[dask]'") from None
+            raise MissingExtraError("--executor dask", "dask") from None
         cluster = None
         if self.scheduler:
             client = Client(self.scheduler)

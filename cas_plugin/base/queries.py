@@ -177,6 +177,26 @@ class TheoremBase:
     def __exit__(self, *exc):
         self.close()
 
+    def __repr__(self) -> str:
+        """``<TheoremBase path (N models, I identifiability, P pairs; engine version V), ...>``.
+
+        Counts come from SQLite ``COUNT(*)`` (no rows are read or decoded).
+        """
+        if not self._stores:
+            return "<TheoremBase closed>"
+        parts = []
+        for store in self._stores:
+            try:
+                count = lambda table: store._query(f"SELECT COUNT(*) FROM {table}")[0][0]
+                version = store.meta().get("engine_version", "?")
+                parts.append(f"{store.path} ({count('models')} models, "
+                             f"{count('identifiability')} identifiability, "
+                             f"{count('distinguishability')} pairs; engine version {version})")
+            except Exception as exc:  # a repr must not raise (closed or damaged file)
+                parts.append(f"{store.path} (unreadable: {type(exc).__name__})")
+        writes = "" if self._write_path is None else f"; writes to {self._write_path}"
+        return f"<TheoremBase {', '.join(parts)}{writes}>"
+
     @property
     def paths(self) -> list[Path]:
         """The files read, in look-up order."""

@@ -16,7 +16,7 @@ from typing import Iterable
 
 from cas_plugin.base.keys import canonical_given, model_hash
 from cas_plugin.errors import ModelError
-from cas_plugin.paths import display_path, library_dir
+from cas_plugin.paths import display_path, library_dir, read_text
 
 __all__ = [
     "Catalogue",
@@ -148,11 +148,7 @@ def discover(paths=None, known=None, before_parsing=None) -> Catalogue:
         models.append(record)
 
     for file in _yaml_files(default_model_paths() if paths is None else paths):
-        try:
-            text = file.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ModelError(f"cannot read the file ({type(exc).__name__})", path=file,
-                             hint="fix or remove the file") from None
+        text = read_text(file, "model file")
         if text in known:
             row = known[text]
             add(ModelRecord(row["name"], display_path(file), text, row["hash"], row["title"],

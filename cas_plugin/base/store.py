@@ -287,6 +287,13 @@ class Store:
         self._index = None
         self._index_checked = 0.0
         self._data_version = None
+        if self.path.exists() and not self.path.is_file():
+            raise TheoremBaseError("not a theorem base file (a directory, device or other "
+                                   "non-regular file)", path=self.path)
+        if writable and not self.path.exists() and self.path.parent.exists() and \
+                not self.path.parent.is_dir():
+            raise TheoremBaseError(f"cannot create the base: {self.path.parent} is not a folder",
+                                   path=self.path)
         fresh = writable and (not self.path.exists() or self.path.stat().st_size == 0)
         if not fresh:
             if not self.path.exists():
@@ -302,6 +309,9 @@ class Store:
         except sqlite3.DatabaseError as exc:
             raise TheoremBaseError(f"corrupt theorem base ({exc}); rebuild it with "
                                    "`cas-plugin library build --rebuild`", path=self.path) from None
+        except OSError as exc:
+            raise TheoremBaseError(f"cannot open the theorem base: {exc.strerror or exc}",
+                                   path=self.path) from None
 
     # -- opening ---------------------------------------------------------------------------
     def _connect(self, fresh: bool) -> sqlite3.Connection:

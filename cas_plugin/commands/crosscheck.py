@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from cas_plugin.cli import emit
+from cas_plugin.cli import emit, non_negative_int
 
 
 def register(sub, library):
@@ -20,7 +20,7 @@ def register(sub, library):
                         "(paper-ex4-known-angle) or a model/given-condition file")
     p.add_argument("--all", action="store_true", dest="all_models",
                    help="every model and given condition of the library (paper + catalogue)")
-    p.add_argument("--seed", type=int, default=0, help="seed of points, paths and starts")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="seed of points, paths and starts")
     p.add_argument("--path-length", type=int, default=None,
                    help="sensor points per simulated path (default 40)")
     p.add_argument("--starts", type=int, default=None,
@@ -49,12 +49,33 @@ def _positive(value, name, default):
     return value
 
 
+_NUMERIC = ("numpy", "scipy")
+"""The packages of the ``[numeric]`` extra the cross-check needs."""
+
+
+def _require_numeric() -> None:
+    """Refuse (exit 2, with the install line) when the ``[numeric]`` extra is missing."""
+    import importlib.util
+
+    from cas_plugin.errors import MissingExtraError
+
+    if any(importlib.util.find_spec(name) is None for name in _NUMERIC):
+        raise MissingExtraError("crosscheck", "numeric")
+
+
 def run(args) -> int:
-    from cas_plugin.errors import ModelError
-    from cas_plugin.numeric.crosscheck import crosscheck
-    from cas_plugin.numeric.fitting import DEFAULT_STARTS
-    from cas_plugin.numeric.simulation import DEFAULT_PATH_LENGTH
-    from cas_plugin.numeric.targets import library_targets
+    from cas_plugin.errors import MissingExtraError, ModelError
+
+    _require_numeric()
+    try:
+        from cas_plugin.numeric.crosscheck import crosscheck
+        from cas_plugin.numeric.fitting import DEFAULT_STARTS
+        from cas_plugin.numeric.simulation import DEFAULT_PATH_LENGTH
+        from cas_plugin.numeric.targets import library_targets
+    except ModuleNotFoundError as exc:
+        if (exc.name or "").split(".")[0] not in _NUMERIC:
+            raise
+        raise MissingExtraError("crosscheck", "numeric") from None
 
     if not args.names and not args.all_models:
         raise ModelError("nothing to check", field="NAME",

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-from cas_plugin.cli import emit
+from cas_plugin.cli import emit, non_negative_int
 
 
 def register(sub, library):
     p = sub.add_parser("paper", help="reproduce the paper's Examples 1-4 and Tables 1-2")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=non_negative_int, default=0)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=run)
 

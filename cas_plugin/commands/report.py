@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import sys
 
-from cas_plugin.cli import emit
+from cas_plugin.cli import emit, non_negative_int
 
 
 def register(sub, library):
@@ -24,9 +24,24 @@ def register(sub, library):
                         "(default html,tex,pdf; pdf is skipped when no LaTeX engine is on PATH)")
     p.add_argument("-o", "--output", default="reports", metavar="DIR",
                    help="output folder (default: reports)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the engine's random points")
+    p.add_argument("--seed", type=non_negative_int, default=0,
+                   help="seed of the engine's random points")
     p.add_argument("--json", action="store_true", help="list the files written as JSON")
     p.set_defaults(func=run)
+
+
+def _check_output(directory: str) -> None:
+    """Refuse an output folder that cannot be one before anything is computed."""
+    import os
+
+    from cas_plugin.errors import ModelError
+
+    if not directory.strip():
+        raise ModelError("the output folder is empty", field="-o", value=directory,
+                         hint="give a folder, e.g. -o reports (it is created when missing)")
+    if os.path.lexists(directory) and not os.path.isdir(directory):
+        raise ModelError("the output folder is not a folder", path=directory, field="-o",
+                         hint="give a folder (it is created when missing)")
 
 
 def run(args) -> int:
@@ -34,6 +49,7 @@ def run(args) -> int:
 
     explicit = args.format is not None
     formats = parse_formats(args.format)
+    _check_output(args.output)
     written, skipped = default_job(tasks=args.tasks, paper=args.paper, directory=args.output,
                                    formats=formats, seed=args.seed,
                                    pdf_optional=not explicit)

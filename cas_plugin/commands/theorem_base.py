@@ -8,15 +8,16 @@ from __future__ import annotations
 
 import sys
 
-from cas_plugin.cli import EXIT_BAD_INPUT, EXIT_COMPUTATION, EXIT_OK, emit
+from cas_plugin.cli import EXIT_BAD_INPUT, EXIT_COMPUTATION, EXIT_OK, cap_jobs, emit, positive_int, seconds
 
 EXIT_STALE = 1
 
 
 def register(sub, library):
     b = library.add_parser("build", help="analyse the model files into the theorem base")
-    b.add_argument("--jobs", "-j", type=int, default=1, help="worker processes (default 1)")
-    b.add_argument("--budget", type=float, default=None,
+    b.add_argument("--jobs", "-j", type=positive_int, default=1,
+                   help="worker processes (default 1; at most the number of CPUs)")
+    b.add_argument("--budget", type=seconds, default=None,
                    help="seconds per test before it is killed and stored as inconclusive "
                         "(default 30, cas_plugin.base.builder.DEFAULT_BUDGET); a larger budget "
                         "later retries exactly the rows that ran out")
@@ -25,6 +26,10 @@ def register(sub, library):
                    help="address of an existing Dask scheduler (implies --executor dask)")
     b.add_argument("--rebuild", action="store_true",
                    help="recompute everything (recovers a corrupt or foreign base)")
+    b.add_argument("--prune", action="store_true",
+                   help="delete the rows of models and conditions not in the model files given "
+                        "(without it nothing is ever deleted; the shipped base also needs "
+                        "--rebuild)")
     b.add_argument("--check", action="store_true",
                    help="compute nothing; exit 1 when the base is stale for the model files")
     b.add_argument("--base", default=None, help="the base file (default: the shipped base)")
@@ -76,7 +81,8 @@ def run_build(args) -> int:
              "\n".join(f"stale: {p}" for p in problems) or "theorem base is up to date")
         return EXIT_STALE if problems else EXIT_OK
     executor = "dask" if args.scheduler else args.executor
-    summary = build(args.models, args.base, jobs=args.jobs,
+    jobs = args.jobs if args.scheduler else cap_jobs(args.jobs)
+    summary = build(args.models, args.base, jobs=jobs, prune=args.prune,
                     budget=DEFAULT_BUDGET if args.budget is None else args.budget,
                     executor=executor, scheduler=args.scheduler, rebuild=args.rebuild,
                     progress=not args.no_progress)

@@ -23,7 +23,7 @@ from cas_plugin.engine.solutions import (fraction_text, lex_family, parameter_ve
                                          second_point_record)
 from cas_plugin.engine.taylor import TaylorSeries, coefficient_rows, model_ring
 from cas_plugin.engine.witness import find_signed_maps, prove_map
-from cas_plugin.errors import ComputationError
+from cas_plugin.errors import ComputationError, ModelError
 from cas_plugin.model.contact_model import ContactModel
 
 __all__ = ["DEFAULT_MAX_ORDER", "PreparedModel", "identifiability", "row_label"]
@@ -55,6 +55,11 @@ class PreparedModel:
     """
 
     def __init__(self, model: ContactModel, max_order: int):
+        if not model.unknowns:
+            raise ModelError("the model has no unknown parameters (none declared, or all known)",
+                             path=model.path, field="parameters", value=list(model.parameters),
+                             hint="declare at least one unknown parameter (not listed under "
+                                  "'known')")
         self.model = model
         self.ring, _ = model_ring(model)
         R = self.ring

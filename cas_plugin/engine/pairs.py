@@ -45,6 +45,9 @@ def parse_given(text: str | None, model_a: ContactModel, model_b: ContactModel) 
         if right is None or not left or not right:
             raise ModelError("a given condition must read A_PARAM=B_PARAM", field="--given",
                              value=text, hint="e.g. --given \"p3=q3,p4=q4\"")
+        if left in out:
+            raise ModelError(f"parameter {left!r} is given twice", field="--given", value=text,
+                             hint="give each parameter of A once")
         if left not in model_a.parameters:
             raise ModelError(f"{left!r} is not a parameter of {model_a.name}", field="--given",
                              value=text, hint=f"parameters of A: {', '.join(model_a.parameters)}")
@@ -139,6 +142,12 @@ def prepare_pair(model_a: ContactModel, model_b: ContactModel, given: dict) -> P
     >>> pair.a.params, pair.b.params, pair.given
     (['p__a'], ['p__b'], {'p__a': 'p__b'})
     """
+    for model in (model_a, model_b):
+        if not model.unknowns:
+            raise ModelError("the model has no unknown parameters (none declared, or all known)",
+                             path=model.path, field="parameters", value=list(model.parameters),
+                             hint="declare at least one unknown parameter (not listed under "
+                                  "'known')")
     sensors, angles = common_sensors(model_a, model_b)
     clash = set(model_a.parameters) & set(model_b.parameters)
     a = Side(model_a, "a", sensors, angles, clash)

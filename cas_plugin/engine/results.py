@@ -12,6 +12,8 @@ import typing
 from dataclasses import dataclass, field
 from typing import Any
 
+from cas_plugin.engine.display import Displayed
+
 __all__ = [
     "DataDirection",
     "DataDistinguishability",
@@ -119,8 +121,8 @@ def _revive(hint, value):
     return value
 
 
-@dataclass(frozen=True)
-class DataIdentifiability(Record):
+@dataclass(frozen=True, repr=False)
+class DataIdentifiability(Record, Displayed):
     """Identifiability from sensor data (paper Definition 2): what paths on the branch tell.
 
     ``dimension``/``solutions`` describe the parameters that fit every sensor path of the
@@ -163,8 +165,8 @@ class DataIdentifiability(Record):
         return self.verdict in (Identifiability.GLOBALLY, Identifiability.LOCALLY)
 
 
-@dataclass(frozen=True)
-class DataDirection(Record):
+@dataclass(frozen=True, repr=False)
+class DataDirection(Record, Displayed):
     """One direction at the data level: do generic paths of the source fit the destination?"""
 
     direction: str  # "a_to_b": paths of A, parameters of B
@@ -181,8 +183,8 @@ class DataDirection(Record):
     notes: list[str] = field(default_factory=list)
 
 
-@dataclass(frozen=True)
-class DataDistinguishability(Record):
+@dataclass(frozen=True, repr=False)
+class DataDistinguishability(Record, Displayed):
     """Distinguishability from sensor data (paper Definition 1), both directions."""
 
     verdict: Distinguishability
@@ -198,8 +200,8 @@ class DataDistinguishability(Record):
     notes: list[str] = field(default_factory=list)
 
 
-@dataclass(frozen=True)
-class IdentifiabilityResult(Record):
+@dataclass(frozen=True, repr=False)
+class IdentifiabilityResult(Record, Displayed):
     """Identifiability of one model (Definition 4) with its evidence."""
 
     model: str
@@ -238,8 +240,8 @@ class IdentifiabilityResult(Record):
         return self.verdict is not Identifiability.UNIDENTIFIABLE
 
 
-@dataclass(frozen=True)
-class DirectionResult(Record):
+@dataclass(frozen=True, repr=False)
+class DirectionResult(Record, Displayed):
     """One direction of Definition 3 ("given p of A, is there a q of B?") at one strength."""
 
     direction: str  # "a_to_b" or "b_to_a"
@@ -256,8 +258,8 @@ class DirectionResult(Record):
     notes: list[str] = field(default_factory=list)
 
 
-@dataclass(frozen=True)
-class DistinguishabilityResult(Record):
+@dataclass(frozen=True, repr=False)
+class DistinguishabilityResult(Record, Displayed):
     """Distinguishability of two models (Definition 3) with its evidence."""
 
     model_a: str

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import difflib
 import os
 import re
 from dataclasses import dataclass, field
@@ -309,7 +310,17 @@ def _quantities(data, path, psymbols, definitions):
 
 
 def load_model(path) -> ContactModel:
-    """Load and validate a model file (YAML).
+    """Load and validate a model file (YAML), or a model of the library by name.
+
+    ``path`` is a file; when no such file exists and it is a bare name (no folder, no
+    ``.yaml``), the model of the library (:func:`cas_plugin.paths.library_dir`) called so: by
+    its ``name:`` (``paper-A``) or its file stem (``A``) in ``paper/`` or ``principal_contacts/``.
+    An existing path always wins.
+
+    Raises
+    ------
+    ModelError
+        A malformed file, or an unknown name (with the closest names of the library).
 
     Examples
     --------
@@ -317,10 +328,77 @@ def load_model(path) -> ContactModel:
     >>> from cas_plugin.paths import library_dir
     >>> load_model(library_dir() / "paper" / "A.yaml").parameters
     ('p1', 'p2', 'p3', 'p4', 'p5')
+    >>> load_model("paper-A").name, load_model("Cprime").name
+    ('paper-A', 'paper-Cprime')
+    >>> load_model("paper-Z")
+    Traceback (most recent call last):
+    ...
+    cas_plugin.errors.ModelError: paper-Z: no such model file, nor a model of the library of that name. Close names: paper-D, ...
     """
-    path = Path(path)
+    path = _model_file(path)
     data = read_yaml(path, "model file", unique_keys=True)
     return model_from_mapping(data, path=os.fspath(path))
+
+
+_LIBRARY_MODEL_FOLDERS = ("paper", "principal_contacts")
+
+
+def _is_bare_name(text: str) -> bool:
+    return (bool(_MODEL_NAME.match(text)) and not text.endswith((".yaml", ".yml"))
+            and os.sep not in text and "/" not in text)
+
+
+def _model_file(path) -> Path:
+    """``path`` itself, unless it names no file and is a bare name: then the library's model file."""
+    p = Path(path)
+    text = os.fspath(path)
+    if p.exists() or not _is_bare_name(text):
+        return p
+    files = _library_model_files()
+    if text in files:
+        return files[text]
+    close = difflib.get_close_matches(text, list(files), n=5, cutoff=0.5)
+    hint = (f"Close names: {', '.join(close)}" if close else
+            "give a model file or a model name such as paper-A (`cas-plugin library list`)")
+    raise ModelError("no such model file, nor a model of the library of that name", path=text,
+                     hint=hint)
+
+
+def _library_model_files() -> dict[str, Path]:
+    """Model name, then file stem -> file, over the library's ``paper/`` and ``principal_contacts/``.
+
+    Names before stems, ``paper/`` before the catalogue; files without ``equations`` (given
+    conditions) are not models.  The catalogue's ``index.yaml`` is read when it lists the files.
+    """
+    from cas_plugin.model.yaml_text import yaml_safe_load
+    from cas_plugin.paths import library_dir
+
+    names: dict[str, Path] = {}
+    stems: dict[str, Path] = {}
+    for folder in (library_dir() / f for f in _LIBRARY_MODEL_FOLDERS):
+        if not folder.is_dir():
+            continue
+        try:
+            index = yaml_safe_load((folder / "index.yaml").read_text(encoding="utf-8"))
+        except (OSError, yaml.YAMLError):
+            index = None
+        if isinstance(index, list) and index and all(
+                isinstance(r, dict) and isinstance(r.get("name"), str) and isinstance(r.get("file"), str)
+                for r in index):
+            rows = [(r["name"], folder / r["file"]) for r in index]
+        else:
+            rows = []
+            for f in sorted(folder.glob("*.yaml")):
+                try:
+                    data = yaml_safe_load(f.read_text(encoding="utf-8"))
+                except (OSError, yaml.YAMLError):
+                    continue  # reported when loaded by its path
+                if isinstance(data, dict) and "equations" in data and isinstance(data.get("name"), str):
+                    rows.append((data["name"], f))
+        for name, f in rows:
+            names.setdefault(name, f)
+            stems.setdefault(f.stem, f)
+    return {**stems, **names}
 
 
 def dump_model(model: ContactModel) -> str:

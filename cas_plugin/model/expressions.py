@@ -10,6 +10,8 @@ with non-negative integer exponents, ``sin``/``cos`` of declared angles,
 from __future__ import annotations
 
 import ast
+import math
+import unicodedata
 import warnings
 from fractions import Fraction
 from typing import Mapping
@@ -18,12 +20,20 @@ import sympy
 
 from cas_plugin.errors import ExpressionError
 
-__all__ = ["parse_expression"]
+__all__ = ["MAX_DEGREE", "MAX_NUMBER_BITS", "MAX_TERMS", "expansion_size", "parse_expression"]
 
 MAX_LENGTH = 20_000
 MAX_EXPONENT = 64
 MAX_DEPTH = 200
 MAX_DECIMAL_EXPONENT = 400
+MAX_DEGREE = 256
+"""Largest total degree of an expression once definitions are substituted and powers expanded."""
+MAX_TERMS = 20_000
+"""Largest number of terms an expression may expand to (an upper bound, estimated before
+expanding: ``(a1 + ... + ak)**n`` has at most ``C(n+k-1, k-1)`` terms)."""
+MAX_NUMBER_BITS = 4096
+"""Largest size in bits of a number computed from a power of constants (``9**64**...``)."""
+_SATURATE = 1 << 62
 _FUNCTIONS = ("sin", "cos", "sqrt")
 _ALLOWED = (
     "numbers, declared symbols, + - * / ** (non-negative integer exponents), "
@@ -81,6 +91,8 @@ def parse_expression(
             "an expression must be a string or a number", value=text,
             hint=f"allowed: {_ALLOWED}", **where)
     text = str(text)
+    if not text.isascii():
+        _refuse_non_ascii(text, where)
     if not text.strip():
         raise ExpressionError("empty expression", value=text,
                               hint="write an expression such as 'p1*x - p2'", **where)
@@ -101,10 +113,82 @@ def parse_expression(
     builder = _Builder(text, dict(symbols), frozenset(angles), dict(definitions or {}), where,
                        rational)
     try:
-        return builder.build(tree.body, 0)
+        expr = builder.build(tree.body, 0)
     except RecursionError:
         raise ExpressionError(f"expression nested deeper than {MAX_DEPTH} levels",
                               value=text[:60] + "...", **where) from None
+    if not rational:  # engine-generated text (Singular's output) is not bounded
+        _check_size(expr, text, where)
+    return expr
+
+
+def _refuse_non_ascii(text: str, where) -> None:
+    """Python's parser NFKC-folds identifiers (``ｘ`` reads as ``x``): expressions are ASCII."""
+    index, char = next((i, c) for i, c in enumerate(text) if not c.isascii())
+    folded = unicodedata.normalize("NFKC", char)
+    name = unicodedata.name(char, "unnamed")
+    reading = f", which Python would silently read as {folded!r}" if folded != char else ""
+    raise ExpressionError(
+        f"non-ASCII character {char!r} (U+{ord(char):04X} {name}) at column {index + 1}{reading}",
+        value=text, hint="write expressions in ASCII (names of sensors, parameters and "
+                         "functions are ASCII)", **where)
+
+
+def expansion_size(expr, memo=None) -> tuple[int, int]:
+    """``(degree, terms)``: upper bounds of the total degree and the number of terms of ``expr``
+    expanded, computed on the unexpanded tree (sin/cos count as variables).
+
+    >>> import sympy
+    >>> x, y = sympy.symbols("x y")
+    >>> expansion_size((x + y + 1)**3 * x)
+    (4, 10)
+    """
+    memo = {} if memo is None else memo
+    if expr in memo:
+        return memo[expr]
+    if expr.is_Number:
+        size = (0, 1)
+    elif expr.is_Symbol:
+        size = (1, 1)
+    elif expr.is_Add:
+        parts = [expansion_size(a, memo) for a in expr.args]
+        size = (max(d for d, _ in parts), min(_SATURATE, sum(t for _, t in parts)))
+    elif expr.is_Mul:
+        degree, terms = 0, 1
+        for a in expr.args:
+            d, t = expansion_size(a, memo)
+            degree, terms = min(_SATURATE, degree + d), min(_SATURATE, terms * t)
+        size = (degree, terms)
+    elif expr.is_Pow and expr.exp.is_Integer:
+        d, t = expansion_size(expr.base, memo)
+        n = abs(int(expr.exp))
+        if t == 1:
+            terms = 1
+        elif t > MAX_TERMS or n > 4 * MAX_DEGREE:
+            terms = _SATURATE
+        else:
+            terms = min(_SATURATE, math.comb(n + t - 1, t - 1))
+        size = (min(_SATURATE, d * n), terms)
+    else:  # sin, cos (polynomial variables of the engine) or a power of a number
+        size = (1, 1)
+    memo[expr] = size
+    return size
+
+
+def _check_size(expr, text, where) -> None:
+    degree, terms = expansion_size(expr)
+    if degree > MAX_DEGREE:
+        raise ExpressionError(
+            f"the expression has degree {degree if degree < _SATURATE else 'beyond 2**62'} once "
+            f"expanded, above the limit of {MAX_DEGREE}", value=text,
+            hint="cas_plugin.model.expressions.MAX_DEGREE limits the degree (definitions are "
+                 "substituted)", **where)
+    if terms > MAX_TERMS:
+        shown = f"up to {terms}" if terms < _SATURATE else "more than 2**62"
+        raise ExpressionError(
+            f"the expression expands to {shown} terms, above the limit of {MAX_TERMS}",
+            value=text, hint="cas_plugin.model.expressions.MAX_TERMS limits the expanded size "
+                             "(estimated before expanding; definitions are substituted)", **where)
 
 
 class _Builder:
@@ -201,7 +285,14 @@ class _Builder:
             self.fail("the exponent must be a non-negative integer", node)
         if exponent.value > MAX_EXPONENT:
             self.fail(f"exponent larger than {MAX_EXPONENT}", node)
-        return self.build(node.left, depth) ** exponent.value
+        base = self.build(node.left, depth)
+        if base.is_Rational:
+            bits = max(abs(base.p).bit_length(), base.q.bit_length()) * exponent.value
+            if bits > MAX_NUMBER_BITS:
+                self.fail(f"the power is a number of about {bits} bits, above the limit of "
+                          f"{MAX_NUMBER_BITS}", node,
+                          hint="cas_plugin.model.expressions.MAX_NUMBER_BITS limits constants")
+        return base ** exponent.value
 
     def visit_Call(self, node, depth):
         func = node.func

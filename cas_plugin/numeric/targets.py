@@ -14,7 +14,7 @@ from typing import Sequence
 from cas_plugin.errors import ModelError
 from cas_plugin.model.contact_model import ContactModel, load_model
 from cas_plugin.model.yaml_text import read_yaml
-from cas_plugin.paths import ROOT
+from cas_plugin.paths import ROOT, library_dir
 
 __all__ = [
     "library_targets",
@@ -115,8 +115,10 @@ def _looks_like_path(name: str) -> bool:
 
 
 def _resolve(path) -> Path:
+    """A file from its shown path (:func:`cas_plugin.paths.display_path`): ``library/...`` is in
+    the library wherever it is installed, other relative paths are relative to the checkout."""
     p = Path(path)
     if not p.is_absolute():
-        p = ROOT / p
+        p = library_dir().joinpath(*p.parts[1:]) if p.parts[:1] == ("library",) else ROOT / p
     return p.resolve()
 

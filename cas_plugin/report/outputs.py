@@ -215,7 +215,15 @@ def write_report(view: dict, directory, stem: str, formats: Sequence[str] = DEFA
             rendered[fmt] = compile_pdf(tex)
         else:
             rendered[fmt] = convert_html(html_text, fmt)
-    directory.mkdir(parents=True, exist_ok=True)
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise ModelError("the output folder is a file, not a folder", path=directory,
+                         field="-o", hint="give a folder (it is created when missing)") from None
+    except OSError as exc:
+        raise ModelError(f"cannot create the output folder: {exc.strerror or exc}",
+                         path=directory, field="-o",
+                         hint="give a folder you can write to") from None
     written = {}
     for fmt, data in rendered.items():
         path = directory / f"{stem}.{fmt}"

@@ -21,17 +21,48 @@ FORMATS = ("graphml", "dot", "json")
 
 
 def task_graph(analysis) -> nx.DiGraph:
-    """The analysed task as a :class:`networkx.DiGraph` (nodes: states; edges: transitions).
+    """The analysed task as a :class:`networkx.DiGraph`: states are nodes, transitions edges.
+
+    Parameters
+    ----------
+    analysis : TaskAnalysis or dict
+        From :func:`~cas_plugin.task.analysis.analyse_task`, or its ``to_dict()`` (an
+        analysis read back from JSON gives the same graph).
+
+    Returns
+    -------
+    networkx.DiGraph
+        Node attributes: ``title``, ``model`` (the state's model in the theorem base),
+        ``contacts`` (model names), ``identifiability`` (the data-level verdict of
+        Definition 2, or the status when there is none), ``identifiable`` (bool or
+        ``None``) and ``indistinguishability_class`` (index into ``analysis.classes``).
+        Edge attribute: ``distinguishability`` (the data-level verdict of Definition 1 for
+        the pair, ``"not_checked"`` when the pair was not tested).  Graph attributes:
+        ``task``, ``feasibility`` and ``pairs`` (every tested pair, on a transition or not:
+        ``a``, ``b``, ``adjacent``, ``verdict``).
+
+    See Also
+    --------
+    export_text : the same graph as GraphML, DOT or node-link JSON.
 
     Examples
     --------
-    >>> from types import SimpleNamespace as NS
-    >>> a = NS(to_dict=lambda: {"states": [{"name": "s", "title": "", "model": "m",
-    ...     "contacts": [{"model": "m"}], "verdict": "globally_identifiable",
-    ...     "status": "ok", "identifiable": True}], "transitions": [], "pairs": [],
-    ...     "classes": [["s"]], "task": "t", "feasibility": "feasible"})
-    >>> task_graph(a).nodes["s"]["identifiability"]
-    'globally_identifiable'
+    >>> from cas_plugin.base.queries import TheoremBase
+    >>> from cas_plugin.paths import library_dir
+    >>> from cas_plugin.task import VerdictSource, analyse_task, load_task
+    >>> task = load_task(library_dir() / "tasks" / "fig3-vertex-two-faces.yaml")
+    >>> base = TheoremBase.open(library_dir() / "theorem_base.sqlite")
+    >>> analysis = analyse_task(task, source=VerdictSource(base), remedies=False)
+    >>> g = task_graph(analysis)
+    >>> sorted(g.nodes), g.graph["feasibility"]
+    (['front-face', 'side-face'], 'infeasible')
+    >>> g.nodes["front-face"]["identifiability"], g.nodes["front-face"]["contacts"]
+    ('locally_identifiable', ['paper-Cprime'])
+    >>> g.edges["front-face", "side-face"]["distinguishability"]
+    'indistinguishable'
+    >>> task_graph(analysis.to_dict()).edges == g.edges
+    True
+    >>> base.close()
     """
     data = analysis if isinstance(analysis, dict) else analysis.to_dict()
     g = build_graph(data["states"], data["transitions"], data["pairs"], data["classes"])

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from cas_plugin.engine.results import Distinguishability, Identifiability, Record
+from cas_plugin.task.display import TaskDisplayed
 
 __all__ = [
     "ContactRecord",
@@ -45,8 +46,8 @@ class RemedyKind(str, enum.Enum):
     ADDED_SENSOR = "added_sensor"  # measure a sensor that the task holds fixed
 
 
-@dataclass(frozen=True)
-class ContactRecord(Record):
+@dataclass(frozen=True, repr=False)
+class ContactRecord(Record, TaskDisplayed):
     """One principal-contact instance of a state."""
 
     model: str
@@ -59,8 +60,8 @@ class ContactRecord(Record):
     parameters: dict[str, str]  # model parameter -> name in the state's model
 
 
-@dataclass(frozen=True)
-class StateRecord(Record):
+@dataclass(frozen=True, repr=False)
+class StateRecord(Record, TaskDisplayed):
     """A state, its model and its identifiability.
 
     ``verdict`` and ``identifiable`` are the data-level decision (Definition 2: what sensor
@@ -92,8 +93,8 @@ class StateRecord(Record):
     coefficient_verdict: Identifiability | None = None  # the paper's Definition 4
 
 
-@dataclass(frozen=True)
-class PairRecord(Record):
+@dataclass(frozen=True, repr=False)
+class PairRecord(Record, TaskDisplayed):
     """Distinguishability of two states.
 
     ``verdict`` and ``distinguishable`` are the data-level decision (Definition 1);
@@ -116,8 +117,8 @@ class PairRecord(Record):
     coefficient_verdict: Distinguishability | None = None  # the paper's Definition 3
 
 
-@dataclass(frozen=True)
-class RemedyCheck(Record):
+@dataclass(frozen=True, repr=False)
+class RemedyCheck(Record, TaskDisplayed):
     """The engine's re-check of one test after a remedy is applied."""
 
     test: str  # "identifiability" or "distinguishability"
@@ -131,8 +132,8 @@ class RemedyCheck(Record):
     evidence: dict[str, Any]
 
 
-@dataclass(frozen=True)
-class Remedy(Record):
+@dataclass(frozen=True, repr=False)
+class Remedy(Record, TaskDisplayed):
     """A change that makes a failing state identifiable or a failing pair distinguishable.
 
     ``change`` is the edit of the task file: ``{"known": [...]}`` (task parameters),
@@ -150,8 +151,8 @@ class Remedy(Record):
     equivalent_model: str | None = None  # a library model equal to the reduced one
 
 
-@dataclass(frozen=True)
-class Failure(Record):
+@dataclass(frozen=True, repr=False)
+class Failure(Record, TaskDisplayed):
     """A state that is not identifiable or a pair that is not distinguishable, with remedies."""
 
     target: str  # "state S" or "pair A | B"
@@ -164,8 +165,8 @@ class Failure(Record):
     notes: list[str] = field(default_factory=list)
 
 
-@dataclass(frozen=True)
-class TaskAnalysis(Record):
+@dataclass(frozen=True, repr=False)
+class TaskAnalysis(Record, TaskDisplayed):
     """The analysis of a task: per-state identifiability, pairwise distinguishability,
     indistinguishability classes, feasibility and remedies."""
 

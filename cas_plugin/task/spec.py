@@ -33,8 +33,6 @@ from dataclasses import dataclass, field, replace
 from fractions import Fraction
 from pathlib import Path
 
-import yaml
-
 from cas_plugin.errors import ModelError
 from cas_plugin.model.yaml_text import read_yaml
 
@@ -255,8 +253,8 @@ class ModelRegistry:
         index = path / "index.yaml"
         if index.is_file():
             try:
-                rows = yaml.safe_load(index.read_text(encoding="utf-8")) or []
-            except yaml.YAMLError:
+                rows = read_yaml(index, "the catalogue index") or []
+            except ModelError:
                 rows = None
             if isinstance(rows, list) and all(isinstance(r, dict) and "name" in r and "file" in r
                                               for r in rows):
@@ -270,8 +268,8 @@ class ModelRegistry:
 
     def _add_file(self, f: Path) -> None:
         try:
-            data = yaml.safe_load(f.read_text(encoding="utf-8"))
-        except (OSError, yaml.YAMLError):
+            data = read_yaml(f, "model file")  # a FIFO or a huge file here is refused, not read
+        except ModelError:
             return  # not readable as a model: reported only if someone asks for it by name
         if isinstance(data, dict) and "equations" in data and isinstance(data.get("name"), str):
             self._files.setdefault(data["name"], f)
@@ -400,10 +398,33 @@ def load_task(path, registry: ModelRegistry | None = None) -> Task:
     >>> t = load_task(library_dir() / "tasks" / "fig3-vertex-two-faces.yaml")
     >>> [s.contacts[0].model for s in t.states]
     ['paper-Cprime', 'paper-D']
+    >>> load_task("planar-peg-in-hole").name
+    'planar-peg-in-hole'
     """
-    path = Path(path)
+    path = _task_file(path)
     data = read_yaml(path, "task file")
     return task_from_mapping(data, path=path, registry=registry)
+
+
+def _task_file(path) -> Path:
+    """``path`` itself, unless it names no file and is a bare name: then ``library/tasks/NAME.yaml``.
+
+    An existing path always wins; an unknown name is refused with the closest shipped tasks.
+    """
+    from cas_plugin.paths import library_dir
+
+    p = Path(path)
+    text = str(path)
+    if p.exists() or not _NAME.match(text) or text.endswith((".yaml", ".yml")):
+        return p
+    folder = library_dir() / "tasks"
+    shipped = {f.stem: f for f in sorted(folder.glob("*.yaml")) + sorted(folder.glob("*.yml"))}
+    if text in shipped:
+        return shipped[text]
+    close = difflib.get_close_matches(text, list(shipped), n=5, cutoff=0.5)
+    raise ModelError("no such task file, nor a task of the library of that name", path=text,
+                     hint=(f"Close names: {', '.join(close)}" if close
+                           else f"shipped tasks: {', '.join(shipped) or 'none'}"))
 
 
 def task_from_mapping(data, path=None, registry: ModelRegistry | None = None) -> Task:

@@ -178,7 +178,7 @@ def test_rename_keeps_results_and_an_edited_equation_invalidates(built, models_d
     text = (moved / "tiny.yaml").read_text()
     (moved / "tiny.yaml").write_text(text.replace("name: tiny", "name: tiny2"))
     assert any("tiny2" in p for p in check([moved], copy))
-    assert build([moved], copy, progress=False).computed == 0
+    assert build([moved], copy, progress=False, prune=True).computed == 0
     with TheoremBase.open(copy) as tb:
         assert "tiny" not in tb and tb.identifiability("tiny2").model == "tiny2"
     # an edited equation is a new model: its identifiability and its two pairs are computed
@@ -186,7 +186,7 @@ def test_rename_keeps_results_and_an_edited_equation_invalidates(built, models_d
         "name: tiny", "name: tiny2"))
     problems = check([moved], copy)
     assert any("tiny2" in p and "changed" in p for p in problems)
-    summary = build([moved], copy, progress=False)
+    summary = build([moved], copy, progress=False, prune=True)
     assert summary.computed == 3 and summary.pruned == 3  # old rows of the old tiny dropped
     with TheoremBase.open(copy) as tb:
         # a_x = p1 now fixes p1 itself: one solution
