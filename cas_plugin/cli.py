@@ -11,6 +11,7 @@ import json
 import math
 import sys
 
+from cas_plugin._version import __version__
 from cas_plugin.errors import CasPluginError, ComputationError, ModelError, quote
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_COMPUTATION", "EXIT_OK", "build_parser", "cap_jobs", "emit",
@@ -82,7 +83,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="cas-plugin",
         description="Distinguishability and identifiability of contact-state models.")
-    parser.add_argument("--version", action="version", version="cas-plugin 0.1.0")
+    parser.add_argument("--version", action="version", version=f"cas-plugin {__version__}")
     parser.add_argument("--library", metavar="DIR", type=_library_folder,
                         help="model library folder to use instead of the shipped one (sets "
                              "$CAS_PLUGIN_LIBRARY for this run and its workers)")
@@ -152,6 +153,12 @@ def main(argv=None) -> int:
     except CasPluginError as exc:
         print(f"cas-plugin: error: {_printable(str(exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except BrokenPipeError:
+        # the reader went away (``cas-plugin paper --json | head``): stop quietly, as cat does
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except MemoryError:
         print("cas-plugin: computation failed: out of memory (the input is too large; see "
               "'Security and limits' in the README)", file=sys.stderr)

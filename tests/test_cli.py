@@ -7,6 +7,8 @@ stdout), 3 for a computation failure.
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 
 import pytest
 
@@ -201,3 +203,33 @@ def test_unsampleable_constraint_exits_3(cli, tmp_path):
     assert r.returncode == 3, (r.returncode, r.stderr)
     assert r.stdout == ""
     assert "cas-plugin: computation failed:" in r.stderr and "cannot sample" in r.stderr
+
+
+def _actions(parser, prefix=()):
+    """(command words, argparse action) for every argument of every sub-command."""
+    import argparse
+
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield from _actions(sub, (*prefix, name))
+        elif not isinstance(action, argparse._HelpAction):
+            yield prefix, action
+
+
+def test_every_option_and_argument_has_help():
+    from cas_plugin.cli import build_parser
+
+    bare = [" ".join(words) + " " + (a.option_strings[0] if a.option_strings else a.dest)
+            for words, a in _actions(build_parser()) if not a.help]
+    assert not bare, f"without help: {bare}"
+
+
+def test_a_closed_pipe_ends_quietly(repo_root):
+    """``cas-plugin paper --json | head -c 20``: no traceback when the reader stops early.
+
+    The JSON (about 100 kB) is larger than a pipe's buffer (64 kB), so the write does fail.
+    """
+    run = subprocess.run(f"'{sys.executable}' -m cas_plugin.cli paper --json | head -c 20",
+                         shell=True, capture_output=True, text=True, cwd=repo_root)
+    assert run.stdout.startswith("{") and "Traceback" not in run.stderr, run.stderr

@@ -8,29 +8,36 @@ from cas_plugin.engine.text import format_distinguishability, format_identifiabi
 
 def register(sub, library):
     p = sub.add_parser("identify", help="identifiability of one model (Definition 4)")
-    p.add_argument("model", help="model file (YAML)")
+    p.add_argument("model", help="model file (YAML) or the name of a shipped model (paper-A)")
     p.add_argument("--order", type=int, default=None,
                    help="highest Taylor order (default: until the coefficients close, <= 10)")
     p.add_argument("--exact", action="store_true",
                    help="keep p_hat and s0 symbolic (Singular when on PATH, else sympy)")
     p.add_argument("--budget", type=seconds, default=120.0,
                    help="seconds allowed for --exact (default 120)")
-    p.add_argument("--seed", type=non_negative_int, default=0)
-    p.add_argument("--backend", default="flint", choices=["flint", "sympy", "singular"])
-    p.add_argument("--json", action="store_true", help="stable JSON on stdout")
+    _point_options(p)
     p.set_defaults(func=run_identify)
 
     d = sub.add_parser("distinguish", help="distinguishability of two models (Definition 3)")
-    d.add_argument("model_a")
-    d.add_argument("model_b")
-    d.add_argument("--max-order", type=int, default=10)
+    d.add_argument("model_a", metavar="A", help="first model: a file (YAML) or a shipped model's name")
+    d.add_argument("model_b", metavar="B", help="second model: a file (YAML) or a shipped model's name")
+    d.add_argument("--max-order", type=int, default=10,
+                   help="highest Taylor order before a direction is left open (default 10)")
     d.add_argument("--given", default=None,
                    help='known equal parameters, e.g. "p3=q3,p4=q4", or a condition file such as '
                         "library/paper/ex4-known-angle.yaml (a mapping under 'given')")
-    d.add_argument("--seed", type=non_negative_int, default=0)
-    d.add_argument("--backend", default="flint", choices=["flint", "sympy", "singular"])
-    d.add_argument("--json", action="store_true")
+    _point_options(d)
     d.set_defaults(func=run_distinguish)
+
+
+def _point_options(p) -> None:
+    """The options identify and distinguish share: random points, Gröbner backend, JSON."""
+    p.add_argument("--seed", type=non_negative_int, default=0,
+                   help="seed of the random points (default 0, as in the theorem base); the "
+                        "second, confirming point uses seed + 1")
+    p.add_argument("--backend", default="flint", choices=["flint", "sympy", "singular"],
+                   help="Gröbner backend (default flint; singular needs Singular on PATH)")
+    p.add_argument("--json", action="store_true", help="stable JSON on stdout")
 
 
 def _check_order(value, name):

@@ -7,8 +7,9 @@ from cas_plugin.cli import emit, non_negative_int
 
 def register(sub, library):
     p = sub.add_parser("paper", help="reproduce the paper's Examples 1-4 and Tables 1-2")
-    p.add_argument("--seed", type=non_negative_int, default=0)
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--seed", type=non_negative_int, default=0,
+                   help="seed of the random points (default 0, as in the theorem base)")
+    p.add_argument("--json", action="store_true", help="stable JSON on stdout")
     p.set_defaults(func=run)
 
 

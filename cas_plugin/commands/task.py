@@ -21,7 +21,8 @@ def register(sub, library):
 
     e = actions.add_parser("export", help="the state graph as GraphML, DOT or JSON")
     _common(e)
-    e.add_argument("--format", required=True, choices=["graphml", "dot", "json"])
+    e.add_argument("--format", required=True, choices=["graphml", "dot", "json"],
+                   help="GraphML (yEd, Gephi), Graphviz dot, or node-link JSON (networkx)")
     e.add_argument("-o", "--output", default=None, help="output file (default: stdout)")
     e.set_defaults(func=run_export)
 

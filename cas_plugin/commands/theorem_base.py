@@ -21,7 +21,9 @@ def register(sub, library):
                    help="seconds per test before it is killed and stored as inconclusive "
                         "(default 30, cas_plugin.base.builder.DEFAULT_BUDGET); a larger budget "
                         "later retries exactly the rows that ran out")
-    b.add_argument("--executor", choices=["process", "dask"], default="process")
+    b.add_argument("--executor", choices=["process", "dask"], default="process",
+                   help="where tests run: worker processes on this machine (default) or a Dask "
+                        "cluster (needs the dask extra; --scheduler names one)")
     b.add_argument("--scheduler", default=None,
                    help="address of an existing Dask scheduler (implies --executor dask)")
     b.add_argument("--rebuild", action="store_true",
@@ -44,17 +46,18 @@ def register(sub, library):
                                  ("show", "everything stored about one model", run_show)):
         p = library.add_parser(name, help=helptext)
         if name == "show":
-            p.add_argument("name")
+            p.add_argument("name", help="a model name, as `library list` prints it")
         p.add_argument("--base", default=None, help="a base file (default: shipped + user base)")
-        p.add_argument("--json", action="store_true")
+        p.add_argument("--json", action="store_true", help="stable JSON on stdout")
         p.set_defaults(func=func)
 
     q = library.add_parser("query", help="the stored identifiability of A, or A vs B")
     q.add_argument("a", metavar="A", help="a model name (or a given-condition name)")
-    q.add_argument("b", metavar="B", nargs="?", default=None)
+    q.add_argument("b", metavar="B", nargs="?", default=None,
+                   help="a second model: the stored distinguishability of A and B")
     q.add_argument("--given", default=None, help='known equal parameters, e.g. "p3=q3,p4=q4"')
     q.add_argument("--base", default=None, help="a base file (default: shipped + user base)")
-    q.add_argument("--json", action="store_true")
+    q.add_argument("--json", action="store_true", help="stable JSON on stdout")
     q.set_defaults(func=run_query)
 
 

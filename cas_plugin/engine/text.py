@@ -93,7 +93,8 @@ def format_distinguishability(r) -> str:
              "Taylor coefficients, Definition 3)"]
     for d, strengths in r.directions.items():
         lines += [f"  {format_direction(res, d, s)}" for s, res in strengths.items()]
-    lines.append(f"  nu = {r.nu} (uniform), generic {r.nu_generic}; bounds {r.bounds}")
+    bounds = " ".join(f"{k}={v}" for k, v in r.bounds.items() if k not in ("nu", "nu_generic"))
+    lines.append(f"  nu = {r.nu} (uniform), generic {r.nu_generic}; bounds: {bounds}")
     lines += [f"  note: {n}" for n in r.notes]
     if r.data is not None:
         lines += format_data_distinguishability(r.data)
