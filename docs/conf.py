@@ -28,6 +28,11 @@ root_doc = "index"
 exclude_patterns = ["_build"]
 templates_path = []
 html_theme = "alabaster"
+# A code block shows _generate.HELP_WIDTH (88) characters without a scroll bar: alabaster's code
+# font is 0.9 x 17px, a monospace glyph ~0.6em wide (~9.2px), so 88 characters need ~810px plus
+# 2 x 30px padding of the block: the body (at most body_max_width, default 800px) needs 900px,
+# and the page that plus 2 x 30px body padding and the 220px sidebar (default 940px).
+html_theme_options = {"page_width": "1180px", "body_max_width": "900px"}
 html_static_path = []
 
 # numpydoc docstrings

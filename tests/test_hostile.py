@@ -443,3 +443,35 @@ def test_jobs_are_capped(small_base, tmp_path):
     run = run_cli("library", "build", "--no-progress", "--jobs", "1000", "--base", copy,
                   "--models", models)
     check(run, 0, "--jobs 1000 capped to")
+
+
+# -- honest verdicts and failures (issue 17) --------------------------------------------------
+
+def test_order_below_closure_is_inconclusive():
+    run = run_cli("identify", PAPER / "A.yaml", "--order", "1")
+    check(run, 0)
+    assert run.stdout.startswith("paper-A: inconclusive"), run.stdout
+    assert "not closed yet" in run.stdout and "by order 1" in run.stdout, run.stdout
+    assert "unidentifiable (Taylor" not in run.stdout
+    default = run_cli("identify", PAPER / "A.yaml")
+    check(default, 0)
+    assert default.stdout.startswith("paper-A: globally_identifiable"), default.stdout
+    assert "not closed yet" not in default.stdout
+
+
+def test_corrupt_user_base_does_not_break_shipped_queries(tmp_path):
+    user = tmp_path / "user.sqlite"
+    user.write_bytes(os.urandom(8192))
+    before = user.read_bytes()
+    run = run_cli("library", "query", "paper-A", "paper-B", "--json",
+                  env={"CAS_PLUGIN_USER_BASE": str(user)})
+    check(run, 0, str(user), "user theorem base", "answering from the shipped theorem base")
+    assert '"a": "paper-A"' in run.stdout and '"b": "paper-B"' in run.stdout
+    assert user.read_bytes() == before  # never overwritten
+
+
+def test_unreachable_scheduler_fails_fast(tmp_path):
+    pytest.importorskip("distributed")
+    run = run_cli("library", "build", "--no-progress", "--base", tmp_path / "tb.sqlite",
+                  "--models", PAPER / "A.yaml", "--scheduler", "tcp://127.0.0.1:1")
+    check(run, 3, "cannot reach the Dask scheduler at tcp://127.0.0.1:1")

@@ -37,11 +37,15 @@ from typing import Iterator
 
 from cas_plugin.base.outcome import compute_here, over_budget
 from cas_plugin.base.records import model_record
-from cas_plugin.errors import MissingExtraError, TheoremBaseError
+from cas_plugin.base.worker import memory_limit
+from cas_plugin.errors import ComputationError, MissingExtraError, TheoremBaseError
 from cas_plugin.paths import ROOT
 
-__all__ = ["DaskExecutor", "ProcessExecutor", "STARTUP_TIMEOUT", "WORKER_COMMAND", "compute_outcome",
-           "dask_task"]
+__all__ = ["CONNECT_TIMEOUT", "DaskExecutor", "ProcessExecutor", "STARTUP_TIMEOUT", "WORKER_COMMAND",
+           "compute_outcome", "dask_task"]
+
+CONNECT_TIMEOUT = 3.0
+"""Seconds to reach an existing Dask scheduler (``--scheduler``) before the build fails."""
 
 STARTUP_TIMEOUT = 120.0
 """Seconds a fresh worker may take to import the engine."""
@@ -177,6 +181,7 @@ class ProcessExecutor:
     name = "process"
 
     def __init__(self, jobs: int = 1):
+        memory_limit()  # refuse a bad $CAS_PLUGIN_WORKER_MEMORY before any worker starts
         self.jobs = max(1, int(jobs))
         self._warm: list[_Child] = []
 
@@ -295,6 +300,7 @@ class DaskExecutor:
             raise MissingExtraError("--executor dask", "dask")
         self.jobs = max(1, int(jobs))
         self.scheduler = scheduler
+        memory_limit()  # refuse a bad $CAS_PLUGIN_WORKER_MEMORY before any work starts
 
     def prestart(self) -> None:
         """Nothing to warm up locally: the cluster starts when there is work."""
@@ -315,7 +321,13 @@ class DaskExecutor:
             raise MissingExtraError("--executor dask", "dask") from None
         cluster = None
         if self.scheduler:
-            client = Client(self.scheduler)
+            try:
+                client = Client(self.scheduler, timeout=CONNECT_TIMEOUT)
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise ComputationError(
+                    f"cannot reach the Dask scheduler at {self.scheduler} within "
+                    f"{CONNECT_TIMEOUT:g} s ({type(exc).__name__}: {str(exc)[:200]}); start it or "
+                    "check --scheduler") from None
         else:
             cluster = LocalCluster(n_workers=self.jobs, threads_per_worker=1, processes=True,
                                    dashboard_address=None, silence_logs=logging.ERROR)

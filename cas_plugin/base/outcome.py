@@ -16,7 +16,7 @@ import traceback
 from cas_plugin.base.keys import BACKEND, MAX_ORDER, SEED, model_hash
 from cas_plugin.errors import BudgetExceededError, CasPluginError, ModelError
 
-__all__ = ["compute_here", "over_budget", "run_payload"]
+__all__ = ["compute_here", "memory_outcome", "over_budget", "run_payload"]
 
 
 def _rebuild(spec: dict):
@@ -42,6 +42,8 @@ def _compute(models, given):
 
 
 def _failure(exc) -> dict:
+    if isinstance(exc, MemoryError):
+        return memory_outcome()
     if isinstance(exc, BudgetExceededError):
         return {"status": "inconclusive", "reason": f"budget exceeded inside the engine: {exc}"}
     if isinstance(exc, CasPluginError):
@@ -93,6 +95,25 @@ def _timed(models, given, strict: bool = False) -> dict:
         outcome = _failure(exc)
     outcome["seconds"] = round(time.perf_counter() - start, 4)
     return outcome
+
+
+def memory_outcome(limit: int | None = None) -> dict:
+    """The ``inconclusive`` outcome of a test that ran out of memory (the worker's ceiling).
+
+    >>> memory_outcome(1 << 30)["reason"]
+    'memory limit of 1 GiB reached (raise $CAS_PLUGIN_WORKER_MEMORY and build with --rebuild)'
+    """
+    size = "" if limit is None else f" of {_size(limit)}"
+    return {"status": "inconclusive", "seconds": 0.0,
+            "reason": f"memory limit{size} reached (raise $CAS_PLUGIN_WORKER_MEMORY and build with "
+                      "--rebuild)"}
+
+
+def _size(n: int) -> str:
+    for unit, shift in (("TiB", 40), ("GiB", 30), ("MiB", 20), ("KiB", 10)):
+        if n >= 1 << shift and n % (1 << (shift - 10) if shift > 10 else 1) == 0:
+            return f"{n / (1 << shift):g} {unit}"
+    return f"{n} bytes"
 
 
 def over_budget(budget: float, elapsed: float) -> dict:

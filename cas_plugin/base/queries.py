@@ -100,6 +100,7 @@ class TheoremBase:
         self._compute = _default_compute if compute is None else compute
         self.engine_calls = 0
         self.warnings: list[str] = []  # e.g. "no shipped theorem base" from layered()
+        self._write_problem: str | None = None  # why the user base cannot be written, if so
 
     @classmethod
     def open(cls, path=None, *, writable: bool = False, user=True,
@@ -134,7 +135,9 @@ class TheoremBase:
         """The shipped base (read-only) with the user base behind it; misses go to the user base.
 
         A missing shipped base is tolerated only when a user base is used (a
-        message in :attr:`warnings` says so); a corrupt one raises.
+        message in :attr:`warnings` says so); a corrupt one raises.  A user base that cannot
+        be written is read only, and a corrupt or foreign one is skipped: shipped models still
+        answer, :attr:`warnings` names the user base and ``ensure_*`` raises on a miss.
 
         Parameters
         ----------
@@ -154,14 +157,22 @@ class TheoremBase:
         else:
             warnings.append(f"{shipped}: no shipped theorem base; build it with "
                             "`cas-plugin library build`")
-        write_path = write_store = None
+        write_path = write_store = problem = None
         if user is not False:
             write_path = user_base_path() if user is True else Path(user)
             if write_path.exists():
-                write_store = Store(write_path, writable=True)
-                stores.append(write_store)
+                write_store, problem = _open_user_base(write_path)
+                if problem is not None:
+                    warnings.append(f"{problem}; answering from the shipped theorem base "
+                                    "(set $CAS_PLUGIN_USER_BASE to use another user base)")
+                    if write_store is not None:
+                        stores.append(write_store)  # read-only: its rows still answer
+                    write_store = None
+                else:
+                    stores.append(write_store)
         tb = cls(stores, write_path=write_path, write_store=write_store, compute=compute)
         tb.warnings = warnings
+        tb._write_problem = problem
         return tb
 
     # -- lifecycle ---------------------------------------------------------------------
@@ -350,6 +361,9 @@ class TheoremBase:
     def _target(self) -> Store:
         if self._write_store is not None:
             return self._write_store
+        if self._write_problem is not None:
+            raise TheoremBaseError(f"{self._write_problem}: the result cannot be stored; "
+                                   "set $CAS_PLUGIN_USER_BASE to a writable file")
         if self._write_path is None:
             raise TheoremBaseError(
                 "the result is not in this read-only theorem base; open it with "
@@ -415,6 +429,22 @@ class TheoremBase:
             target.put_pair(ha, hb, g, model_a.name, model_b.name, outcome)
             row = target.pair_row(ha, hb, g, model_a.name, model_b.name)
         return _result_or_raise(row)
+
+
+def _open_user_base(path: Path):
+    """``(store, problem)``: the user base opened for writing, else read-only, else neither.
+
+    A user base that cannot be written (permissions, a read-only folder) is read when it can
+    be; a corrupt or foreign one is skipped.  ``problem`` is the message, or None.
+    """
+    try:
+        return Store(path, writable=True), None
+    except TheoremBaseError as exc:
+        problem = f"user theorem base {exc}"
+    try:
+        return Store(path), problem
+    except TheoremBaseError as exc:
+        return None, f"user theorem base {exc}"
 
 
 def _retry(row: Entry, budget) -> bool:

@@ -137,6 +137,11 @@ CREATE TABLE distinguishability (
 STATUSES = ("ok", "inconclusive", "error", "skipped")
 
 
+#: SQLite errors of access (permissions, read-only media), not of a damaged file
+_ACCESS_ERRORS = frozenset({"SQLITE_READONLY", "SQLITE_READONLY_DIRECTORY", "SQLITE_CANTOPEN",
+                            "SQLITE_PERM", "SQLITE_AUTH"})
+
+
 def _from_environment(variable: str) -> Path | None:
     value = os.environ.get(variable)
     return Path(value) if value else None
@@ -292,7 +297,7 @@ class Store:
                                    "non-regular file)", path=self.path)
         if writable and not self.path.exists() and self.path.parent.exists() and \
                 not self.path.parent.is_dir():
-            raise TheoremBaseError(f"cannot create the base: {self.path.parent} is not a folder",
+            raise TheoremBaseError(f"cannot be written: {self.path.parent} is not a folder",
                                    path=self.path)
         fresh = writable and (not self.path.exists() or self.path.stat().st_size == 0)
         if not fresh:
@@ -307,11 +312,16 @@ class Store:
             else:
                 self._validate()
         except sqlite3.DatabaseError as exc:
+            if getattr(exc, "sqlite_errorname", "") in _ACCESS_ERRORS:
+                # permissions, a read-only file system or folder: the file is not damaged
+                verb = "cannot be written" if writable else "cannot be opened"
+                raise TheoremBaseError(f"{verb} ({exc}); check the permissions of the file "
+                                       "and its folder", path=self.path) from None
             raise TheoremBaseError(f"corrupt theorem base ({exc}); rebuild it with "
                                    "`cas-plugin library build --rebuild`", path=self.path) from None
         except OSError as exc:
-            raise TheoremBaseError(f"cannot open the theorem base: {exc.strerror or exc}",
-                                   path=self.path) from None
+            verb = "cannot be written" if writable else "cannot open the theorem base"
+            raise TheoremBaseError(f"{verb}: {exc.strerror or exc}", path=self.path) from None
 
     # -- opening ---------------------------------------------------------------------------
     def _connect(self, fresh: bool) -> sqlite3.Connection:

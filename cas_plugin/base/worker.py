@@ -6,20 +6,73 @@ anything the engine prints goes to ``/dev/null`` instead, so it cannot corrupt t
 protocol.  It imports the engine before announcing ``{"ready": true}``, and exits when
 its input ends or its parent (the coordinator, :mod:`cas_plugin.base.executors`) dies,
 even while the engine sits in a long C call (Linux's parent-death signal).
+
+Each worker caps its address space (``RLIMIT_AS``) at :data:`WORKER_MEMORY`, or at
+``$CAS_PLUGIN_WORKER_MEMORY`` (bytes, or a number with ``K``, ``M``, ``G`` or ``T``;
+``unlimited`` for none), once the engine is imported: a test that runs out of memory
+becomes an ``inconclusive`` outcome with the reason "memory limit" instead of taking the
+machine or the build down.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import re
 import sys
 import threading
 import time
 from importlib import import_module
 
-from cas_plugin.base.outcome import run_payload
+from cas_plugin.base.outcome import memory_outcome, run_payload
+from cas_plugin.errors import ModelError
 
-__all__ = ["main", "serve"]
+__all__ = ["MEMORY_VARIABLE", "WORKER_MEMORY", "main", "memory_limit", "serve"]
+
+WORKER_MEMORY = 4 << 30
+"""Default address-space ceiling of a worker process, in bytes (4 GiB)."""
+
+MEMORY_VARIABLE = "CAS_PLUGIN_WORKER_MEMORY"
+"""The environment variable that overrides :data:`WORKER_MEMORY`."""
+
+_UNITS = {"": 1, "K": 1 << 10, "M": 1 << 20, "G": 1 << 30, "T": 1 << 40}
+
+
+def memory_limit(environ=None) -> int | None:
+    """The worker's address-space ceiling in bytes (``None``: unlimited).
+
+    >>> memory_limit({}) == WORKER_MEMORY, memory_limit({MEMORY_VARIABLE: "512M"})
+    (True, 536870912)
+    >>> memory_limit({MEMORY_VARIABLE: "unlimited"}) is None
+    True
+    """
+    text = (os.environ if environ is None else environ).get(MEMORY_VARIABLE, "").strip()
+    if not text:
+        return WORKER_MEMORY
+    if text.lower() in ("unlimited", "none"):
+        return None
+    match = re.fullmatch(r"(\d{1,16})\s*([KMGT]?)(?:i?B)?", text, re.IGNORECASE)
+    if not match or int(match.group(1)) == 0:
+        raise ModelError("not a memory size", field=f"${MEMORY_VARIABLE}", value=text[:40],
+                         hint="use bytes or a number with K, M, G or T (binary units), e.g. 4G, "
+                              "or 'unlimited'")
+    return int(match.group(1)) * _UNITS[match.group(2).upper()]
+
+
+def _limit_memory() -> int | None:
+    """Apply :func:`memory_limit` as ``RLIMIT_AS`` (never above the hard limit)."""
+    try:
+        import resource
+
+        limit = memory_limit()
+    except (ImportError, ModelError):  # not POSIX; a bad value is refused by the coordinator
+        return None
+    if limit is None:
+        return None
+    _, hard = resource.getrlimit(resource.RLIMIT_AS)
+    limit = limit if hard == resource.RLIM_INFINITY else min(limit, hard)
+    resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
+    return limit
 
 
 def _die_with_parent(parent: int) -> None:
@@ -57,12 +110,22 @@ def serve(argv=()) -> int:
     for module in ("cas_plugin.engine.distinguishability", "cas_plugin.engine.identifiability"):
         import_module(module)  # warm up before announcing readiness
 
+    limit = _limit_memory()
+    # encoded before any test runs: at the limit, even a small allocation may fail
+    out_of_memory = json.dumps(memory_outcome(limit)).encode("utf-8") + b"\n"
+    generic = memory_outcome()["reason"]  # what run_payload records (it does not know the limit)
     channel.write(b'{"ready": true}\n')
     channel.flush()
     for line in sys.stdin.buffer:
         if line.strip():
-            outcome = run_payload(json.loads(line))
-            channel.write(json.dumps(outcome).encode("utf-8") + b"\n")
+            try:
+                outcome = run_payload(json.loads(line))
+                if outcome.get("reason") == generic:
+                    outcome = {**memory_outcome(limit), "seconds": outcome.get("seconds", 0.0)}
+                answer = json.dumps(outcome).encode("utf-8") + b"\n"
+            except MemoryError:
+                answer = out_of_memory
+            channel.write(answer)
             channel.flush()
     return 0
 

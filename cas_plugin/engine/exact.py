@@ -19,7 +19,7 @@ from dataclasses import replace
 from cas_plugin.algebra.backends import run_singular, singular_path
 from cas_plugin.algebra.polys import Ring, cos_name, sin_name
 from cas_plugin.algebra.sampling import Sampler
-from cas_plugin.engine.identifiability import PreparedModel, identifiability
+from cas_plugin.engine.identifiability import PreparedModel, identifiability, open_verdict
 from cas_plugin.engine.results import Identifiability, IdentifiabilityResult
 from cas_plugin.errors import BudgetExceededError, ComputationError
 from cas_plugin.model.contact_model import ContactModel
@@ -156,6 +156,7 @@ def exact_identifiability(model: ContactModel, *, order: int | None = None, seed
         verdict = Identifiability.UNIDENTIFIABLE
     else:
         verdict = Identifiability.GLOBALLY if solutions == 1 else Identifiability.LOCALLY
+    verdict = open_verdict(verdict, order, prep)[0]  # the note is the generic run's
     params = {}
     for p, v in zip(model.unknowns, unknowns):
         if data["members"][v]:

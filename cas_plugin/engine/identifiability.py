@@ -26,9 +26,25 @@ from cas_plugin.engine.witness import find_signed_maps, prove_map
 from cas_plugin.errors import ComputationError, ModelError
 from cas_plugin.model.contact_model import ContactModel
 
-__all__ = ["DEFAULT_MAX_ORDER", "PreparedModel", "identifiability", "row_label"]
+__all__ = ["DEFAULT_MAX_ORDER", "PreparedModel", "identifiability", "open_verdict", "row_label"]
 
 DEFAULT_MAX_ORDER = 10
+
+
+def open_verdict(verdict: Identifiability, order: int | None, prep: "PreparedModel"):
+    """The verdict a run with an explicit ``--order`` below closure may state, with its note.
+
+    Higher orders only add equations: a single solution stays single, but a family or several
+    solutions may still shrink.  Below closure (``prep.closure is None``) with an explicit
+    ``order``, anything but ``globally_identifiable`` is therefore ``inconclusive``.  Default
+    runs (``order=None``) are unchanged.  Returns ``(verdict, note or None)``.
+    """
+    if order is None or prep.closure is not None or verdict is Identifiability.GLOBALLY:
+        return verdict, None
+    return Identifiability.INCONCLUSIVE, (
+        f"not closed yet: the coefficients did not close by order {prep.reached} (--order "
+        f"{order}); up to that order the answer is {verdict.value}, higher orders might still "
+        "decide it")
 
 
 def row_label(row, letter="a", n_equations=1) -> str:
@@ -126,12 +142,15 @@ def identifiability(model: ContactModel, *, order: int | None = None, seed: int 
             notes.append(f"DISAGREEMENT: the point of seed {seed + 1} gives "
                          f"{other['verdict'].value} (solutions {other['solutions']}, dimension "
                          f"{other['dimension']}); one of the points is degenerate")
+    main["verdict"], open_note = open_verdict(main["verdict"], order, prep)
+    if open_note:
+        notes.append(open_note)
     n_unknown = len(model.unknowns)
     beta = len(model.constraints)
     bounds = identifiability_bounds(n_unknown, beta, len(model.sensors), len(model.angles),
                                     _nu_star_max(prep) + beta, main["nu"])
     bounds["nu_certificate"] = len(main["certificate"])
-    if prep.closure is None:
+    if prep.closure is None and not open_note:
         notes.append(f"coefficients did not close by order {prep.reached}: higher orders "
                      "might still add equations")
     degree = max([sum(m) for e in prep.equations for m in e.monoms()] + [1])

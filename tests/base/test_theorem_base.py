@@ -552,3 +552,53 @@ def test_dask_local_cluster_build_matches_local_build(built, models_dir, tmp_pat
     summary = build([models_dir], base, jobs=2, executor="dask", progress=False)
     assert summary.executor == "dask" and summary.computed == N_TESTS and summary.ok == N_TESTS
     assert result_rows(base) == result_rows(built[0])
+
+
+def test_unwritable_user_base_is_not_called_corrupt(tmp_path):
+    """A user base that cannot be written says so (issue 17); root-proof: its parent is a file."""
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    model = model_from_mapping(LINEAR)
+    for user in (blocker / "tb.sqlite", blocker / "sub" / "tb.sqlite"):
+        tb = TheoremBase.layered(user=user, compute=lambda *a: pytest.fail("no compute"))
+        with pytest.raises(TheoremBaseError, match="cannot be written") as info:
+            tb.ensure_identifiability(model)
+        assert "corrupt" not in str(info.value) and str(user) in str(info.value)
+        tb.close()
+
+
+@pytest.mark.skipif(not hasattr(os, "geteuid") or os.geteuid() == 0,
+                    reason="root writes into read-only folders")
+def test_user_base_in_a_read_only_folder_is_read_not_called_corrupt(built, tmp_path):
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    shutil.copy(built[0], folder / "tb.sqlite")
+    folder.chmod(0o555)
+    try:
+        tb = TheoremBase.layered(shipped=built[0], user=folder / "tb.sqlite")
+        assert any("cannot be" in w and "corrupt" not in w for w in tb.warnings), tb.warnings
+        with pytest.raises(TheoremBaseError, match="cannot be"):
+            tb.ensure_identifiability(model_from_mapping(LINEAR))
+        tb.close()
+    finally:
+        folder.chmod(0o755)
+
+
+def test_memory_limit_turns_an_allocation_failure_into_an_inconclusive_row(models_dir, tmp_path,
+                                                                            monkeypatch):
+    """Workers cap their address space (issue 17); a tiny ceiling stores 'memory limit'."""
+    from cas_plugin.base.worker import MEMORY_VARIABLE, WORKER_MEMORY, memory_limit
+
+    assert WORKER_MEMORY == 4 << 30 and memory_limit({}) == WORKER_MEMORY
+    with pytest.raises(ModelError, match="not a memory size"):
+        memory_limit({MEMORY_VARIABLE: "lots"})
+    monkeypatch.setenv(MEMORY_VARIABLE, "1M")  # below what the warmed-up worker maps already
+    base = tmp_path / "tb.sqlite"
+    summary = build([models_dir], base, jobs=1, progress=False)
+    assert summary.errors == 0 and summary.inconclusive >= 1
+    with TheoremBase.open(base) as tb:
+        rows = [tb.entry(name) for name in ("paper-A", "paper-B", "tiny")]
+        memory = [r for r in rows if r.status == "inconclusive"]
+        assert memory and all("memory limit of 1 MiB" in r.reason for r in memory), rows
+    monkeypatch.delenv(MEMORY_VARIABLE)
+    assert build([models_dir], base, jobs=1, rebuild=True, progress=False).inconclusive == 0
