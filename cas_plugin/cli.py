@@ -28,22 +28,22 @@ def _number(text: str, kind):
             f"{quote(text, 40)!s} is not {'an integer' if kind is int else 'a number'}") from None
 
 
+def _budget(text: str, zero: bool) -> float:
+    value = _number(text, float)
+    if not math.isfinite(value) or value < 0 or (value == 0 and not zero):
+        raise argparse.ArgumentTypeError(f"{quote(text, 40)} seconds: the budget must be a "
+                                         f"finite number {'>=' if zero else '>'} 0")
+    return value
+
+
 def seconds(text: str) -> float:
     """An argparse type: a finite number of seconds > 0 (``nan``, ``inf``, 0 and -1 refused)."""
-    value = _number(text, float)
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"{quote(text, 40)} seconds: the budget must be a "
-                                         "finite number > 0")
-    return value
+    return _budget(text, zero=False)
 
 
 def seconds_or_zero(text: str) -> float:
     """An argparse type: a finite number of seconds >= 0 (0 has a documented meaning)."""
-    value = _number(text, float)
-    if not math.isfinite(value) or value < 0:
-        raise argparse.ArgumentTypeError(f"{quote(text, 40)} seconds: the budget must be a "
-                                         "finite number >= 0")
-    return value
+    return _budget(text, zero=True)
 
 
 def non_negative_int(text: str) -> int:

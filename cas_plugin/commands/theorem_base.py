@@ -134,7 +134,7 @@ def run_list(args) -> int:
 
 
 def run_show(args) -> int:
-    from cas_plugin.commands.engine import format_identifiability
+    from cas_plugin.engine.text import format_identifiability
 
     with _open(args) as tb:
         info = _model_info(tb, args.name)
@@ -189,7 +189,7 @@ def _model_info(tb, name):
 
 
 def run_query(args) -> int:
-    from cas_plugin.commands.engine import format_distinguishability, format_identifiability
+    from cas_plugin.engine.text import format_distinguishability, format_identifiability
 
     with _open(args) as tb:
         a, b, given = args.a, args.b, args.given
