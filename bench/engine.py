@@ -1,6 +1,6 @@
 """Engine benchmark: our pipeline vs a SymPy-only pipeline, and our Gröbner layer vs bare flint.
 
-Run: ``python bench/engine.py``.  Everything is measured side by side in this one run on the
+Run: ``python bench/engine.py`` (``--scale`` for the modular section alone).  Everything is measured side by side in this one run on the
 same systems (same random point).  Targets (issue 2): ours >= 100x faster than SymPy-only, and
 our Gröbner call <= 2x the bare python-flint call.
 
@@ -347,5 +347,113 @@ def data_level_costs(C, Cp, D):
     print(f"largest median data/coefficient ratio: {worst:.2f} (target <= 3)")
 
 
+# ---------------------------------------------------------------- scale: modular vs Q (issue 15)
+HARD = ROOT / "tests" / "data" / "hard" / "consistent_12_unknowns.json"
+CATALOGUE = ROOT / "library" / "principal_contacts"
+Q_CAP = 120.0  # seconds given to a computation over Q before it is reported as "> cap"
+
+
+def hard_system():
+    import json
+
+    from cas_plugin.algebra.polys import Ring
+    from cas_plugin.model.expressions import parse_expression
+
+    data = json.loads(HARD.read_text())
+    ring = Ring(data["names"])
+    symbols = {n: sympy.Symbol(n) for n in ring.names}
+    polys = [to_fmpz_primitive(ring.from_sympy(parse_expression(t.replace("^", "**"), symbols,
+                                                                   rational=True)), ring)
+             for t in data["polys"]]
+    return ring, polys
+
+
+def raw_singular(polys, ring, primes):
+    """The bare backend call: slimgb modulo each prime in a running Singular, text prepared."""
+    from cas_plugin.algebra.modular import _ideal_text
+    from cas_plugin.algebra.singular import session
+
+    names = [f"v{i + 1}" for i in range(ring.nvars)]
+    scripts = [f"ring R_ = {p}, ({','.join(names)}), dp; ideal i_ = {_ideal_text(polys, p, names)};"
+               f"\nideal g_ = slimgb(i_); print(size(g_));" for p in primes]
+    return lambda: [session().run(sc) for sc in scripts]
+
+
+def capped(code: str, cap: float = Q_CAP) -> float | None:
+    """Seconds a Python snippet takes in a fresh process, or None past ``cap`` (killed)."""
+    import subprocess
+
+    import os
+    import signal
+
+    start = time.perf_counter()
+    paths = [str(ROOT), str(ROOT / "bench")]
+    # a group of its own: at the cap the Singular grandchild is killed with it
+    proc = subprocess.Popen([sys.executable, "-c", f"import sys; sys.path[:0] = {paths!r}\n" + code],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            start_new_session=True)
+    try:
+        _, err = proc.communicate(timeout=cap)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+        return None
+    if proc.returncode:
+        raise RuntimeError(err.decode()[-2000:])
+    return time.perf_counter() - start
+
+
+def _q_text(t):
+    return f"> {Q_CAP:.0f} s" if t is None else f"{t:.2f} s"
+
+
+def unknown_knowns(path):
+    """A catalogue model with its known parameters (the generic lengths k) made unknown."""
+    from cas_plugin.model.contact_model import model_from_mapping
+    from cas_plugin.model.yaml_text import read_yaml
+
+    data = read_yaml(path, "model")
+    data.pop("known", None)
+    data["name"] = data["name"] + "-all-unknown"
+    return model_from_mapping(data)
+
+
+def scale_costs():
+    """Modular decisions beside Q (Singular and our flint path) and the bare modular call."""
+    from cas_plugin.algebra.backends import get_backend
+    from cas_plugin.algebra.ideal import Ideal
+
+    print("scale (issue 15): our time (auto = modular where Singular is) beside the same over Q")
+    ring, polys = hard_system()
+    backend = get_backend("modular")
+    t_ours, dim = best(lambda: Ideal(ring, polys, "modular").dimension, repeat=5)
+    t_raw, _ = best(raw_singular(polys, ring, backend.primes[:2]), repeat=5)
+    q_code = (f"from engine import hard_system\nfrom cas_plugin.algebra.backends import "
+              f"SingularBackend\nr, p = hard_system()\nSingularBackend(timeout=None).groebner_z(p, r)")
+    t_q = capped(q_code)
+    print(f"  hard fixture ({len(polys)} equations, {ring.nvars} unknowns, dimension {dim}): ours "
+          f"{t_ours:.3f} s (target <= 0.5 s), raw Singular slimgb modulo the same two primes "
+          f"{t_raw:.3f} s, overhead {t_ours / t_raw:.2f}x (target <= 2), Singular std over Q "
+          f"{_q_text(t_q)}")
+    cases = [("3d-edge-edge-env2t-obj2t (12 unknowns, restored)",
+              f"load_model({str(CATALOGUE / '3d-edge-edge-env2t-obj2t.yaml')!r})"),
+             ("3d-face-face-env2t-obj3t (14 unknowns, restored)",
+              f"load_model({str(CATALOGUE / '3d-face-face-env2t-obj3t.yaml')!r})"),
+             ("3d-edge-face-env2t-obj2t, k unknown (13)",
+              f"unknown_knowns({str(CATALOGUE / '3d-edge-face-env2t-obj2t.yaml')!r})"),
+             ("3d-face-face-env2t-obj3t, k unknown (16)",
+              f"unknown_knowns({str(CATALOGUE / '3d-face-face-env2t-obj3t.yaml')!r})")]
+    head = ("from engine import unknown_knowns\n"
+            "from cas_plugin.model.contact_model import load_model\n"
+            "from cas_plugin.engine.identifiability import identifiability\n")
+    for name, make in cases:
+        ours = capped(head + f"identifiability({make}, backend='auto')")
+        over_q = capped(head + f"identifiability({make}, backend='flint')")
+        print(f"  identify {name:48s} ours {_q_text(ours):>9s} (target <= 10 s)   "
+              f"flint over Q {_q_text(over_q)}")
+
+
 if __name__ == "__main__":
-    main()
+    if "--scale" not in sys.argv[1:]:
+        main()
+    scale_costs()

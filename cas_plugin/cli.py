@@ -15,7 +15,7 @@ from cas_plugin._version import __version__
 from cas_plugin.errors import CasPluginError, ComputationError, ModelError, quote
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_COMPUTATION", "EXIT_OK", "build_parser", "cap_jobs", "emit",
-           "main", "non_negative_int", "positive_int", "seconds", "seconds_or_zero"]
+           "main", "non_negative_int", "positive_int", "run_within", "seconds", "seconds_or_zero"]
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_COMPUTATION = 0, 2, 3
 
@@ -141,6 +141,77 @@ def main(argv=None) -> int:
     if not getattr(args, "func", None):
         parser.print_help(sys.stderr)
         return EXIT_BAD_INPUT
+    seconds = getattr(args, "command_budget", None)
+    if seconds is not None:
+        return run_within(seconds, _dispatch, args)
+    return _dispatch(args)
+
+
+def run_within(seconds: float, func, *args) -> int:
+    """``func(*args)`` (an exit code) in a forked child killed at ``seconds``: then exit 3.
+
+    The whole command runs in the child -- reading and expanding the model files included
+    -- in a process group of its own, so a Gröbner basis in Singular (a grandchild) ends
+    with it.  The parent only waits, so the budget holds to the scheduler's precision.
+    """
+    import os
+    import time
+
+    if not hasattr(os, "fork"):
+        return func(*args)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    pid = os.fork()
+    if pid == 0:  # child: run, flush, leave without the parent's cleanup handlers
+        code = EXIT_COMPUTATION
+        try:
+            os.setpgid(0, 0)
+            code = func(*args)
+        finally:
+            try:
+                sys.stdout.flush()
+                sys.stderr.flush()
+            finally:
+                os._exit(code if isinstance(code, int) else 0)
+    try:
+        os.setpgid(pid, pid)  # also here: whichever runs first, the group exists
+    except OSError:
+        pass
+    deadline = time.monotonic() + seconds
+    try:
+        while True:
+            done, status = os.waitpid(pid, os.WNOHANG)
+            if done:
+                code = os.waitstatus_to_exitcode(status)
+                return code if code >= 0 else EXIT_COMPUTATION
+            if time.monotonic() >= deadline:
+                break
+            time.sleep(0.005)
+    except BaseException:
+        _kill_group(pid)
+        raise
+    _kill_group(pid)
+    print(f"cas-plugin: computation stopped: the budget of {seconds:g} s was reached "
+          "(--budget; nothing was stored)", file=sys.stderr)
+    return EXIT_COMPUTATION
+
+
+def _kill_group(pid: int) -> None:
+    import os
+    import signal
+
+    for kill in (lambda: os.killpg(pid, signal.SIGKILL), lambda: os.kill(pid, signal.SIGKILL)):
+        try:
+            kill()
+        except OSError:
+            pass
+    try:
+        os.waitpid(pid, 0)
+    except ChildProcessError:
+        pass
+
+
+def _dispatch(args) -> int:
     try:
         return int(args.func(args) or 0)
     except ModelError as exc:

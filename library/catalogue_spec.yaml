@@ -108,7 +108,6 @@ families:
 
   - contact: edge-edge
     title: Edge of the manipulated polyhedron crossing an edge of the environment (spatial PC)
-    # Both edges unknown (12 unknowns) is left out: the engine needs more than 10 minutes.
     env:
       rotation: {z: u, y: u}
       features: [{kind: edge, direction: [1, 0, 0], point: [0, u, u]}]
@@ -128,6 +127,9 @@ families:
           with its cross coordinates; the manipulated edge is known.
         set: {env.rotation.x: u}
         known: [obj]
+      - note: Both edges unknown (12 unknowns), the environment edge in the world and the
+          manipulated edge in the gripper; decided modulo primes (over Q it needs more than
+          10 minutes).
 
   - contact: planar-edge-edge
     title: Edge of the manipulated polygon lying on an edge of the environment (planar formation)
@@ -184,7 +186,6 @@ families:
 
   - contact: face-face
     title: Face of the manipulated polyhedron on a face of the environment (spatial formation)
-    # Face and object pose both fully unknown (14 unknowns) is left out: 96 s in the engine.
     env:
       rotation: {z: u, y: u}
       features: [{kind: face, normal: [0, 0, 1], offset: u}]
@@ -203,3 +204,5 @@ families:
       - note: Three vertices of a manipulated face on an unknown environment face; the object
           orientation in the gripper is known and its origin unknown.
         known: [obj.rotation]
+      - note: Three vertices of a manipulated face on an unknown environment face, the object
+          pose in the gripper unknown too (14 unknowns; decided modulo primes, 96 s over Q).

@@ -139,3 +139,18 @@ def pretty_printed():
             outputs.append(printer.out)
         return outputs
     return run
+
+
+def _process_running(pid) -> bool:
+    """Whether a process exists and is not a zombie (Linux /proc)."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().split()[2] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.fixture(scope="session")
+def process_running():
+    """``process_running(pid)``: the process exists and is not a zombie."""
+    return _process_running

@@ -48,7 +48,10 @@ def test_identify_json(identify_A):
     assert set(d["parameters"]) == {"p1", "p2", "p3", "p4", "p5"}
     assert set(d["quantities"]) == {"edge_normal", "vertex_in_gripper", "edge_offset"}
     assert d["free_parameters"] == [] and d["symmetries"] == []
-    assert d["mode"] == "generic" and d["seed"] == 0 and d["backend"] == "flint"
+    from cas_plugin.algebra.backends import resolve_backend_name
+
+    assert d["mode"] == "generic" and d["seed"] == 0
+    assert d["backend"] == resolve_backend_name("auto")  # modular where Singular is
     assert {"beta", "nu_min", "nu_star_max", "nu_max", "k_min", "k_max"} <= set(d["bounds"])
 
 
@@ -233,3 +236,20 @@ def test_a_closed_pipe_ends_quietly(repo_root):
     run = subprocess.run(f"'{sys.executable}' -m cas_plugin.cli paper --json | head -c 20",
                          shell=True, capture_output=True, text=True, cwd=repo_root)
     assert run.stdout.startswith("{") and "Traceback" not in run.stderr, run.stderr
+
+
+def test_doctor_lists_the_backends_and_checks_the_modular_path(cli):
+    import shutil
+
+    result = cli("doctor", "--json")
+    assert result.returncode == 0, result.stderr
+    info = json.loads(result.stdout)
+    assert info["backends"][:2] == ["flint", "sympy"]
+    if shutil.which("Singular"):
+        assert info["auto"] == "modular" and "modular" in info["backends"]
+        assert info["modular_check"]["ok"] is True
+        assert all(2**29 < p < 2**30 for p in info["modular_check"]["primes"])
+    else:
+        assert info["auto"] == "flint" and "apt-get" in info["install_singular"]
+    text = cli("doctor").stdout
+    assert "auto means:" in text and "msolve:" in text

@@ -7,13 +7,19 @@ monomial, largest first).  Every higher layer uses only this.
 * ``flint`` (default): python-flint's Buchberger over Z, then autoreduction.
 * ``sympy``: :func:`sympy.groebner`, the pure-Python fallback.
 * ``singular``: the ``Singular`` executable, when it is on PATH.
+* ``modular``: decisions (unit ideal, leading monomials, counts, membership) computed by
+  Singular modulo two random 30-bit primes (:mod:`cas_plugin.algebra.modular`); an exact
+  basis, when one is asked for, still comes from flint over Q.
+
+``auto`` is ``modular`` when Singular is installed and ``flint`` otherwise: measured in
+``bench/engine.py``, the modular decisions are as fast as flint on the small systems and
+hundreds of times faster on the large ones.
 """
 
 from __future__ import annotations
 
 import os
 import re
-import shutil
 import subprocess
 import tempfile
 from fractions import Fraction
@@ -21,10 +27,14 @@ from typing import Sequence
 
 import flint
 
+from cas_plugin.algebra import modular
 from cas_plugin.algebra.polys import Ring, to_fmpz_primitive
+from cas_plugin.algebra.singular import INSTALL_HINT, die_with_parent, singular_path
 from cas_plugin.errors import BudgetExceededError, ComputationError
 
-__all__ = ["BACKENDS", "Backend", "available_backends", "get_backend", "singular_path"]
+__all__ = ["BACKENDS", "Backend", "MODULAR_MIN_UNKNOWNS", "ModularBackend", "available_backends",
+           "backend_statement", "get_backend", "resolve_backend_name", "singular_path",
+           "unlucky_primes"]
 
 
 class Backend:
@@ -38,6 +48,7 @@ class Backend:
     """
 
     name = "abstract"
+    modular = False
 
     def groebner_z(self, zpolys: Sequence, ring: Ring) -> list:
         raise NotImplementedError
@@ -115,11 +126,6 @@ class SympyBackend(Backend):
         return _finish(out, ring)
 
 
-def singular_path() -> str | None:
-    """The Singular executable on PATH, or None."""
-    return shutil.which("Singular")
-
-
 _TERM = re.compile(r"([+-]?)([^+-]+)")
 
 
@@ -161,14 +167,13 @@ def run_singular(script: str, timeout: float | None = None) -> str:
     """Run a Singular script (text) and return its standard output."""
     exe = singular_path()
     if exe is None:
-        raise ComputationError("Singular is not installed",
-                               backend="singular", detail="apt-get install --no-install-recommends singular")
+        raise ComputationError("Singular is not installed", backend="singular", detail=INSTALL_HINT)
     with tempfile.NamedTemporaryFile("w", suffix=".sing", delete=False) as fh:
         fh.write(script + "\nquit;\n")
         name = fh.name
     try:
         proc = subprocess.run([exe, "-q", "--no-rc", "--no-warn", name], capture_output=True,
-                              text=True, timeout=timeout)
+                              text=True, timeout=timeout, preexec_fn=die_with_parent)
     except subprocess.TimeoutExpired:
         raise BudgetExceededError(f"Singular exceeded the budget of {timeout} s", budget=timeout,
                                   backend="singular") from None
@@ -201,27 +206,159 @@ class SingularBackend(Backend):
         return _finish([parse_singular_poly(ln, ring, names) for ln in lines], ring)
 
 
-BACKENDS = {"flint": FlintBackend, "sympy": SympyBackend, "singular": SingularBackend}
+MODULAR_MIN_UNKNOWNS = 12
+"""Fewest unknowns for which the modular backend goes to the primes.
+
+Measured on the paper and catalogue models (identify with all evidence, one run each):
+flint alone 18.9 s; primes from 6 unknowns 24.5 s, from 8 21.6 s, from 10 20.2 s, from 12
+19.3 s -- below 12 unknowns the exact bases are small and a Singular round trip per prime
+costs more than flint's whole basis, above it the primes win by far (bench/engine.py).
+"""
+
+
+class ModularBackend(Backend):
+    """Decisions modulo random 30-bit primes; exact bases from flint over Q.
+
+    Every fact is computed modulo two primes and accepted when both agree; when they
+    differ, a third prime decides and the outvoted prime is recorded in :attr:`unlucky`
+    (an unlucky prime, e.g. one dividing a coefficient that matters).  Three different
+    answers raise :class:`~cas_plugin.errors.ComputationError`.
+
+    Parameters
+    ----------
+    seed : int
+        Draws the primes (:func:`~cas_plugin.algebra.modular.random_primes`).
+    primes : sequence of int, optional
+        The primes themselves (tests use this to force an unlucky one).
+    min_unknowns : int
+        Systems with fewer unknowns are decided exactly by flint over Q, which is faster
+        there (measured in ``bench/engine.py``); 0 sends every system to the primes.
+    """
+
+    name = "modular"
+    modular = True
+
+    def __init__(self, seed: int = 0, primes: Sequence[int] | None = None,
+                 min_unknowns: int = MODULAR_MIN_UNKNOWNS):
+        self.min_unknowns = min_unknowns
+        self.primes = tuple(primes) if primes else modular.random_primes(seed, 3)
+        if len(self.primes) < 3:
+            raise ValueError("the modular backend needs three primes (two and a referee)")
+        self.exact = FlintBackend()
+        self.unlucky: list[int] = []
+        self.calls = 0
+
+    def groebner_z(self, zpolys, ring):
+        return self.exact.groebner_z(zpolys, ring)
+
+    def describe(self) -> str:
+        """One line for the evidence of a verdict: engine, primes, probability term."""
+        a, b = self.primes[:2]
+        small = (f"systems of fewer than {self.min_unknowns} unknowns exactly over Q (flint), "
+                 "larger ones with " if self.min_unknowns else "")
+        return (small + f"Singular slimgb modulo the random 30-bit primes {a} and {b} (agreeing; "
+                f"{self.primes[2]} referees a disagreement); unlucky-prime term <= "
+                f"{modular.unlucky_prime_bound():.1e}")
+
+    def agreed(self, compute):
+        """``compute(prime)`` for the first two primes; a disagreement goes to the third."""
+        self.calls += 1
+        first, second = (compute(p) for p in self.primes[:2])
+        key = getattr(first, "facts", lambda: first)
+        if key() == getattr(second, "facts", lambda: second)():
+            return first
+        third = compute(self.primes[2])
+        facts = getattr(third, "facts", lambda: third)()
+        if facts == key():
+            self.unlucky.append(self.primes[1])
+            return first
+        if facts == getattr(second, "facts", lambda: second)():
+            self.unlucky.append(self.primes[0])
+            return second
+        raise ComputationError("three random primes gave three different answers",
+                               backend=self.name, detail=str(self.primes))
+
+    def decide(self, zpolys, ring, timeout: float | None = None,
+               probes=()) -> "modular.ModularBasis":
+        return self.agreed(lambda p: modular.basis_mod_p(zpolys, ring, p, probes=probes,
+                                                         timeout=timeout))
+
+    def contains(self, sub, polys, ring, timeout: float | None = None) -> bool:
+        return self.agreed(lambda p: modular.contains_mod_p(sub, polys, ring, p, timeout))
+
+    def count_values(self, zpolys, ring, zfunction, timeout: float | None = None) -> int:
+        return self.agreed(lambda p: modular.values_mod_p(zpolys, ring, zfunction, p, timeout))
+
+    def __repr__(self):
+        return f"<backend modular primes={self.primes}>"
+
+
+BACKENDS = {"flint": FlintBackend, "sympy": SympyBackend, "singular": SingularBackend,
+            "modular": ModularBackend}
+
+_SHARED: dict[str, Backend] = {}
 
 
 def available_backends() -> list[str]:
     """Names of the backends usable on this machine."""
     names = ["flint", "sympy"]
     if singular_path():
-        names.append("singular")
+        names += ["singular", "modular"]
     return names
 
 
+def resolve_backend_name(name: str) -> str:
+    """``auto`` as the backend it stands for here; other names unchanged.
+
+    >>> resolve_backend_name("flint")
+    'flint'
+    """
+    if name == "auto":
+        return "modular" if singular_path() else "flint"
+    return name
+
+
 def get_backend(name: str | Backend = "flint") -> Backend:
-    """A backend instance by name (``flint``, ``sympy``, ``singular``)."""
+    """A backend instance by name (``flint``, ``sympy``, ``singular``, ``modular``, ``auto``).
+
+    Named backends are shared per process: the modular one keeps its primes and its
+    record of unlucky ones across the ideals of a computation.
+    """
     if isinstance(name, Backend):
         return name
-    try:
-        cls = BACKENDS[name]
-    except KeyError:
-        raise ValueError(f"unknown backend {name!r}; choose one of {sorted(BACKENDS)}") from None
-    if name == "singular" and singular_path() is None:
-        raise ComputationError("backend 'singular' requested but Singular is not on PATH",
-                               backend="singular",
-                               detail="apt-get install --no-install-recommends singular")
-    return cls()
+    backend = _SHARED.get(name)
+    if backend is not None:  # the engine asks for every ideal: the fast path
+        return backend
+    resolved = resolve_backend_name(name)
+    if resolved not in BACKENDS:
+        raise ValueError(f"unknown backend {name!r}; choose one of {sorted(BACKENDS) + ['auto']}")
+    if resolved in ("singular", "modular") and singular_path() is None:
+        raise ComputationError(f"backend {resolved!r} requested but Singular is not on PATH",
+                               backend=resolved, detail=INSTALL_HINT)
+    backend = _SHARED.get(resolved) or BACKENDS[resolved]()
+    _SHARED[resolved] = backend
+    if name == "auto":
+        _SHARED["auto"] = backend
+    return backend
+
+
+def backend_statement(name: str) -> str:
+    """What a verdict computed with backend ``name`` adds to its probability statement.
+
+    >>> backend_statement("flint")
+    ''
+    """
+    backend = get_backend(name)
+    if not backend.modular:
+        return ""
+    return (" Gröbner bases of the decisions: " + backend.describe() + " (a wrong decision "
+            "needs both primes to divide a fixed nonzero integer of the system, assumed of at "
+            "most 10^5 bits; exact outputs such as witnesses, families and real solution "
+            "counts are computed and proved over Q).")
+
+
+def unlucky_primes(name: str, since: int = 0) -> list[int]:
+    """Primes outvoted so far (after the first ``since``) by the shared backend ``name``."""
+    backend = get_backend(name)
+    return list(getattr(backend, "unlucky", [])[since:])
+

@@ -5,6 +5,12 @@ zero-dimensional ideal the quotient ring is finite-dimensional and the number
 of distinct complex solutions is the number of distinct eigenvalues of the
 multiplication matrix of a random (separating) linear form, whose real
 eigenvalues count the real solutions (Stickelberger).
+
+With the ``modular`` backend the decisions -- unit ideal, leading monomials (so dimension,
+independent sets, multiplicity), distinct solutions and values, membership -- come from
+bases modulo random primes (:mod:`cas_plugin.algebra.modular`); what needs exact numbers
+(normal forms, real solutions, multiplication matrices, families) still uses the rational
+basis, computed only when asked for.
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ import flint
 
 from cas_plugin.algebra.backends import Backend, get_backend, to_monic_fmpq
 from cas_plugin.algebra.polys import Ring, to_fmpz_primitive
+from cas_plugin.errors import BudgetExceededError
 
 __all__ = ["Ideal", "count_real_roots", "radical_contains", "same_variety", "unit_within"]
 
@@ -45,6 +52,13 @@ class Ideal:
         self.zgenerators = [g if g.context() is zctx else to_fmpz_primitive(g, ring)
                             for g in generators if not g.is_zero()]
         self.backend = get_backend(backend)
+        # small systems are decided exactly: there flint over Q is the faster engine
+        self.modular = self.backend.modular and ring.nvars >= self.backend.min_unknowns
+
+    @cached_property
+    def decision(self):
+        """The modular facts (``modular`` backend only): leading monomials, distinct solutions."""
+        return self.backend.decide(self.zgenerators, self.ring)
 
     @property
     def generators(self) -> list:
@@ -63,11 +77,15 @@ class Ideal:
     @property
     def is_unit(self) -> bool:
         """True when 1 is in the ideal (the system has no complex solution)."""
+        if self.modular:
+            return self.decision.unit
         b = self.zbasis
         return len(b) == 1 and b[0].is_constant()
 
     @cached_property
     def leading_monomials(self) -> list[tuple]:
+        if self.modular:
+            return list(self.decision.leading_monomials)
         return [g.monoms()[0] for g in self.zbasis]
 
     @cached_property
@@ -154,8 +172,26 @@ class Ideal:
         """Ideal membership of an integer polynomial (pseudo-division, no rationals)."""
         if self.is_unit:
             return True
+        if self.modular:
+            return self.backend.contains(self.zgenerators, [zpoly], self.ring)
         vec = flint.fmpz_mpoly_vec(self.zbasis, self.ring.zctx)
         return zpoly.reduction_primitive_part(vec).is_zero()
+
+    def contains_all_z(self, zpolys, timeout: float | None = None) -> bool:
+        """Whether every integer polynomial of ``zpolys`` lies in the ideal (one modular call)."""
+        if self.modular:
+            probed = self.__dict__.get("_probed")
+            if probed is not None and probed[0] is zpolys:
+                return probed[1]
+            if "decision" in self.__dict__ and self.decision.unit:
+                return True
+            # one script per prime: the basis facts and the membership together
+            decision = self.backend.decide(self.zgenerators, self.ring, probes=list(zpolys),
+                                           timeout=timeout)
+            self.__dict__.setdefault("decision", decision)
+            self._probed = (zpolys, decision.unit or decision.outside == 0)
+            return self._probed[1]
+        return all(self.contains_z(z) for z in zpolys)
 
     def multiplication_matrix(self, poly) -> flint.fmpq_mat:
         """Matrix of multiplication by ``poly`` on the quotient basis (columns = images)."""
@@ -177,6 +213,15 @@ class Ideal:
         charpoly = self.multiplication_matrix(poly).charpoly()
         return _squarefree(charpoly)
 
+    def count_distinct_values(self, poly) -> int:
+        """Distinct complex values of ``poly`` on the solutions (zero-dimensional ideals)."""
+        if self.modular:
+            if self.dimension != 0:
+                raise ValueError("values are finite only for zero-dimensional ideals")
+            return self.backend.count_values(self.zgenerators, self.ring,
+                                             to_fmpz_primitive(poly, self.ring))
+        return self.count_values(poly)[0]
+
     def count_values(self, poly) -> tuple[int, int]:
         """(distinct complex values, distinct real values) of ``poly`` on the solutions."""
         sq = self.value_polynomial(poly)
@@ -190,6 +235,10 @@ class Ideal:
 
     def count_solutions(self, seed: int = 0) -> int:
         """Number of distinct complex solutions (zero-dimensional ideals)."""
+        if self.modular:
+            if self.dimension != 0:
+                raise ValueError("solutions are finite only for zero-dimensional ideals")
+            return self.decision.distinct
         return self._counts(seed)[0]
 
     def count_real_solutions(self, seed: int = 0) -> int:
@@ -213,7 +262,8 @@ class Ideal:
 
     def with_generators(self, extra: Sequence) -> "Ideal":
         """The ideal generated by this one's basis and ``extra``."""
-        return Ideal(self.ring, list(self.zbasis) + list(extra), self.backend)
+        known = self.zgenerators if self.modular else self.zbasis
+        return Ideal(self.ring, list(known) + list(extra), self.backend)
 
 
 def _squarefree(p: flint.fmpq_poly) -> flint.fmpq_poly:
@@ -259,22 +309,35 @@ def radical_contains(ideal: Ideal, poly) -> bool:
     ring = ideal.ring
     t = "_rabinowitsch"
     big = Ring(ring.names + (t,))
-    gens = [embed(g, ring, big) for g in ideal.basis]  # embed works on rational polynomials
+    # embed works on rational polynomials; the modular path needs no exact basis
+    source = ideal.generators if ideal.modular else ideal.basis
+    gens = [embed(g, ring, big) for g in source]
     gens.append(big.one() - big.gen(t) * embed(poly, ring, big))
     return Ideal(big, gens, ideal.backend).is_unit
 
 
-def same_variety(sub: Ideal, full: Ideal, seed: int = 0) -> bool:
-    """For ``sub`` contained in ``full``: whether both have the same complex solution set."""
+def same_variety(sub: Ideal, full: Ideal, seed: int = 0,
+                 seconds: float | None = None) -> bool | None:
+    """For ``sub`` contained in ``full``: whether both have the same complex solution set.
+
+    With the modular backend and ``seconds``, a basis of ``sub`` not found within ``seconds``
+    (per prime) leaves the answer undecided: None.
+    """
+    if sub.modular and not full.is_unit:
+        try:  # fetch the facts and the containment at once
+            sub.contains_all_z(full.zgenerators, timeout=seconds)
+        except BudgetExceededError:
+            return None
     if sub.is_unit or full.is_unit:
         return sub.is_unit == full.is_unit
     if sub.dimension != full.dimension:
         return False
     if sub.dimension == 0:
         return sub.count_solutions(seed) == full.count_solutions(seed)
-    if all(sub.contains_z(g) for g in full.zbasis):
+    # containing the generators of ``full`` is containing ``full``
+    if sub.contains_all_z(full.zgenerators):
         return True
-    return all(radical_contains(sub, g) for g in full.basis)
+    return all(radical_contains(sub, g) for g in full.generators)
 
 
 def unit_within(ideal: Ideal, seconds: float | None) -> bool | None:
@@ -286,6 +349,14 @@ def unit_within(ideal: Ideal, seconds: float | None) -> bool | None:
     killed at the deadline (about 4 ms of overhead; POSIX only, elsewhere in-process).
     """
     if seconds is None or not hasattr(os, "fork"):
+        return ideal.is_unit
+    if ideal.modular:  # Singular runs in its own process: its deadline needs no fork
+        if "decision" not in ideal.__dict__:
+            try:
+                ideal.__dict__["decision"] = ideal.backend.decide(ideal.zgenerators, ideal.ring,
+                                                                  timeout=seconds)
+            except BudgetExceededError:
+                return None
         return ideal.is_unit
     read, write = os.pipe()
     pid = os.fork()

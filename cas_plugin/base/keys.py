@@ -26,12 +26,12 @@ __all__ = [
     "reverse_given",
 ]
 
-ENGINE_VERSION = 5
+ENGINE_VERSION = 6
 """Integer version of the engine's results; bump it when a change alters any result."""
 
 # Computation settings of every stored result (also recorded in the meta table).
 SEED = 0
-BACKEND = "flint"
+BACKEND = "auto"
 MAX_ORDER = 10
 
 # The time limit of one computation: not a setting of the results (a retry may raise it).

@@ -5,4 +5,5 @@ Each module defines ``register(subparsers, library)`` that adds its parsers
 ``func`` on each parser to a callable ``func(args) -> int`` (the exit code).
 """
 
-COMMAND_MODULES = ("engine", "paper", "catalogue", "theorem_base", "task", "report", "crosscheck")
+COMMAND_MODULES = ("engine", "paper", "catalogue", "theorem_base", "task", "report", "crosscheck",
+                   "doctor")

@@ -6,6 +6,9 @@ from cas_plugin.cli import emit, non_negative_int, seconds
 from cas_plugin.engine.text import format_distinguishability, format_identifiability
 
 
+EXACT_BUDGET = 120.0  # seconds of the exact mode when no --budget is given
+
+
 def register(sub, library):
     p = sub.add_parser("identify", help="identifiability of one model (Definition 4)")
     p.add_argument("model", help="model file (YAML) or the name of a shipped model (paper-A)")
@@ -13,8 +16,10 @@ def register(sub, library):
                    help="highest Taylor order (default: until the coefficients close, <= 10)")
     p.add_argument("--exact", action="store_true",
                    help="keep p_hat and s0 symbolic (Singular when on PATH, else sympy)")
-    p.add_argument("--budget", type=seconds, default=120.0,
-                   help="seconds allowed for --exact (default 120)")
+    p.add_argument("--budget", type=seconds, default=None, dest="command_budget",
+                   help="seconds for the whole command, reading the model included; at the "
+                        "budget it stops with exit 3 (default: no limit; --exact alone "
+                        f"stops at {EXACT_BUDGET:g} s)")
     _point_options(p)
     p.set_defaults(func=run_identify)
 
@@ -26,6 +31,9 @@ def register(sub, library):
     d.add_argument("--given", default=None,
                    help='known equal parameters, e.g. "p3=q3,p4=q4", or a condition file such as '
                         "library/paper/ex4-known-angle.yaml (a mapping under 'given')")
+    d.add_argument("--budget", type=seconds, default=None, dest="command_budget",
+                   help="seconds for the whole command, reading the models included; at the "
+                        "budget it stops with exit 3 (default: no limit)")
     _point_options(d)
     d.set_defaults(func=run_distinguish)
 
@@ -35,8 +43,11 @@ def _point_options(p) -> None:
     p.add_argument("--seed", type=non_negative_int, default=0,
                    help="seed of the random points (default 0, as in the theorem base); the "
                         "second, confirming point uses seed + 1")
-    p.add_argument("--backend", default="flint", choices=["flint", "sympy", "singular"],
-                   help="Gröbner backend (default flint; singular needs Singular on PATH)")
+    p.add_argument("--backend", default="auto",
+                   choices=["auto", "modular", "flint", "sympy", "singular"],
+                   help="Gröbner backend (default auto: decisions modulo two random 30-bit "
+                        "primes with Singular when it is on PATH, else flint over Q; "
+                        "'cas-plugin doctor' lists what is found)")
     p.add_argument("--json", action="store_true", help="stable JSON on stdout")
 
 
@@ -57,7 +68,7 @@ def run_identify(args) -> int:
         from cas_plugin.engine.exact import exact_identifiability
 
         result = exact_identifiability(model, order=args.order, seed=args.seed,
-                                       budget=args.budget)
+                                       budget=args.command_budget or EXACT_BUDGET)
         if result.data is None:
             # the data level is decided at generic points (exact mode is the coefficient test's)
             import dataclasses
@@ -67,7 +78,7 @@ def run_identify(args) -> int:
 
             prep = PreparedModel(model, DEFAULT_MAX_ORDER if args.order is None else args.order)
             result = dataclasses.replace(result, data=data_identifiability(
-                prep, result, seed=args.seed, backend="flint"))
+                prep, result, seed=args.seed, backend=args.backend))
     else:
         result = identifiability(model, order=args.order, seed=args.seed, backend=args.backend)
     emit(_stable(result), args.json, format_identifiability(result))

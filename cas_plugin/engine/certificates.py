@@ -14,22 +14,56 @@ from __future__ import annotations
 import time
 from itertools import combinations
 
+from cas_plugin.algebra.backends import get_backend, unlucky_primes
 from cas_plugin.algebra.ideal import Ideal, same_variety, unit_within
 
-__all__ = ["CONTRADICTION_TRIES", "EXHAUSTIVE_LIMIT", "TRIAL_FORK_UNKNOWNS", "TRIAL_SECONDS",
+__all__ = ["CONTRADICTION_TRIES", "EXHAUSTIVE_LIMIT", "EXHAUSTIVE_SECONDS", "MODULAR_TRIALS_BUDGET", "MODULAR_TRIAL_SECONDS", "TRIAL_FORK_UNKNOWNS", "TRIAL_SECONDS",
            "UnitTest", "minimal_subset", "shortest_contradiction", "shortest_prefix",
-           "smallest_contradiction"]
+           "smallest_contradiction", "trial_budget", "trial_seconds", "unlucky_notes"]
 
 EXHAUSTIVE_LIMIT = 600  # subsets tried when searching a minimum certificate of a solution set
+EXHAUSTIVE_SECONDS = 5.0  # and the time they may take (a 12-unknown data-level search: 99 s)
 CONTRADICTION_TRIES = 200  # Gröbner bases tried when searching a smallest contradiction
 # trial systems (prefixes, certificate candidates) with more unknowns than this run under
 # TRIAL_SECONDS each: a consistent one can need a Gröbner basis that takes hours
 TRIAL_FORK_UNKNOWNS = 10
+MODULAR_TRIAL_SECONDS = 1.0  # per trial and prime on the modular path (see trial_seconds)
+MODULAR_TRIALS_BUDGET = 4.0  # all trials of one direction's search on the modular path
 TRIAL_SECONDS = 1.0
 
 
-def shortest_prefix(ring, eqs, hs, full: Ideal, backend, seed) -> int:
+def unlucky_notes(backend: str, since: int) -> list[str]:
+    """Notes naming the primes a third prime outvoted since mark ``since`` (modular backend)."""
+    return [f"the random prime {p} gave a different answer than two others (an unlucky prime, "
+            "outvoted)" for p in unlucky_primes(backend, since)]
+
+
+def trial_seconds(backend, ring) -> float | None:
+    """The time limit of one search trial: :data:`MODULAR_TRIAL_SECONDS` on the modular path.
+
+    Modulo a prime a trial's basis can be stopped (Singular runs in its own process), so a
+    search never waits on one underdetermined subset; over Q trials run to the end.
+    """
+    engine = get_backend(backend)
+    return MODULAR_TRIAL_SECONDS if engine.modular and ring.nvars >= engine.min_unknowns else None
+
+
+def trial_budget(backend, ring) -> float | None:
+    """Seconds all trials of one search may take: :data:`MODULAR_TRIALS_BUDGET` modulo primes.
+
+    The consistent trials of a uniform-strength system of 16 or more unknowns are
+    positive-dimensional bases that take minutes even modulo a prime; each is undecided at
+    :func:`trial_seconds`, and without a total a certificate search of 20 equations would
+    spend 20 s learning only that it cannot claim a minimum.
+    """
+    return MODULAR_TRIALS_BUDGET if trial_seconds(backend, ring) is not None else None
+
+
+def shortest_prefix(ring, eqs, hs, full: Ideal, backend, seed) -> tuple[int, int]:
     """Fewest leading ``eqs`` that, with all of ``hs``, have the solution set of ``full``.
+
+    Returns ``(n, undecided)``: ``n`` is the shortest prefix unless ``undecided`` trials (past
+    :func:`trial_seconds`) were counted as too short, and then an upper bound.
 
     Parameters
     ----------
@@ -44,7 +78,7 @@ def shortest_prefix(ring, eqs, hs, full: Ideal, backend, seed) -> int:
 
     Returns
     -------
-    int
+    tuple of int
 
     Examples
     --------
@@ -53,20 +87,26 @@ def shortest_prefix(ring, eqs, hs, full: Ideal, backend, seed) -> int:
     >>> x, y = R.gen("x"), R.gen("y")
     >>> eqs = [x - 1, y - 2, x + y - 3]
     >>> shortest_prefix(R, eqs, [], Ideal(R, eqs), "flint", 0)
-    2
+    (2, 0)
     """
-    lo, hi = 0, len(eqs)
+    seconds = trial_seconds(backend, ring)
+    # Krull: fewer than n - dim generators cannot cut out a set of dimension dim
+    lo, hi = min(len(eqs), max(0, ring.nvars - full.dimension - len(hs))), len(eqs)
+    undecided = 0
     while lo < hi:
         mid = (lo + hi) // 2
-        if same_variety(Ideal(ring, eqs[:mid] + hs, backend), full, seed):
+        same = same_variety(Ideal(ring, eqs[:mid] + hs, backend), full, seed, seconds)
+        undecided += same is None
+        if same:
             hi = mid
         else:
             lo = mid + 1
-    return lo
+    return lo, undecided
 
 
 def minimal_subset(ring, polys, labels, good, backend, min_size=1,
-                   limit: int = EXHAUSTIVE_LIMIT) -> tuple[list[str], bool]:
+                   limit: int = EXHAUSTIVE_LIMIT,
+                   seconds: float | None = EXHAUSTIVE_SECONDS) -> tuple[list[str], bool]:
     """A smallest subset with property ``good`` (exhaustive when small), else an irredundant one.
 
     Parameters
@@ -84,6 +124,9 @@ def minimal_subset(ring, polys, labels, good, backend, min_size=1,
         cannot cut out a set of dimension ``dim``).
     limit : int
         Subsets tried by the exhaustive search.
+    seconds : float, optional
+        Time of the exhaustive search (default :data:`EXHAUSTIVE_SECONDS`): past it, or past
+        ``limit``, the irredundant subset is returned without the minimum claim.
 
     Returns
     -------
@@ -103,20 +146,26 @@ def minimal_subset(ring, polys, labels, good, backend, min_size=1,
     (['b'], True)
     """
     keep = list(range(len(polys)))
+    undecided = False  # ``good`` may answer None (a trial past its time limit): not good
     for i in reversed(range(len(polys))):
         trial = [k for k in keep if k != i]
-        if good(Ideal(ring, [polys[k] for k in trial], backend)):
+        answer = good(Ideal(ring, [polys[k] for k in trial], backend))
+        undecided |= answer is None
+        if answer:
             keep = trial
     greedy = keep
     tried = 0
+    deadline = None if seconds is None else time.monotonic() + seconds
     for size in range(min_size, len(greedy)):
         for combo in combinations(range(len(polys)), size):
             tried += 1
-            if tried > limit:
+            if tried > limit or (deadline is not None and time.monotonic() > deadline):
                 return [labels[k] for k in greedy], False
-            if good(Ideal(ring, [polys[k] for k in combo], backend)):
-                return [labels[k] for k in combo], True
-    return [labels[k] for k in greedy], True
+            answer = good(Ideal(ring, [polys[k] for k in combo], backend))
+            undecided |= answer is None
+            if answer:
+                return [labels[k] for k in combo], not undecided
+    return [labels[k] for k in greedy], not undecided
 
 
 class UnitTest:
@@ -152,7 +201,13 @@ class UnitTest:
     def __init__(self, ring, backend, slice_=None, *, fork_unknowns: int = TRIAL_FORK_UNKNOWNS,
                  budget: float | None = None):
         self.ring, self.backend, self.slice = ring, backend, slice_
-        self.seconds = TRIAL_SECONDS if ring.nvars > fork_unknowns else None
+        engine = get_backend(backend)
+        if engine.modular and ring.nvars >= engine.min_unknowns:
+            # modulo a prime the hard trials take a fraction of a second: a generous limit
+            # that only a pathological system reaches
+            self.seconds = trial_seconds(backend, ring)
+        else:
+            self.seconds = TRIAL_SECONDS if ring.nvars > fork_unknowns else None
         self.deadline = None if budget is None else time.monotonic() + budget
         self.undecided = 0
 

@@ -14,12 +14,13 @@ from __future__ import annotations
 
 import dataclasses
 
+from cas_plugin.algebra.backends import backend_statement, resolve_backend_name, unlucky_primes
 from cas_plugin.algebra.ideal import Ideal
 from cas_plugin.algebra.polys import Ring, evaluate, to_fmpz_primitive
 from cas_plugin.algebra.sampling import Sampler
 from cas_plugin.engine.branch import NotSmoothError
 from cas_plugin.engine.certificates import (TRIAL_FORK_UNKNOWNS, UnitTest, shortest_contradiction,
-                                            smallest_contradiction)
+                                            smallest_contradiction, unlucky_notes)
 from cas_plugin.engine.observation import (METHOD, NONDEG, Observation, data_probability, nondegeneracy,
                                            observation_system)
 from cas_plugin.engine.pairs import given_label, preferred_by_suffix, pretty_map, rename_affine
@@ -35,7 +36,7 @@ VISIT_LIMIT = 4000  # subsets visited (tried or skipped) by the minimum-certific
 TRY_LIMIT = 201  # Gröbner bases among them
 
 
-def data_distinguishability(pair, coefficient=None, *, seed: int = 0, backend: str = "flint",
+def data_distinguishability(pair, coefficient=None, *, seed: int = 0, backend: str = "auto",
                             second_point: bool = True,
                             evidence: bool = True) -> DataDistinguishability:
     """Distinguishability from sensor paths (Definition 1), both directions.
@@ -43,6 +44,8 @@ def data_distinguishability(pair, coefficient=None, *, seed: int = 0, backend: s
     ``pair`` is the coefficient test's prepared pair; ``coefficient`` its verdict (for
     ``agrees``/``reasons``).  Use :func:`cas_plugin.distinguish`, which attaches it as ``.data``.
     """
+    backend = resolve_backend_name(backend)
+    outvoted = len(unlucky_primes(backend))
     directions, notes = {}, []
     for name, src, dst in (("a_to_b", pair.a, pair.b), ("b_to_a", pair.b, pair.a)):
         hint = None
@@ -71,8 +74,9 @@ def data_distinguishability(pair, coefficient=None, *, seed: int = 0, backend: s
         notes += [f"{d.direction}: {n}" for n in d.notes]
     result = DataDistinguishability(
         verdict=verdict, directions=directions, witness=witness, method=METHOD, seed=seed,
-        backend=backend, probability=data_probability(seed), second_point=second, agrees=None,
-        reasons=[], notes=notes)
+        backend=backend, probability=data_probability(seed) + backend_statement(backend),
+        second_point=second, agrees=None, reasons=[],
+        notes=notes + unlucky_notes(backend, outvoted))
     if coefficient is not None:
         result = compare_distinguishability(result, coefficient, pair)
     return result

@@ -17,11 +17,12 @@ from __future__ import annotations
 
 import dataclasses
 
+from cas_plugin.algebra.backends import backend_statement, resolve_backend_name, unlucky_primes
 from cas_plugin.algebra.ideal import Ideal, same_variety
 from cas_plugin.algebra.polys import Ring, evaluate, poly_text, to_fmpz_primitive, value_at
 from cas_plugin.algebra.sampling import Sampler
 from cas_plugin.engine.branch import NotSmoothError
-from cas_plugin.engine.certificates import minimal_subset, shortest_prefix
+from cas_plugin.engine.certificates import minimal_subset, shortest_prefix, trial_seconds, unlucky_notes
 from cas_plugin.engine.observation import (METHOD, NONDEG, Observation, data_probability, free_directions,
                                            monomial_text, nondegeneracy, observation_system)
 from cas_plugin.engine.results import DataIdentifiability, Identifiability
@@ -33,7 +34,7 @@ from cas_plugin.errors import ComputationError
 __all__ = ["compare_identifiability", "data_identifiability"]
 
 
-def data_identifiability(prep, coefficient=None, *, seed: int = 0, backend: str = "flint",
+def data_identifiability(prep, coefficient=None, *, seed: int = 0, backend: str = "auto",
                          second_point: bool = True, evidence: bool = True) -> DataIdentifiability:
     """Identifiability from sensor paths on the branch through ``s0`` (Definition 2).
 
@@ -42,6 +43,8 @@ def data_identifiability(prep, coefficient=None, *, seed: int = 0, backend: str 
     ``reasons``.  Use :func:`cas_plugin.identify`, which attaches this result as ``.data``.
     """
     model = prep.model
+    backend = resolve_backend_name(backend)
+    outvoted = len(unlucky_primes(backend))
     try:
         main = _identify_at(prep, seed, backend, light=not evidence)
     except NotSmoothError as exc:
@@ -70,8 +73,9 @@ def data_identifiability(prep, coefficient=None, *, seed: int = 0, backend: str 
         certificate_minimum=main.get("certificate_minimum", False), order=main["order"],
         equations=main.get("equations", []), method=main["point"].get("method", METHOD),
         point=main["point"], seed=seed,
-        backend=backend, probability=data_probability(seed), second_point=second, agrees=None,
-        reasons=[], notes=notes)
+        backend=backend, probability=data_probability(seed) + backend_statement(backend),
+        second_point=second, agrees=None, reasons=[],
+        notes=notes + unlucky_notes(backend, outvoted))
     if coefficient is not None:
         result = compare_identifiability(result, coefficient, model)
     return result
@@ -136,10 +140,14 @@ def _identify_at(prep, seed, backend, light):
                          "solved": [model.sensors[k] for k in obs.branch.chart.dependent]}}}
     if light:
         return out
-    n_prefix = shortest_prefix(U, eqs, hs, full, backend, seed)
+    n_prefix, undecided = shortest_prefix(U, eqs, hs, full, backend, seed)
+    seconds = trial_seconds(backend, U)
+    if undecided:
+        out["notes"].append(f"nu is an upper bound: {undecided} shorter prefix(es) could not be "
+                     f"compared within {seconds:g} s per prime")
     prefix = labels[:n_prefix] + h_labels
     cert, minimum = minimal_subset(U, eqs[:n_prefix] + hs, labels[:n_prefix] + h_labels,
-                                    lambda J: same_variety(J, full, seed), backend,
+                                    lambda J: same_variety(J, full, seed, seconds), backend,
                                     min_size=max(1, U.nvars - dim))
     params, values = parameter_verdicts(full, U, model.unknowns, p_hat, seed)
     quantities = quantity_verdicts(full, R, U, prep.quantities, p_hat, known, seed,

@@ -21,12 +21,13 @@ from __future__ import annotations
 import dataclasses
 import time
 
+from cas_plugin.algebra.backends import backend_statement, get_backend, resolve_backend_name, unlucky_primes
 from cas_plugin.algebra.ideal import Ideal
 from cas_plugin.algebra.polys import PointValue, Ring, Substitution, evaluate, poly_text, to_fmpz_primitive
 from cas_plugin.algebra.sampling import SAMPLE_SET_SIZE, Sampler
 from cas_plugin.engine.bounds import distinguishability_bounds
 from cas_plugin.engine.certificates import (TRIAL_SECONDS, UnitTest, shortest_contradiction,
-                                            smallest_contradiction)
+                                            smallest_contradiction, trial_budget, unlucky_notes)
 from cas_plugin.engine.data_distinction import data_distinguishability
 from cas_plugin.engine.pairs import (Pair, Side, common_sensors, given_label, parse_given,
                                      preferred_by_suffix, prepare_pair, pretty_map)
@@ -40,12 +41,12 @@ from cas_plugin.model.contact_model import ContactModel
 __all__ = ["DEFAULT_MAX_ORDER", "common_sensors", "distinguishability", "parse_given"]
 
 DEFAULT_MAX_ORDER = 10
-UNIFORM_MAX_UNKNOWNS = 12  # larger symbolic-p systems are left to the generic strength
+UNIFORM_MAX_UNKNOWNS = 12  # over Q larger symbolic-p systems are left to the generic strength
 
 
 def distinguishability(model_a: ContactModel, model_b: ContactModel, *,
                        max_order: int = DEFAULT_MAX_ORDER, given=None, seed: int = 0,
-                       backend: str = "flint", second_point: bool = True,
+                       backend: str = "auto", second_point: bool = True,
                        evidence: bool = True, data: bool | None = None) -> DistinguishabilityResult:
     """Decide whether two models are distinguishable (Definition 3), both directions.
 
@@ -57,7 +58,8 @@ def distinguishability(model_a: ContactModel, model_b: ContactModel, *,
     given : str or mapping, optional
         Known equal parameters, ``"p3=q3,p4=q4"`` (eq. 28).
     seed : int
-    backend : {"flint", "sympy", "singular"}
+    backend : {"auto", "modular", "flint", "sympy", "singular"}
+        ``auto``: modular decisions when Singular is installed, else flint over Q.
     evidence : bool
         With ``False`` only the generic strength is decided, without nu or certificates
         (used by benchmarks); a witness is still searched and proved.
@@ -79,6 +81,8 @@ def distinguishability(model_a: ContactModel, model_b: ContactModel, *,
     'indistinguishable'
     """
     start = time.perf_counter()
+    backend = resolve_backend_name(backend)
+    outvoted = len(unlucky_primes(backend))
     given_names = parse_given(given, model_a, model_b) if not isinstance(given, dict) else dict(given)
     if isinstance(given, dict):
         parse_given(given, model_a, model_b)
@@ -137,7 +141,9 @@ def distinguishability(model_a: ContactModel, model_b: ContactModel, *,
         f"coordinates from about {SAMPLE_SET_SIZE} rationals; a contradiction found at a random p "
         "holds for p off a proper algebraic subset of degree D with probability at least "
         f"1 - D/{SAMPLE_SET_SIZE} (Schwartz-Zippel; model degree {degree}). Uniform strength keeps "
-        "p symbolic: its contradictions hold for every p on H, at the random s0.")
+        "p symbolic: its contradictions hold for every p on H, at the random s0."
+        + backend_statement(backend))
+    notes += unlucky_notes(backend, outvoted)
     result = DistinguishabilityResult(
         model_a=model_a.name, model_b=model_b.name, verdict=verdict, uniform_verdict=uniform,
         directions=directions, order=order, nu=nu,
@@ -271,7 +277,8 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
         dst_point = Sampler(seed + 7).parameters(dst.ring, dst.constraints, dst.params)
         known_vals = {k: dst_point[k] for k in known_names}
     dst_unknowns = [p for p in dst.params if p not in known_vals]
-    if strength == "uniform" and len(src.params) + len(dst_unknowns) > UNIFORM_MAX_UNKNOWNS:
+    if (strength == "uniform" and len(src.params) + len(dst_unknowns) > UNIFORM_MAX_UNKNOWNS
+            and not get_backend(backend).modular):
         notes.append(f"uniform strength not attempted: {len(src.params) + len(dst_unknowns)} "
                      f"unknowns exceed {UNIFORM_MAX_UNKNOWNS} (Gröbner bases of such systems can "
                      "run for hours); the generic strength decides")
@@ -322,10 +329,10 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
         consistent_rows = pair.consistent_rows.get(hint_key, 0)
         is_unit = UnitTest(unknown, backend,
                             (Substitution(unknown, src_point, Ring.get(dst_unknowns)),
-                             Ring.get(dst_unknowns)))
+                             Ring.get(dst_unknowns)), budget=trial_budget(backend, unknown))
     else:
         consistent_rows = 0
-        is_unit = UnitTest(unknown, backend)
+        is_unit = UnitTest(unknown, backend, budget=trial_budget(backend, unknown))
     full = Ideal(unknown, base + eqs, backend)
     if consistent_rows == len(rows):
         contradictory = False  # the generic system is consistent: so is the uniform one
@@ -346,7 +353,7 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
         if n and proved < n - 1:
             notes.append(f"nu = {nu} is an upper bound: the shorter prefixes after the first "
                          f"{max(proved, 0)} equations (proved consistent) could not be decided "
-                         f"within {TRIAL_SECONDS:g} s each")
+                         f"within {is_unit.seconds or TRIAL_SECONDS:g} s each")
         if strength == "generic" and not light:
             pair.consistent_rows[hint_key] = row_of[proved] if proved >= 0 else 0
         if light:
@@ -358,7 +365,7 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
                                                    base_labels + labels[:n])
             if is_unit.undecided and not minimum:
                 notes.append(f"{is_unit.undecided} trial systems (consistent ones are the hard "
-                             f"Gröbner bases) were undecided within {TRIAL_SECONDS:g} s each: "
+                             f"Gröbner bases) were undecided within {is_unit.seconds or TRIAL_SECONDS:g} s each: "
                              "their equations were kept, so the certificate may not be minimal")
             return DirectionResult(name, strength, DirectionVerdict.CONTRADICTION, order, nu,
                                    prefix, cert, minimum, None, False, assignment, notes)

@@ -12,11 +12,12 @@ from __future__ import annotations
 
 import time
 
+from cas_plugin.algebra.backends import backend_statement, resolve_backend_name, unlucky_primes
 from cas_plugin.algebra.ideal import Ideal, same_variety
 from cas_plugin.algebra.polys import PointValue, Ring, Substitution, evaluate, poly_text, to_fmpz_primitive
 from cas_plugin.algebra.sampling import SAMPLE_SET_SIZE, Sampler
 from cas_plugin.engine.bounds import identifiability_bounds
-from cas_plugin.engine.certificates import minimal_subset, shortest_prefix
+from cas_plugin.engine.certificates import minimal_subset, shortest_prefix, trial_seconds, unlucky_notes
 from cas_plugin.engine.data_level import data_identifiability
 from cas_plugin.engine.results import Identifiability, IdentifiabilityResult, with_data
 from cas_plugin.engine.solutions import (fraction_text, lex_family, parameter_verdicts, quantity_verdicts,
@@ -92,7 +93,7 @@ class PreparedModel:
 
 
 def identifiability(model: ContactModel, *, order: int | None = None, seed: int = 0,
-                    backend: str = "flint", second_point: bool = True,
+                    backend: str = "auto", second_point: bool = True,
                     evidence: bool = True, data: bool | None = None) -> IdentifiabilityResult:
     """Decide the identifiability of ``model`` at generic points (Definition 4).
 
@@ -103,7 +104,8 @@ def identifiability(model: ContactModel, *, order: int | None = None, seed: int 
         Highest Taylor order used (default: until the coefficients close, at most 10).
     seed : int
         Seed of the random point; the second point uses ``seed + 1``.
-    backend : {"flint", "sympy", "singular"}
+    backend : {"auto", "modular", "flint", "sympy", "singular"}
+        ``auto``: modular decisions when Singular is installed, else flint over Q.
     second_point : bool
         Repeat at an independent point and report disagreement.
     evidence : bool
@@ -125,6 +127,8 @@ def identifiability(model: ContactModel, *, order: int | None = None, seed: int 
     ('locally_identifiable', 2)
     """
     start = time.perf_counter()
+    backend = resolve_backend_name(backend)
+    outvoted = len(unlucky_primes(backend))
     prep = PreparedModel(model, DEFAULT_MAX_ORDER if order is None else order)
     main = _analyse_at_point(prep, seed, backend, light=not evidence)
     if not evidence:
@@ -159,7 +163,9 @@ def identifiability(model: ContactModel, *, order: int | None = None, seed: int 
         f"from about {SAMPLE_SET_SIZE} rationals (circle coordinates through t -> ((1-t^2)/(1+t^2), "
         "2t/(1+t^2))). A wrong verdict needs the point to lie on a proper algebraic subset where "
         "the solution count drops; by Schwartz-Zippel, if that subset has degree D the chance is "
-        f"at most D/{SAMPLE_SET_SIZE} per point (model degree {degree}).")
+        f"at most D/{SAMPLE_SET_SIZE} per point (model degree {degree})."
+        + backend_statement(backend))
+    notes += unlucky_notes(backend, outvoted)
     result = IdentifiabilityResult(
         model=model.name, verdict=main["verdict"], solutions=main["solutions"],
         real_solutions=main["real_solutions"], dimension=main["dimension"],
@@ -241,13 +247,17 @@ def _analyse_at_point(prep: PreparedModel, seed: int, backend: str, light: bool 
     if light:
         return result
     # nu: shortest graded prefix (with all constraints) that already has the final solution set
-    n_prefix = shortest_prefix(U, eqs, hs, full, backend, seed)
+    n_prefix, undecided = shortest_prefix(U, eqs, hs, full, backend, seed)
+    seconds = trial_seconds(backend, U)
+    if undecided:
+        notes.append(f"nu is an upper bound: {undecided} shorter prefix(es) could not be "
+                     f"compared within {seconds:g} s per prime")
     prefix = labels[:n_prefix] + h_labels
     order_needed = max([r.order for lab, r in zip(prep.labels, prep.rows)
                         if lab in set(labels[:n_prefix])] + [0])
     # Krull: fewer than n - dim equations cannot cut out a set of dimension dim
     cert, minimum = minimal_subset(U, eqs[:n_prefix] + hs, labels[:n_prefix] + h_labels,
-                                    lambda J: same_variety(J, full, seed), backend,
+                                    lambda J: same_variety(J, full, seed, seconds), backend,
                                     min_size=max(1, U.nvars - dim))
     params, values = parameter_verdicts(full, U, model.unknowns, p_hat, seed)
     quantities = quantity_verdicts(full, R, U, prep.quantities, p_hat, known, seed)

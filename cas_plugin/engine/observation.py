@@ -158,19 +158,18 @@ def nondegeneracy(ring: Ring, equations, params: Sequence[str], sensors, angles,
            for k in range(len(sensors))] for i in range(rank)]
     M = [[sum((AJ[i][k] * B[k][j] for k in range(len(sensors))), target.zero())
           for j in range(rank)] for i in range(rank)]
-    det = _determinant([[_to_z(x, target) for x in row]
-                        for row in M], target)
+    # one scale per row: det(D M) = det(D) det(M) for a diagonal D; scaling each entry by its
+    # own denominator would not be a multiple of det(M) (a zero-length edge then escaped N)
+    det = _determinant([_row_to_z(row, target) for row in M], target)
     if det.is_zero():
         return target.zctx.gen(target.index[NONDEG]) - 1
     return target.zctx.gen(target.index[NONDEG]) * det - 1
 
 
-def _to_z(poly, ring):
-    """``poly`` times the common denominator, as an integer polynomial (not primitive)."""
-    if poly.is_zero():
-        return ring.zctx.from_dict({})
-    den = math.lcm(*(c.q for c in poly.coeffs()))
-    return ring.zctx.from_dict({m: int((c * den).p) for m, c in poly.terms()})
+def _row_to_z(row, ring) -> list:
+    """A row of rational polynomials times the common denominator of all its coefficients."""
+    den = math.lcm(1, *(c.q for poly in row for c in poly.coeffs()))
+    return [ring.zctx.from_dict({m: int((c * den).p) for m, c in poly.terms()}) for poly in row]
 
 
 def _determinant(M, ring):

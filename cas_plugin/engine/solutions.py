@@ -58,13 +58,13 @@ def value_verdict(full: Ideal, U: Ring, poly, true_value, seed):
     (<Identifiability.LOCALLY: 'locally_identifiable'>, 2)
     """
     if full.dimension == 0:
-        count, _real = full.count_values(poly)
+        count = full.count_distinct_values(poly)
         return (Identifiability.GLOBALLY if count == 1 else Identifiability.LOCALLY), count
     if radical_contains(full, poly - true_value):
         return Identifiability.GLOBALLY, 1
     # finitely many values iff a random value is (generically) not taken
     r = Sampler(seed + 7919).rational()
-    if Ideal(U, list(full.zbasis) + [poly - U.constant(r)], full.backend).is_unit:
+    if full.with_generators([poly - U.constant(r)]).is_unit:
         return Identifiability.LOCALLY, None
     return Identifiability.UNIDENTIFIABLE, None
 

@@ -173,7 +173,10 @@ def test_whole_identifiability_run_agrees(paper_model, name, backend):
     ours = identifiability(paper_model(name)).to_dict()
     theirs = identifiability(paper_model(name), backend=backend).to_dict()
     for d in (ours, theirs):
-        d.pop("seconds"), d.pop("backend"), d["data"].pop("backend")  # both levels agree
+        # both levels agree; the probability statement names the backend's own terms
+        for level in (d, d["data"]):
+            level.pop("backend"), level.pop("probability")
+        d.pop("seconds")
     assert theirs == ours
 
 
@@ -182,7 +185,10 @@ def test_whole_distinguishability_run_agrees(paper_model, backend):
     ours = distinguishability(paper_model("Cprime"), paper_model("D")).to_dict()
     theirs = distinguishability(paper_model("Cprime"), paper_model("D"), backend=backend).to_dict()
     for d in (ours, theirs):
-        d.pop("seconds"), d.pop("backend"), d["data"].pop("backend")  # both levels agree
+        # both levels agree; the probability statement names the backend's own terms
+        for level in (d, d["data"]):
+            level.pop("backend"), level.pop("probability")
+        d.pop("seconds")
     assert theirs == ours
 
 
@@ -194,9 +200,13 @@ def test_backend_selection(monkeypatch):
     assert get_backend(b) is b
     with pytest.raises(ValueError, match="unknown backend 'maple'"):
         get_backend("maple")
-    monkeypatch.setattr(backends.shutil, "which", lambda name: None)
-    with pytest.raises(ComputationError, match="Singular is not on PATH"):
-        get_backend("singular")
+    monkeypatch.setattr(backends, "singular_path", lambda: None)
+    monkeypatch.setattr(backends, "_SHARED", {})  # a machine without Singular, from the start
+    for name in ("singular", "modular"):
+        with pytest.raises(ComputationError, match="Singular is not on PATH"):
+            get_backend(name)
+    # without Singular, auto is the exact flint backend
+    assert get_backend("auto").name == "flint" and "modular" not in available_backends()
 
 
 def test_singular_output_parsing():

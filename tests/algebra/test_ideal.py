@@ -23,7 +23,7 @@ def test_unit_within_gives_up_on_a_hard_system(hard_system):
     assert unit_within(Ideal(ring, polys), 0.3) is None
 
 
-def test_a_trial_child_ends_at_its_deadline_when_the_parent_dies(repo_root, hard_system):
+def test_a_trial_child_ends_at_its_deadline_when_the_parent_dies(repo_root, hard_system, process_running):
     """A killed worker must not leave a basis computing for hours behind it."""
     ring, polys = hard_system
     code = f"""
@@ -44,16 +44,9 @@ unit_within(Ideal(ring, polys), 1.0)
                               text=True).stdout.split()
     proc.kill()
     proc.wait()
-    assert children and all(_running(c) for c in children)  # orphaned, still computing
+    assert children and all(process_running(c) for c in children)  # orphaned, still computing
     deadline = time.monotonic() + 10
-    while any(_running(c) for c in children) and time.monotonic() < deadline:
+    while any(process_running(c) for c in children) and time.monotonic() < deadline:
         time.sleep(0.1)
-    assert not any(_running(c) for c in children)
+    assert not any(process_running(c) for c in children)
 
-
-def _running(pid: str) -> bool:
-    try:
-        with open(f"/proc/{pid}/stat") as fh:
-            return fh.read().split()[2] != "Z"
-    except OSError:
-        return False

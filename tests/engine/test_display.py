@@ -89,7 +89,7 @@ def test_html_shows_both_levels_parameters_certificate_and_settings(ident_A):
     for p in ident_A.parameters:
         assert f"<td>{p}</td>" in h
     assert "a0, a1, a2, a3, a4" in h and "d1, d2, d3, d4, H1, N" in h  # both certificates
-    assert "seed 0" in h and "backend flint" in h and "Schwartz-Zippel" in h
+    assert "seed 0" in h and f"backend {ident_A.backend}" in h and "Schwartz-Zippel" in h
     assert "differs from" in h and "same zero set" in h
 
 

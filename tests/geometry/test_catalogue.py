@@ -133,7 +133,11 @@ G, L, U = "globally_identifiable", "locally_identifiable", "unidentifiable"
 #  * a third angle about the same direction (Rx) is a one-parameter family -> unidentifiable.
 #  * a known angle leaves one unknown angle, fixed by the direction -> no double cover.
 #  * face-face with the object pose unknown: three non-collinear vertices fix the rotation
-#    matrix; the Z-Y-X chart covers it twice, (a, b, c) -> (a + pi, pi - b, c + pi) -> 2.
+#    matrix; the Z-Y-X chart covers it twice, (a, b, c) -> (a + pi, pi - b, c + pi) -> 2;
+#    with the face unknown too its normal chart doubles that -> 4.
+#  * edge-edge with both edges unknown: both direction charts (2 x 2), and a reflection of
+#    both edges in a common plane only flips the sign of F = (d_m x d_e).(p_m - p_e), which
+#    the coefficients (shared up to sign) cannot see -> 8.
 EXPECTED = {
     "2d-vertex-edge-env1t-obj0t": (G, 1), "2d-vertex-edge-env1t-objk": (G, 1),
     "2d-vertex-edge-envk-obj0t": (G, 1), "2d-vertex-edge-env0t-obj0t-known-angle": (G, 1),
@@ -150,6 +154,8 @@ EXPECTED = {
     "3d-edge-face-env2t-obj2t": (L, 4), "3d-edge-face-env1t-obj2t-known-ry": (L, 2), "3d-edge-face-env2t-obj0t": (L, 2),
     "3d-edge-face-envk-obj2t": (L, 2), "3d-face-edge-env2t-obj2t": (L, 4),
     "3d-face-face-envk-obj3t": (L, 2), "3d-face-face-env2t-obj0t": (L, 2),
+    # restored with the modular decisions (issue 15)
+    "3d-face-face-env2t-obj3t": (L, 4), "3d-edge-edge-env2t-obj2t": (L, 8),
 }
 
 

@@ -179,10 +179,12 @@
     nu: null
     nu_generic: 5
     nu_certificate: 4
-    # the uniform strength (p and q symbolic: 16 unknowns) exceeds UNIFORM_MAX_UNKNOWNS and is
-    # not attempted; when it was (limit 16) it found exceptional p (cos = -sin) with a fit
-    directions: {a_to_b: {generic: contradiction, uniform: open},
-                 b_to_a: {generic: contradiction, uniform: open}}
+    # the uniform strength (p and q symbolic: 16 unknowns) is decided modulo primes: exceptional
+    # p (cos = -sin) admit a fit, so no contradiction holds for every p (over Q, without
+    # Singular, it exceeds UNIFORM_MAX_UNKNOWNS and stays open; the uniform verdict is
+    # inconclusive either way)
+    directions: {a_to_b: {generic: contradiction, uniform: consistent},
+                 b_to_a: {generic: contradiction, uniform: consistent}}
     certificates: {a_to_b: {generic: [H_b1, given p3=q3, a1=b1, a2=b2]},
                    b_to_a: {generic: [H_a1, given p4=q4, a1=b1, a2=b2]}}
     bounds: {beta: 2, m: 6, nu_min: 3, k_star: 1, nu_max: 9}

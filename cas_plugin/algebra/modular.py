@@ -1,0 +1,199 @@
+"""Decisions about integer polynomial systems modulo a large prime, computed by Singular.
+
+Over Q the coefficients of a Gröbner basis grow until systems of 12-16 unknowns stall;
+modulo a prime they cannot grow, and the same basis takes a fraction of a second.  For
+all but finitely many primes (the *unlucky* ones, which divide one of finitely many
+nonzero integers fixed by the system) the reduced basis modulo ``p`` is the reduction of
+the rational one, so its leading monomials -- hence unit ideal, dimension, independent
+sets, multiplicity -- and the numbers of distinct solutions and of distinct values of a
+function are those over Q.  This is what SIAN and StructuralIdentifiability.jl do.  Each
+function here computes one such fact for one prime; :class:`~cas_plugin.algebra.backends.ModularBackend`
+repeats it with a second random prime and settles a disagreement with a third.
+
+Primes have :data:`PRIME_BITS` bits and are drawn at random from a seed
+(:func:`random_primes`); :func:`unlucky_prime_bound` is the probability term they add.
+"""
+
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass
+from typing import Sequence
+
+import flint
+
+from cas_plugin.algebra.polys import Ring
+from cas_plugin.algebra.singular import format_mod_p, session
+
+__all__ = [
+    "ModularBasis",
+    "PRIMES_OF_30_BITS",
+    "PRIME_BITS",
+    "basis_mod_p",
+    "contains_mod_p",
+    "random_primes",
+    "unlucky_prime_bound",
+    "values_mod_p",
+]
+
+PRIME_BITS = 30
+"""Bits of every prime: below 2^31, the largest characteristic Singular accepts."""
+
+PRIMES_OF_30_BITS = 26_648_510
+"""pi(2^30) - pi(2^29): how many primes a random 30-bit prime is drawn from."""
+
+
+def random_primes(seed: int, count: int = 3) -> tuple[int, ...]:
+    """``count`` distinct random primes of :data:`PRIME_BITS` bits, reproducible from ``seed``.
+
+    >>> random_primes(0) == random_primes(0), all(2**29 < p < 2**30 for p in random_primes(0))
+    (True, True)
+    """
+    rng = random.Random(f"cas_plugin modular primes {seed}")
+    out: list[int] = []
+    while len(out) < count:
+        n = rng.randrange(2 ** (PRIME_BITS - 1), 2 ** PRIME_BITS) | 1
+        while not flint.fmpz(n).is_prime():
+            n += 2
+        if n < 2 ** PRIME_BITS and n not in out:
+            out.append(n)
+    return tuple(out)
+
+
+def unlucky_prime_bound(bits: int = 10**5, primes: int = 2) -> float:
+    """Probability that ``primes`` independent random primes are all unlucky.
+
+    A prime is unlucky only if it divides a fixed nonzero integer of the system; one of
+    ``bits`` bits has at most ``bits / (PRIME_BITS - 1)`` prime factors of this size.  The
+    size is not known in advance; ``bits = 10**5`` (far beyond the coefficient growth of
+    any basis here) is the stated assumption.
+
+    >>> unlucky_prime_bound() < 1e-7
+    True
+    """
+    one = bits / (PRIME_BITS - 1) / PRIMES_OF_30_BITS
+    return min(1.0, one) ** primes
+
+
+@dataclass(frozen=True)
+class ModularBasis:
+    """What the reduced degrevlex basis modulo ``prime`` says.
+
+    ``leading_monomials`` are the minimal leading exponents, largest first; ``distinct``
+    the number of distinct solutions over the algebraic closure (zero-dimensional systems
+    only, else None).
+    """
+
+    prime: int
+    leading_monomials: tuple[tuple[int, ...], ...]
+    distinct: int | None
+    outside: int | None = None  # how many probe polynomials are not in the ideal
+
+    @property
+    def unit(self) -> bool:
+        return any(not any(m) for m in self.leading_monomials)
+
+    def facts(self):
+        """The prime-independent content (what two primes must agree on)."""
+        return self.leading_monomials, self.distinct, self.outside
+
+
+def _names(n: int) -> list[str]:
+    return [f"v{i + 1}" for i in range(n)]
+
+
+def _ideal_text(zpolys, prime, names) -> str:
+    texts = [format_mod_p(p, prime, names) for p in zpolys]
+    return ",\n".join(t for t in texts if t != "0") or "0"
+
+
+def _order_key(monom):
+    # degrevlex, as in the backends: higher degree first, then the smaller last exponent
+    return (sum(monom),) + tuple(-e for e in reversed(monom))
+
+
+def _minimal(monoms) -> tuple[tuple[int, ...], ...]:
+    # Singular's simplify(., 32) already dropped the leading monomials divisible by others
+    return tuple(sorted(set(monoms), key=_order_key, reverse=True))
+
+
+# the squarefree parts of the univariate eliminants make a zero-dimensional ideal radical
+# (Seidenberg); its vdim is then the number of distinct solutions
+_COUNT = """
+if (size(g_) > 0) { if (deg(g_[1]) > 0) { if (dim(g_) == 0) {
+  ideal u_ = finduni(g_); ideal s_ = g_; poly f_;
+  for (k_ = 1; k_ <= size(u_); k_++) { f_ = u_[k_]; s_ = s_, f_ / gcd(f_, diff(f_, var(k_))); }
+  print("@D" + string(vdim(slimgb(s_))));
+} } }
+"""
+
+
+def basis_mod_p(zpolys: Sequence, ring: Ring, prime: int, *, count: bool = True,
+                probes: Sequence = (), timeout: float | None = None) -> ModularBasis:
+    """Leading monomials (and distinct solutions) of the basis of ``zpolys`` modulo ``prime``.
+
+    ``probes`` are polynomials tested for membership in the same script (``outside`` counts
+    those not in the ideal): a comparison of two ideals then costs one basis, not two.
+
+    Examples
+    --------
+    >>> from cas_plugin.algebra.singular import singular_path
+    >>> R = Ring(["x", "y"])
+    >>> x, y = R.zctx.gens()
+    >>> b = basis_mod_p([x**2 - 1, y - x], R, 1000003) if singular_path() else None
+    >>> (b.leading_monomials, b.distinct, b.unit) if b else (((1, 0), (0, 2)), 2, False)
+    (((1, 0), (0, 2)), 2, False)
+    """
+    n = ring.nvars
+    if n == 0:
+        unit = any(int(c) % prime for p in zpolys for c in p.coeffs())
+        return ModularBasis(prime, ((),) if unit else (), 1 if not unit else None)
+    names = _names(n)
+    script = (f"ring R_ = {prime}, ({','.join(names)}), dp; option(redSB);\n"
+              f"ideal i_ = {_ideal_text(zpolys, prime, names)};\n"
+              "ideal g_ = slimgb(i_); int k_; ideal m_ = simplify(g_, 34);\n"
+              'for (k_ = 1; k_ <= size(m_); k_++) { print("@L" + string(leadexp(m_[k_]))); }\n')
+    if count:
+        script += _COUNT
+    if probes:
+        script += (f"ideal q_ = {_ideal_text(probes, prime, names)};\n"
+                   'print("@C" + string(size(reduce(q_, g_))));\n')
+    out = session().run(script, timeout)
+    lms, distinct, outside = [], None, None
+    for line in out.splitlines():
+        if line.startswith("@L"):
+            lms.append(tuple(int(e) for e in line[2:].split(",")))
+        elif line.startswith("@D"):
+            distinct = int(line[2:])
+        elif line.startswith("@C"):
+            outside = int(line[2:])
+    return ModularBasis(prime, _minimal(lms), distinct, outside)
+
+
+def contains_mod_p(sub: Sequence, polys: Sequence, ring: Ring, prime: int,
+                   timeout: float | None = None) -> bool:
+    """Whether every polynomial of ``polys`` lies in the ideal of ``sub`` modulo ``prime``."""
+    if ring.nvars == 0 or not polys:
+        return basis_mod_p(sub, ring, prime, count=False).unit or not any(
+            int(c) % prime for p in polys for c in p.coeffs())
+    return basis_mod_p(sub, ring, prime, count=False, probes=polys, timeout=timeout).outside == 0
+
+
+def values_mod_p(zpolys: Sequence, ring: Ring, zfunction, prime: int,
+                 timeout: float | None = None) -> int:
+    """Distinct values of ``zfunction`` on the (finite) solution set modulo ``prime``.
+
+    The degree of the squarefree part of the eliminant of ``t - f``: a function takes as many
+    values as its minimal polynomial on the quotient has distinct roots.
+    """
+    names = _names(ring.nvars) + ["t_"]
+    sub = list(zpolys)
+    body = format_mod_p(zfunction, prime, names)
+    script = (f"ring R_ = {prime}, ({','.join(names)}), dp;\n"
+              f"ideal i_ = {_ideal_text(sub, prime, names)}, t_ - ({body});\n"
+              f"ideal e_ = eliminate(i_, {'*'.join(names[:-1])});\n"
+              "poly u_ = e_[1]; int k_;\n"
+              "for (k_ = 2; k_ <= size(e_); k_++) { if (deg(e_[k_]) < deg(u_)) { u_ = e_[k_]; } }\n"
+              'print("@V" + string(deg(u_ / gcd(u_, diff(u_, t_)))));\n')
+    out = session().run(script, timeout)
+    return int(next(ln for ln in out.splitlines() if ln.startswith("@V"))[2:])

@@ -1,0 +1,73 @@
+"""Modular decisions agree with the exact path over Q on every paper and catalogue model.
+
+Every system goes to the primes here (``min_unknowns=0``), however small, against flint's
+exact Gröbner bases over Q: the same verdicts, solution counts, dimensions and nu at both
+levels (coefficient test and data level), and the same pair verdicts.  The two restored
+catalogue variants (12 and 14 unknowns) are left out because over Q they take minutes
+(bench/engine.py times them); their verdicts are checked in tests/engine/test_scale.py.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+from cas_plugin.algebra.backends import ModularBackend
+from cas_plugin.engine.distinguishability import distinguishability
+from cas_plugin.engine.identifiability import identifiability
+from cas_plugin.model.contact_model import load_model
+
+LIBRARY = Path(__file__).resolve().parents[2] / "library"
+RESTORED = {"3d-edge-edge-env2t-obj2t", "3d-face-face-env2t-obj3t"}
+MODELS = sorted([p for p in (LIBRARY / "paper").glob("*.yaml") if p.stem in
+                 {"A", "B", "C", "Cprime", "D"}]
+                + [p for p in (LIBRARY / "principal_contacts").glob("*.yaml")
+                   if p.stem != "index" and p.stem not in RESTORED])
+
+pytestmark = pytest.mark.skipif(shutil.which("Singular") is None,
+                                reason="Singular not on PATH (CI installs it)")
+
+
+def _facts(level, data: bool):
+    out = {"verdict": level.verdict.value, "solutions": level.solutions,
+           "dimension": level.dimension, "nu": level.nu,
+           "parameter_values": dict(level.parameter_values),
+           "real_solutions": level.real_solutions}
+    if not data:
+        out["certificate_size"] = len(level.certificate)
+    return out
+
+
+@pytest.mark.parametrize("path", MODELS, ids=lambda p: p.stem)
+def test_identifiability_is_the_same_modulo_primes(path):
+    model = load_model(path)
+    backend = ModularBackend(min_unknowns=0)
+    exact = identifiability(model, backend="flint")
+    modular = identifiability(model, backend=backend)
+    assert _facts(modular, False) == _facts(exact, False)
+    assert _facts(modular.data, True) == _facts(exact.data, True)
+    assert backend.calls > 0 and backend.unlucky == []
+
+
+PAIRS = [("paper/A", "paper/B", None), ("paper/C", "paper/Cprime", None),
+         ("paper/Cprime", "paper/D", None), ("paper/Cprime", "paper/D", "p3=q3,p4=q4"),
+         ("principal_contacts/2d-vertex-edge-env1t-obj0t",
+          "principal_contacts/2d-edge-edge-env1t-obj1t", None),
+         ("principal_contacts/3d-vertex-face-env2t-obj0t",
+          "principal_contacts/3d-edge-face-env2t-obj0t", None)]
+
+
+@pytest.mark.parametrize("a, b, given", PAIRS)
+def test_distinguishability_is_the_same_modulo_primes(a, b, given):
+    ma, mb = load_model(LIBRARY / f"{a}.yaml"), load_model(LIBRARY / f"{b}.yaml")
+    exact = distinguishability(ma, mb, given=given, backend="flint")
+    modular = distinguishability(ma, mb, given=given, backend=ModularBackend(min_unknowns=0))
+    assert modular.verdict == exact.verdict and modular.data.verdict == exact.data.verdict
+    for name, d in exact.directions.items():
+        assert modular.directions[name]["generic"].verdict == d["generic"].verdict
+        assert modular.directions[name]["generic"].nu == d["generic"].nu
+        if d["uniform"].verdict.value != "open":  # over Q, > 12 unknowns are not attempted
+            assert modular.directions[name]["uniform"].verdict == d["uniform"].verdict
+        assert modular.data.directions[name].verdict == exact.data.directions[name].verdict
