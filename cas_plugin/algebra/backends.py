@@ -50,6 +50,10 @@ class Backend:
     name = "abstract"
     modular = False
 
+    def uses_primes(self, ring: Ring) -> bool:
+        """Whether the decisions about systems of ``ring`` are computed modulo primes."""
+        return False
+
     def groebner_z(self, zpolys: Sequence, ring: Ring) -> list:
         raise NotImplementedError
 
@@ -206,6 +210,11 @@ class SingularBackend(Backend):
         return _finish([parse_singular_poly(ln, ring, names) for ln in lines], ring)
 
 
+def _facts(answer):
+    """What two primes must agree on: a basis's prime-free facts, or a plain answer."""
+    return answer.facts() if isinstance(answer, modular.ModularBasis) else answer
+
+
 MODULAR_MIN_UNKNOWNS = 12
 """Fewest unknowns for which the modular backend goes to the primes.
 
@@ -251,6 +260,9 @@ class ModularBackend(Backend):
     def groebner_z(self, zpolys, ring):
         return self.exact.groebner_z(zpolys, ring)
 
+    def uses_primes(self, ring: Ring) -> bool:
+        return ring.nvars >= self.min_unknowns
+
     def describe(self) -> str:
         """One line for the evidence of a verdict: engine, primes, probability term."""
         a, b = self.primes[:2]
@@ -264,15 +276,13 @@ class ModularBackend(Backend):
         """``compute(prime)`` for the first two primes; a disagreement goes to the third."""
         self.calls += 1
         first, second = (compute(p) for p in self.primes[:2])
-        key = getattr(first, "facts", lambda: first)
-        if key() == getattr(second, "facts", lambda: second)():
+        if _facts(first) == _facts(second):
             return first
-        third = compute(self.primes[2])
-        facts = getattr(third, "facts", lambda: third)()
-        if facts == key():
+        third = _facts(compute(self.primes[2]))
+        if third == _facts(first):
             self.unlucky.append(self.primes[1])
             return first
-        if facts == getattr(second, "facts", lambda: second)():
+        if third == _facts(second):
             self.unlucky.append(self.primes[0])
             return second
         raise ComputationError("three random primes gave three different answers",
@@ -282,9 +292,6 @@ class ModularBackend(Backend):
                probes=()) -> "modular.ModularBasis":
         return self.agreed(lambda p: modular.basis_mod_p(zpolys, ring, p, probes=probes,
                                                          timeout=timeout))
-
-    def contains(self, sub, polys, ring, timeout: float | None = None) -> bool:
-        return self.agreed(lambda p: modular.contains_mod_p(sub, polys, ring, p, timeout))
 
     def count_values(self, zpolys, ring, zfunction, timeout: float | None = None) -> int:
         return self.agreed(lambda p: modular.values_mod_p(zpolys, ring, zfunction, p, timeout))

@@ -53,7 +53,7 @@ class Ideal:
                             for g in generators if not g.is_zero()]
         self.backend = get_backend(backend)
         # small systems are decided exactly: there flint over Q is the faster engine
-        self.modular = self.backend.modular and ring.nvars >= self.backend.min_unknowns
+        self.modular = self.backend.uses_primes(ring)
 
     @cached_property
     def decision(self):
@@ -173,7 +173,7 @@ class Ideal:
         if self.is_unit:
             return True
         if self.modular:
-            return self.backend.contains(self.zgenerators, [zpoly], self.ring)
+            return self.contains_all_z([zpoly])
         vec = flint.fmpz_mpoly_vec(self.zbasis, self.ring.zctx)
         return zpoly.reduction_primitive_part(vec).is_zero()
 

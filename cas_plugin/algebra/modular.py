@@ -30,7 +30,6 @@ __all__ = [
     "PRIMES_OF_30_BITS",
     "PRIME_BITS",
     "basis_mod_p",
-    "contains_mod_p",
     "random_primes",
     "unlucky_prime_bound",
     "values_mod_p",
@@ -168,15 +167,6 @@ def basis_mod_p(zpolys: Sequence, ring: Ring, prime: int, *, count: bool = True,
         elif line.startswith("@C"):
             outside = int(line[2:])
     return ModularBasis(prime, _minimal(lms), distinct, outside)
-
-
-def contains_mod_p(sub: Sequence, polys: Sequence, ring: Ring, prime: int,
-                   timeout: float | None = None) -> bool:
-    """Whether every polynomial of ``polys`` lies in the ideal of ``sub`` modulo ``prime``."""
-    if ring.nvars == 0 or not polys:
-        return basis_mod_p(sub, ring, prime, count=False).unit or not any(
-            int(c) % prime for p in polys for c in p.coeffs())
-    return basis_mod_p(sub, ring, prime, count=False, probes=polys, timeout=timeout).outside == 0
 
 
 def values_mod_p(zpolys: Sequence, ring: Ring, zfunction, prime: int,

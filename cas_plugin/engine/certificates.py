@@ -17,9 +17,10 @@ from itertools import combinations
 from cas_plugin.algebra.backends import get_backend, unlucky_primes
 from cas_plugin.algebra.ideal import Ideal, same_variety, unit_within
 
-__all__ = ["CONTRADICTION_TRIES", "EXHAUSTIVE_LIMIT", "EXHAUSTIVE_SECONDS", "MODULAR_TRIALS_BUDGET", "MODULAR_TRIAL_SECONDS", "TRIAL_FORK_UNKNOWNS", "TRIAL_SECONDS",
-           "UnitTest", "minimal_subset", "shortest_contradiction", "shortest_prefix",
-           "smallest_contradiction", "trial_budget", "trial_seconds", "unlucky_notes"]
+__all__ = ["CONTRADICTION_TRIES", "EXHAUSTIVE_LIMIT", "EXHAUSTIVE_SECONDS", "MODULAR_TRIALS_BUDGET",
+           "MODULAR_TRIAL_SECONDS", "TRIAL_FORK_UNKNOWNS", "TRIAL_SECONDS", "UnitTest",
+           "minimal_subset", "shortest_contradiction", "shortest_prefix", "smallest_contradiction",
+           "trial_budget", "trial_seconds", "unlucky_notes"]
 
 EXHAUSTIVE_LIMIT = 600  # subsets tried when searching a minimum certificate of a solution set
 EXHAUSTIVE_SECONDS = 5.0  # and the time they may take (a 12-unknown data-level search: 99 s)
@@ -44,8 +45,7 @@ def trial_seconds(backend, ring) -> float | None:
     Modulo a prime a trial's basis can be stopped (Singular runs in its own process), so a
     search never waits on one underdetermined subset; over Q trials run to the end.
     """
-    engine = get_backend(backend)
-    return MODULAR_TRIAL_SECONDS if engine.modular and ring.nvars >= engine.min_unknowns else None
+    return MODULAR_TRIAL_SECONDS if get_backend(backend).uses_primes(ring) else None
 
 
 def trial_budget(backend, ring) -> float | None:
@@ -201,13 +201,10 @@ class UnitTest:
     def __init__(self, ring, backend, slice_=None, *, fork_unknowns: int = TRIAL_FORK_UNKNOWNS,
                  budget: float | None = None):
         self.ring, self.backend, self.slice = ring, backend, slice_
-        engine = get_backend(backend)
-        if engine.modular and ring.nvars >= engine.min_unknowns:
-            # modulo a prime the hard trials take a fraction of a second: a generous limit
-            # that only a pathological system reaches
-            self.seconds = trial_seconds(backend, ring)
-        else:
-            self.seconds = TRIAL_SECONDS if ring.nvars > fork_unknowns else None
+        # modulo primes Singular's deadline stops a trial; over Q a forked child does
+        self.seconds = trial_seconds(backend, ring)
+        if self.seconds is None and ring.nvars > fork_unknowns:
+            self.seconds = TRIAL_SECONDS
         self.deadline = None if budget is None else time.monotonic() + budget
         self.undecided = 0
 
