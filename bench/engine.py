@@ -443,14 +443,33 @@ def scale_costs():
               f"unknown_knowns({str(CATALOGUE / '3d-edge-face-env2t-obj2t.yaml')!r})"),
              ("3d-face-face-env2t-obj3t, k unknown (16)",
               f"unknown_knowns({str(CATALOGUE / '3d-face-face-env2t-obj3t.yaml')!r})")]
-    head = ("from engine import unknown_knowns\n"
+    head = ("from engine import unknown_knowns, peg_pair\n"
             "from cas_plugin.model.contact_model import load_model\n"
-            "from cas_plugin.engine.identifiability import identifiability\n")
+            "from cas_plugin.engine.identifiability import identifiability\n"
+            "from cas_plugin.engine.distinguishability import distinguishability\n")
     for name, make in cases:
         ours = capped(head + f"identifiability({make}, backend='auto')")
         over_q = capped(head + f"identifiability({make}, backend='flint')")
         print(f"  identify {name:48s} ours {_q_text(ours):>9s} (target <= 10 s)   "
               f"flint over Q {_q_text(over_q)}")
+    for backend in ("auto", "flint"):
+        t = capped(head + f"a, b, given = peg_pair()\n"
+                          f"distinguishability(a, b, given=given, backend={backend!r})")
+        label = "ours" if backend == "auto" else "flint over Q"
+        print(f"  distinguish peg-in-hole-3d two-faces | seated (12 + 12 unknowns, the task's "
+              f"largest pair): {label} {_q_text(t)}" + (" (target <= 10 s)" if backend == "auto"
+                                                        else ""))
+
+
+def peg_pair():
+    """The largest pair of the spatial peg-in-hole task, as the task analysis poses it."""
+    from cas_plugin.task.compose import compose_task
+    from cas_plugin.task.decisions import pair_given
+    from cas_plugin.task.spec import load_task
+
+    states = {s.name: s for s in compose_task(load_task(ROOT / "library/tasks/peg-in-hole-3d.yaml"))}
+    a, b = states["two-faces"], states["seated"]
+    return a.model, b.model, pair_given(a, b) or None
 
 
 if __name__ == "__main__":

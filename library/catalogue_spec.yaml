@@ -15,6 +15,9 @@
 #   tag: text               suffix of the model name (only where the codes below do not tell variants apart)
 #   note: text              first sentence of the description
 #   paper: text             the paper's equation the variant reproduces
+#   modalities: [pose, pose+wrench]   what senses the contact (default [pose]): pose+wrench adds
+#                           the model <name>-ft, sensed by the gripper pose and a wrist
+#                           force-torque sensor (the contact wrenches, multipliers eliminated)
 # Names are <dim>d-<contact>-env<code>-obj<code>[-<tag>]; a code is the number of unknown angles
 # followed by t when a position or offset is unknown, or k when nothing on that side is unknown.
 
@@ -27,7 +30,8 @@ families:
     obj:
       features: [{kind: vertex, point: [u, u]}]
     variants:
-      - note: Environment edge and vertex in the gripper both unknown.
+      - modalities: [pose, pose+wrench]
+        note: Environment edge and vertex in the gripper both unknown.
         paper: eq. (12), model A
       - note: Only the environment edge is unknown; the vertex in the gripper is known.
         known: [obj]
@@ -45,7 +49,8 @@ families:
       rotation: {z: u}
       features: [{kind: edge, direction: [1, 0], offset: u}]
     variants:
-      - note: Manipulated edge and environment vertex both unknown.
+      - modalities: [pose, pose+wrench]
+        note: Manipulated edge and environment vertex both unknown.
         paper: eq. (13), model B
       - note: Only the environment vertex is unknown; the edge in the gripper is known.
         known: [obj]
@@ -63,7 +68,8 @@ families:
     obj:
       features: [{kind: vertex, point: [u, u, u]}]
     variants:
-      - note: Full environment orientation (three angles); over-parameterized, since every
+      - modalities: [pose, pose+wrench]
+        note: Full environment orientation (three angles); over-parameterized, since every
           rotation about the face normal leaves the contact unchanged (paper Example 3).
         paper: eq. (19), model C
       - note: Environment orientation reduced to two angles (x angle fixed at 0, the C' reduction
@@ -86,6 +92,13 @@ families:
         known: [env.rotation.y]
         tag: known-ry
         paper: eq. (23) with eq. (28)
+      - note: Both poses unknown, the features known - the principal contact of a task in which
+          every contact shares the pose of the object in the gripper (two angles and a position)
+          and the pose of the environment (three angles and a position), the vertex and the face
+          offset being known geometry (library/tasks/peg-in-hole-3d.yaml fixes the environment's
+          y and x angles of each face and shares the rest).
+        set: {env.translation: [u, u, u], env.features.0.offset: k, obj.rotation: {z: u, y: u},
+              obj.translation: [u, u, u], obj.features.0.point: [k, k, k]}
 
   - contact: face-vertex
     title: Face of the manipulated polyhedron on a vertex of the environment (spatial PC)
@@ -95,7 +108,8 @@ families:
       rotation: {z: u, y: u, x: u}
       features: [{kind: face, normal: [0, 0, 1], offset: u}]
     variants:
-      - note: Full orientation of the manipulated object in the gripper (three angles);
+      - modalities: [pose, pose+wrench]
+        note: Full orientation of the manipulated object in the gripper (three angles);
           over-parameterized like model C.
       - note: Object orientation reduced to two angles (x angle fixed at 0).
         set: {obj.rotation.x: 0}
@@ -114,6 +128,9 @@ families:
     obj:
       rotation: {z: u, y: u}
       features: [{kind: edge, direction: [1, 0, 0], point: [0, u, u]}]
+    # no pose+wrench variant: the line of action through the crossing point makes the
+    # eliminated wrench equations longer than a model file may hold (20000 characters per
+    # expression, cas_plugin.model.expressions) after 2 minutes of elimination
     variants:
       - note: Only the environment edge is unknown (two angles and its two coordinates across
           the edge); the manipulated edge is known.
@@ -141,7 +158,8 @@ families:
       translation: [u, u]
       features: [{kind: vertex, point: [0, 0]}, {kind: vertex, point: [k, 0]}]
     variants:
-      - note: Both end vertices of the manipulated edge (at the object origin and at a known
+      - modalities: [pose, pose+wrench]
+        note: Both end vertices of the manipulated edge (at the object origin and at a known
           length along the object x axis) on one environment edge; the object pose in the
           gripper and the environment edge are shared by the two vertex-edge contacts.
       - note: As the shared-pose formation with the object pose in the gripper known; only the
@@ -158,7 +176,8 @@ families:
       translation: [u, u, u]
       features: [{kind: vertex, point: [0, 0, 0]}, {kind: vertex, point: [k, 0, 0]}]
     variants:
-      - note: Both end vertices of the manipulated edge (along the object x axis, known length)
+      - modalities: [pose, pose+wrench]
+        note: Both end vertices of the manipulated edge (along the object x axis, known length)
           on one environment face; the object pose (two angles, the rotation about the edge is
           irrelevant) and the face are shared by the two vertex-face contacts.
       - note: Edge on a face as above, the face's y angle known (as in eq. 28).
@@ -180,7 +199,8 @@ families:
       rotation: {z: u, y: u}
       features: [{kind: face, normal: [0, 0, 1], offset: u}]
     variants:
-      - note: Both end vertices of an environment edge (along the environment x axis, known
+      - modalities: [pose, pose+wrench]
+        note: Both end vertices of an environment edge (along the environment x axis, known
           length) on one face of the manipulated object; the environment pose and the face are
           shared by the two face-vertex contacts.
 
@@ -197,7 +217,8 @@ families:
         - {kind: vertex, point: [k, 0, 0]}
         - {kind: vertex, point: [0, k, 0]}
     variants:
-      - note: Three vertices of a manipulated face (known positions in the object frame) on a
+      - modalities: [pose, pose+wrench]
+        note: Three vertices of a manipulated face (known positions in the object frame) on a
           known environment face; the object pose in the gripper (three angles and the origin)
           is unknown and shared by the three vertex-face contacts.
         known: [env]

@@ -154,14 +154,12 @@ class Ring:
     def to_sympy(self, poly):
         """The polynomial as a SymPy expression in the ring's variable names."""
         gens = [sympy.Symbol(n) for n in self.names]
-        total = sympy.Integer(0)
+        terms = []
         for monom, coeff in poly.terms():
-            term = sympy.Rational(int(coeff.p), int(coeff.q))
-            for g, e in zip(gens, monom):
-                if e:
-                    term *= g ** e
-            total += term
-        return total
+            factors = [g ** e for g, e in zip(gens, monom) if e]
+            terms.append(sympy.Mul(sympy.Rational(int(coeff.p), int(coeff.q)), *factors))
+        # one Add of all terms: adding them one by one re-sorts the sum each time (quadratic)
+        return sympy.Add(*terms)
 
     def reduce_trig(self, poly):
         """Rewrite ``c**2`` as ``1 - s**2`` for every trig pair until no power of ``c`` exceeds 1.

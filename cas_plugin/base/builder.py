@@ -412,6 +412,8 @@ def check(paths=None, base=None) -> list[str]:
             if m.digest not in ident:
                 problems.append(f"identifiability of {m.name} is not stored")
         for a, b, given, label in _pairs(catalogue):
+            if not _same_sensors(a, b):
+                continue  # never analysed (see _skip_reason), so never missing
             if (a.digest, b.digest, given) not in pairs and \
                     (b.digest, a.digest, reverse_given(given)) not in pairs:
                 problems.append(f"pair {label} is not stored")

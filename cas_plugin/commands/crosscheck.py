@@ -34,6 +34,10 @@ def register(sub, library):
                    help="take symbolic verdicts from the engine, not the theorem base")
     p.add_argument("--base", default=None, metavar="PATH",
                    help="theorem-base file to read (default: the shipped base + user base)")
+    p.add_argument("-j", "--jobs", type=int, default=1, metavar="N",
+                   help="worker processes checking models and pairs side by side (default 1, "
+                        "at most the CPU count); every target is seeded by --seed alone and "
+                        "the report keeps the order of --jobs 1")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.add_argument("--json", action="store_true", help="stable JSON on stdout")
     p.set_defaults(func=run)
@@ -46,6 +50,20 @@ def _positive(value, name, default):
         return default
     if not 1 <= value <= 100_000:
         raise ModelError("out of range", field=name, value=value, hint="use 1 to 100000")
+    return value
+
+
+def _jobs(value):
+    """``--jobs``: 1 to the number of CPUs this process may use."""
+    import os
+
+    from cas_plugin.errors import ModelError
+
+    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    cpus = max(1, cpus or 1)
+    if not 1 <= value <= cpus:
+        raise ModelError("out of range", field="--jobs", value=value,
+                         hint=f"use 1 to {cpus} (the CPUs available)")
     return value
 
 
@@ -67,6 +85,7 @@ def run(args) -> int:
     from cas_plugin.errors import MissingExtraError, ModelError
 
     _require_numeric()
+    jobs = _jobs(args.jobs)
     try:
         from cas_plugin.numeric.crosscheck import crosscheck
         from cas_plugin.numeric.fitting import DEFAULT_STARTS
@@ -87,7 +106,8 @@ def run(args) -> int:
     progress = None if args.quiet else (lambda text: print(f"crosscheck: {text}",
                                                            file=sys.stderr, flush=True))
     report = crosscheck(models, pairs, seed=args.seed, path_length=length, starts=starts,
-                        use_base=not args.engine, base_path=args.base, progress=progress)
+                        use_base=not args.engine, base_path=args.base, progress=progress,
+                        jobs=jobs)
     emit(report.to_dict(), args.json, format_report(report))
     return 0
 

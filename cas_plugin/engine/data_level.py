@@ -196,7 +196,8 @@ def compare_identifiability(data: DataIdentifiability, coef, model) -> DataIdent
     same = (data.verdict is coef.verdict and data.solutions == coef.solutions
             and data.dimension == coef.dimension)
     reasons = []
-    n_eq = len(model.equations)
+    # point contacts: one equation each, or the lines of action a force-torque model carries
+    n_eq = len(model.wrenches) or len(model.equations)
     unobservable = [q for q, info in data.quantities.items()
                     if info["verdict"] == Identifiability.UNIDENTIFIABLE.value]
     observable = [q for q, info in data.quantities.items()

@@ -167,7 +167,9 @@ def joint_points(ring: Ring, equations: Sequence, constraints: Sequence, params:
     The variables the equations are jointly affine in are solved for, the remaining
     relations on circles (see the module text); a variable solved to 0 (a degenerate
     configuration, e.g. an edge of length zero) is moved among the others for the next
-    draws.  Yields up to ``tries`` points, from the stream of ``seed + JOINT_SEED_OFFSET``.
+    draws, unless the equations force it to that value (:func:`_forced_constants`, e.g. a
+    force sensor that is 0 on the whole manifold).  Yields up to ``tries`` points, from the
+    stream of ``seed + JOINT_SEED_OFFSET``.
 
     Parameters
     ----------
@@ -314,11 +316,67 @@ def _joint_point(ring, equations, constraints, params, sensors, angles, rng, exc
     if any(at(e) != 0 for e in equations) or any(at(h) != 0 for h in constraints):
         return None
     zero = [a for a in chosen if values[a] == 0]
-    if zero:
-        # solved to 0: a factor of an equation (an edge of length 0), a degenerate point;
-        # the caller retries with it among the other variables
-        raise _Degenerate(zero)
+    # solved to 0 through the random choices: a factor of an equation (an edge of length 0),
+    # a degenerate point, and the caller retries with it among the other variables; solved to
+    # 0 because the equations allow no other value (f_x = 0 of a floor contact), it is a
+    # coordinate of every point, and drawing it at random instead would miss every point
+    degenerate = [a for a in zero if a not in _forced_constants(ring, equations, zero)]
+    if degenerate:
+        raise _Degenerate(degenerate)
     return values
+
+
+def _forced_constants(ring, equations, names) -> set[str]:
+    """The variables among ``names`` that the equations force to a constant.
+
+    ``v`` is forced when a combination of the equations with rational coefficients is
+    ``c v + d`` with ``c != 0``: then ``v = -d/c`` at every point of the incidence variety,
+    whatever the other coordinates are (a sensor that is identically 0 on the contact
+    manifold, e.g. the tangential force ``f_x`` of a frictionless floor contact).  That is
+    the case exactly when the column of ``v`` in the equations' coefficient matrix is not in
+    the span of the columns of the other non-constant monomials (the combination must cancel
+    all of them but not ``v``).  A value forced only through a factor (``v g = 0``) is not
+    detected: there ``g = 0`` is the generic choice and ``v = 0`` the degenerate one.
+
+    Parameters
+    ----------
+    ring : Ring
+    equations : sequence of fmpq_mpoly
+        Polynomials of ``ring`` (kept reduced modulo the circle relations, so that equal
+        functions have equal coefficients).
+    names : sequence of str
+        The variables to test.
+
+    Returns
+    -------
+    set of str
+
+    Examples
+    --------
+    >>> R = Ring(["x", "y", "z"])
+    >>> x, y, z = R.gen("x"), R.gen("y"), R.gen("z")
+    >>> sorted(_forced_constants(R, [x + y * z - 2, y * z], ["x", "y", "z"]))  # x = 2, y z = 0
+    ['x']
+    """
+    if not names:
+        return set()
+    terms = [e.to_dict() for e in equations]
+    constant = (0,) * ring.nvars
+    monoms = sorted({m for t in terms for m in t} - {constant})
+
+    def rank(columns) -> int:
+        if not columns:
+            return 0
+        entries = [t.get(m, flint.fmpq(0)) for t in terms for m in columns]
+        return flint.fmpq_mat(len(terms), len(columns), entries).rank()
+
+    forced = set()
+    for name in names:
+        unit = tuple(int(j == ring.index[name]) for j in range(ring.nvars))
+        others = [m for m in monoms if m != unit]
+        if unit in monoms and rank(others + [unit]) > rank(others):
+            forced.add(name)
+    return forced
 
 
 class _Degenerate(Exception):

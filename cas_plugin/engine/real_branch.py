@@ -21,6 +21,7 @@ __all__ = ["REAL_BITS", "RealBranch", "real_point"]
 
 REAL_BITS = 1000  # working precision of a real branch
 _TOLERANCE_EXPONENT = -300  # |x| < 2^this (relative to the row scale) counts as zero
+_NOISE_EXPONENT = -500  # a row below 2^this of the largest row is zero (the point has 700 bits)
 RECONSTRUCTION_DENOMINATOR = 10 ** 60
 
 
@@ -33,7 +34,11 @@ def _arb(v):
 
 
 def _mid_fraction(x) -> Fraction:
-    mant, exp = x.mid().man_exp()
+    mid = x.mid()
+    if not mid.is_finite():
+        # a division by a ball around 0 (a singular pivot): no usable value here
+        raise NotSmoothError("a real computation divided by zero: the point is singular")
+    mant, exp = mid.man_exp()
     mant, exp = int(mant), int(exp)
     return Fraction(mant * 2 ** exp) if exp >= 0 else Fraction(mant, 2 ** -exp)
 
@@ -66,11 +71,16 @@ class _Reals:
     def _echelon(rows, ncols):
         """Gauss-Jordan elimination with partial pivoting on the balls' midpoints (in C)."""
         tol = flint.arb(2) ** _TOLERANCE_EXPONENT
-        work = []
+        work, scales = [], []
         for r in rows:
             r = [_arb(c).mid() for c in r]
-            scale = max((abs(c) for c in r), key=_mid_fraction, default=flint.arb(0))
-            if not scale.is_zero():
+            scales.append((max((abs(c) for c in r), key=_mid_fraction, default=flint.arb(0)), r))
+        # a row far below the largest one is rounding noise of an exact zero (a jet order
+        # where every monomial vanishes): scaled to unit size it would count as independent
+        floor = max((sc for sc, _ in scales), key=_mid_fraction, default=flint.arb(0)) \
+            * flint.arb(2) ** _NOISE_EXPONENT
+        for scale, r in scales:
+            if not scale.is_zero() and scale > floor:
                 work.append([(c / scale).mid() for c in r])
         pivots, row = [], 0
         for col in range(ncols):
@@ -167,34 +177,65 @@ def real_point(ring: Ring, equations: Sequence, sensors: Sequence[str], angles: 
 
     From random starts in the sensor coordinates (angles as angles) the minimum-norm
     Newton step ``-J^T (J J^T)^-1 G`` converges quadratically to a nearby point of the
-    manifold when one exists; the point is then polished to :data:`REAL_BITS` bits.
+    manifold when one exists; the point is then polished to :data:`REAL_BITS` bits.  When
+    no start converges so, Levenberg-Marquardt steps (see :func:`_damped_step`), then
+    Newton on independent equations, are tried from the same starts.
     """
     import random
 
-    rng = random.Random(seed + 7777)
     old = flint.ctx.prec
     flint.ctx.prec = REAL_BITS
     try:
         ops = [ring.derivative_operator(x, x in angles) for x in sensors]
         jac = [[op(e) for op in ops] for e in equations]
-        for _ in range(tries):
-            sigma = [flint.arb(rng.uniform(-1.5, 1.5)) for _ in sensors]
-            for step in range(80):
-                values = _ring_values(ring, sensors, angles, sigma)
-                g = [_eval_arb(e, ring, values) for e in equations]
-                norm = max((abs(_mid_fraction(x)) for x in g), default=Fraction(0))
-                if norm < Fraction(2) ** (-(REAL_BITS * 7 // 10)):
+        # plain Newton first (it finds the points it always found); the damped iteration
+        # for states whose equations are dependent on the manifold (a face on a face)
+        for damped in (False, True):
+            rng = random.Random(seed + 7777)
+            for _ in range(tries):
+                sigma = [flint.arb(rng.uniform(-1.5, 1.5)) for _ in sensors]
+                values = _newton(ring, equations, sensors, angles, jac, sigma, damped)
+                if values is not None:
                     return values
-                if norm > 10 ** 8 or step == 79:
-                    break
-                J = [[_eval_arb(d, ring, values) for d in row] for row in jac]
-                delta = _min_norm_step(J, g)
-                if delta is None:
-                    break
-                sigma = [x - d for x, d in zip(sigma, delta)]
         return None
     finally:
         flint.ctx.prec = old
+
+
+def _newton(ring, equations, sensors, angles, jac, sigma, damped) -> dict | None:
+    """At most 80 steps from ``sigma``: the ring values of the point reached, or None."""
+    rows = None  # all equations until near the manifold, then independent ones (damped)
+    for step in range(80):
+        values = _ring_values(ring, sensors, angles, sigma)
+        g = [_eval_arb(e, ring, values) for e in equations]
+        if not all(x.mid().is_finite() for x in g):
+            return None  # a step through a singular Gram matrix diverged
+        norm = max((abs(_mid_fraction(x)) for x in g), default=Fraction(0))
+        if norm < Fraction(2) ** (-(REAL_BITS * 7 // 10)):
+            return values
+        if norm > 10 ** 8 or step == 79:
+            return None
+        J = [[_eval_arb(d, ring, values) for d in row] for row in jac]
+        if not damped:
+            delta = _min_norm_step(J, g)
+            if delta is None:
+                return None
+            sigma = [x - d for x, d in zip(sigma, delta)]
+            continue
+        if rows is None and norm < Fraction(2) ** -100:
+            # dependent equations (three of a face on a face, of rank two) would make the
+            # damped step as ill-conditioned as the distance left; plain Newton on
+            # independent ones converges to the same component
+            rows = _independent_rows(J)
+        if rows is not None:
+            J, g, norm = [J[i] for i in rows], [g[i] for i in rows], Fraction(0)
+        delta = _damped_step(J, g, norm)
+        if delta is None:
+            return None
+        # midpoints: the balls' radii would otherwise grow with every step until the
+        # damped Gram matrix can no longer be inverted
+        sigma = [(x - d).mid() for x, d in zip(sigma, delta)]
+    return None
 
 
 def _ring_values(ring, sensors, angles, sigma) -> dict:
@@ -217,6 +258,46 @@ def _eval_arb(poly, ring, values):
                 term = term * v ** e
         total += term
     return total
+
+
+def _independent_rows(J) -> list[int]:
+    """Indices of rows of ``J`` independent to 2^-40 of their length (Gram-Schmidt, in order)."""
+    basis, keep = [], []
+    tol = flint.arb(2) ** -40
+    for i, row in enumerate(J):
+        r = [c.mid() for c in row]
+        length = sum(c * c for c in r).sqrt()
+        for b in basis:
+            dot = sum(x * y for x, y in zip(r, b))
+            r = [(x - dot * y).mid() for x, y in zip(r, b)]
+        rest = sum(c * c for c in r).sqrt()
+        if not length.is_zero() and rest > tol * length:
+            basis.append([(c / rest).mid() for c in r])
+            keep.append(i)
+    return keep
+
+
+def _damped_step(J, g, norm):
+    """The Levenberg-Marquardt step ``J^T (J J^T + mu I)^-1 g`` with ``mu = |g|^2``.
+
+    A state of several contacts has more equations than independent ones (a face on a
+    face: three equations of rank two), so ``J J^T`` becomes singular as the point nears
+    the manifold and a plain minimum-norm step diverges; damping by ``|g|^2`` keeps the
+    step bounded and still converges quadratically to a point of a consistent system
+    (Yamashita and Fukushima's local error-bound theorem).  None when no step exists.
+    """
+    m = flint.arb_mat(len(J), len(J[0]), [c for r in J for c in r])
+    mu = flint.arb(norm.numerator) / flint.arb(norm.denominator)
+    mu = mu * mu
+    gram = m * m.transpose()
+    for i in range(len(J)):
+        gram[i, i] += mu
+    try:
+        y = gram.solve(flint.arb_mat(len(g), 1, g))
+    except (ZeroDivisionError, ValueError):
+        return None
+    step = m.transpose() * y
+    return [step[k, 0] for k in range(len(J[0]))]
 
 
 def _min_norm_step(J, g):

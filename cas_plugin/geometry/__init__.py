@@ -8,18 +8,20 @@ the same models with a wrist force-torque reading (paper Section 6).
 
 from cas_plugin.geometry.contacts import (CONVENTIONS, PRINCIPAL_CONTACTS, Side, contact_formation, edge_edge,
                                           edge_face, edge_vertex, face_edge, face_face, face_vertex,
-                                          planar_edge_edge, vertex_edge, vertex_face)
+                                          line_of_action, planar_edge_edge, vertex_edge, vertex_face)
 from cas_plugin.geometry.features import FEATURE_KINDS, Edge, Face, Vertex, feature_from_data
 from cas_plugin.geometry.frames import (AXES, PLANAR_SENSORS, SPATIAL_SENSORS, AngleSlot, ParameterBook, Pose,
                                         PoseSpec, Slot, gripper_pose, reduce_circles)
 from cas_plugin.geometry.wrench import (WRENCH_SENSORS, WrenchElimination, contact_wrenches,
-                                        eliminate_multipliers, with_wrench, wrench_formation)
+                                        eliminate_multipliers, force_torque, with_wrench,
+                                        wrench_formation, wrench_of)
 
 __all__ = [
     "AXES", "AngleSlot", "CONVENTIONS", "Edge", "FEATURE_KINDS", "Face", "PLANAR_SENSORS",
     "PRINCIPAL_CONTACTS", "ParameterBook", "Pose", "PoseSpec", "SPATIAL_SENSORS", "Side", "Slot",
     "Vertex", "WRENCH_SENSORS", "WrenchElimination", "contact_formation", "contact_wrenches",
     "edge_edge", "edge_face", "edge_vertex", "eliminate_multipliers", "face_edge", "face_face",
-    "face_vertex", "feature_from_data", "gripper_pose", "planar_edge_edge", "reduce_circles",
-    "vertex_edge", "vertex_face", "with_wrench", "wrench_formation",
+    "face_vertex", "feature_from_data", "force_torque", "gripper_pose", "line_of_action",
+    "planar_edge_edge", "reduce_circles", "vertex_edge", "vertex_face", "with_wrench",
+    "wrench_formation", "wrench_of",
 ]

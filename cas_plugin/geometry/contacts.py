@@ -40,6 +40,7 @@ __all__ = [
     "face_edge",
     "face_face",
     "face_vertex",
+    "line_of_action",
     "planar_edge_edge",
     "vertex_edge",
     "vertex_face",
@@ -265,6 +266,30 @@ def _dot(a, b) -> sympy.Expr:
     return sum((x * y for x, y in zip(a, b)), sympy.Integer(0))
 
 
+def line_of_action(scene: _Scene, m, e) -> tuple:
+    """``(f, P, d)`` of the point contact between object feature ``m`` and environment ``e``.
+
+    The contact's wrench is ``(f, P x d)`` (planar ``(f_x, f_y, P_x d_y - P_y d_x)``): the
+    force ``f`` along the contact normal, ``P`` a point of its line of action, ``d`` the
+    normal itself (``f`` scaled to stay polynomial for crossing edges), all in the world frame.
+    """
+    kind = PRINCIPAL_CONTACTS.get((scene.dim, m.kind, e.kind))
+    if kind is None:
+        scene.equation(m, e)  # raises the GeometryError naming the principal contacts
+    if kind == "edge-edge":
+        # crossing edges: the line of action passes through the crossing point
+        # c = a + tau d_e, with tau = -num/den from (c - b) . (d_m x n) = 0; den = -|n|^2 != 0,
+        # and the column is scaled by den (the same line of action, a polynomial wrench)
+        d_m, d_e = scene.world_vector(m.direction, "object"), e.direction
+        n = d_m.cross(d_e)
+        a, b = scene.world_point(e), scene.world_point(m)
+        num, den = _dot(a - b, d_m.cross(n)), _dot(d_e, d_m.cross(n))
+        return den * n, den * a - num * d_e, n
+    vertex, plane = (m, e) if m.kind == "vertex" else (e, m)
+    n = scene.world_vector(plane.normal, plane.side)
+    return n, scene.world_point(vertex), n
+
+
 def _pairs_of(pairs, env: Side, obj: Side):
     if pairs is None:
         if len(env.features) == 1:
@@ -347,10 +372,23 @@ def contact_formation(dim: int, env: Side, obj: Side, *, name: str, pairs=None, 
                                 hint="check the feature kinds of the object and the environment")
         kinds.append(kind)
         equations.append(eq)
-    return _model(scene, equations, kinds, name, title, description, source)
+    # the lines of action of the same scene ride along, so that a composition of this model
+    # (a task state) can be sensed by force-torque too (cas_plugin.geometry.wrench)
+    lines = [_wrench_entry(line_of_action(scene, scene.placed["object"][i],
+                                          scene.placed["environment"][j])) for i, j in pairs]
+    return _model(scene, equations, kinds, name, title, description, source, lines)
 
 
-def _model(scene: _Scene, equations, kinds, name, title, description, source) -> ContactModel:
+def _wrench_entry(line) -> dict:
+    force, point, direction = ([str(c) for c in v] for v in line)
+    entry = {"force": force, "point": point}
+    if direction != force:
+        entry["direction"] = direction
+    return entry
+
+
+def _model(scene: _Scene, equations, kinds, name, title, description, source,
+           wrenches=None) -> ContactModel:
     book = scene.book
     sensor_pairs = [(sympy.cos(sympy.Symbol(a)), sympy.sin(sympy.Symbol(a))) for a in scene.angles]
     pairs = sensor_pairs + book.pairs
@@ -386,6 +424,8 @@ def _model(scene: _Scene, equations, kinds, name, title, description, source) ->
     }
     if book.known:
         data["known"] = list(book.known)
+    if wrenches:
+        data["wrenches"] = wrenches
     return model_from_mapping(data)
 
 

@@ -42,7 +42,7 @@ import sympy
 from cas_plugin.algebra.polys import PointValue, Ring, cos_name, evaluate, sin_name, to_fmpz_primitive
 from cas_plugin.algebra.sampling import Sampler, unit_sphere
 from cas_plugin.errors import GeometryError
-from cas_plugin.geometry.contacts import PRINCIPAL_CONTACTS, Side, _model, _pairs_of, _Scene
+from cas_plugin.geometry.contacts import Side, _model, _pairs_of, _Scene, line_of_action
 from cas_plugin.geometry.frames import reduce_circles
 from cas_plugin.model.contact_model import ContactModel, model_from_mapping
 
@@ -51,8 +51,10 @@ __all__ = [
     "WrenchElimination",
     "contact_wrenches",
     "eliminate_multipliers",
+    "force_torque",
     "with_wrench",
     "wrench_formation",
+    "wrench_of",
 ]
 
 WRENCH_SENSORS = {2: ("f_x", "f_y", "m_z"), 3: ("f_x", "f_y", "f_z", "m_x", "m_y", "m_z")}
@@ -86,27 +88,17 @@ class WrenchElimination:
     on_manifold: bool
 
 
+def wrench_of(force, point, direction) -> sympy.Matrix:
+    """The wrench ``(f, P x d)`` of a line of action (planar: 3 components)."""
+    f, p, d = (sympy.Matrix(list(v)) for v in (force, point, direction))
+    if len(f) == 2:
+        return sympy.Matrix([f[0], f[1], p[0] * d[1] - p[1] * d[0]])
+    return f.col_join(p.cross(d))
+
+
 def _wrench(scene: _Scene, m, e) -> sympy.Matrix:
     """The wrench of the point contact between object feature ``m`` and environment ``e``."""
-    kind = PRINCIPAL_CONTACTS.get((scene.dim, m.kind, e.kind))
-    if kind is None:
-        scene.equation(m, e)  # raises the GeometryError naming the principal contacts
-    if kind == "edge-edge":
-        # crossing edges: the line of action passes through the crossing point
-        # c = a + tau d_e, with tau = -num/den from (c - b) . (d_m x n) = 0; den = -|n|^2 != 0,
-        # and the column is scaled by den (the same line of action, a polynomial wrench)
-        d_m, d_e = scene.world_vector(m.direction, "object"), e.direction
-        n = d_m.cross(d_e)
-        a, b = scene.world_point(e), scene.world_point(m)
-        num, den = _dot(a - b, d_m.cross(n)), _dot(d_e, d_m.cross(n))
-        point = den * a - num * d_e
-        return (den * n).col_join(point.cross(n))
-    vertex, plane = (m, e) if m.kind == "vertex" else (e, m)
-    n = scene.world_vector(plane.normal, plane.side)
-    c = scene.world_point(vertex)
-    if scene.dim == 2:
-        return sympy.Matrix([n[0], n[1], c[0] * n[1] - c[1] * n[0]])
-    return n.col_join(c.cross(n))
+    return wrench_of(*line_of_action(scene, m, e))
 
 
 def _dot(a, b) -> sympy.Expr:
@@ -254,8 +246,8 @@ def _rank(rows) -> int:
     return flint.fmpq_mat(len(rows), len(rows[0]), [c for r in rows for c in r]).rank()
 
 
-def eliminate_multipliers(model: ContactModel, wrenches: Sequence, *, seed: int = 0
-                          ) -> WrenchElimination:
+def eliminate_multipliers(model: ContactModel, wrenches: Sequence, *, seed: int = 0,
+                          allow_full: bool = False) -> WrenchElimination:
     """Eliminate the multipliers of ``w = sum_i lambda_i W_i``: the generating minors.
 
     Parameters
@@ -267,6 +259,10 @@ def eliminate_multipliers(model: ContactModel, wrenches: Sequence, *, seed: int 
         The contact wrenches (6 components, planar 3), e.g. from :func:`contact_wrenches`.
     seed : int
         Seed of the random points (the rank is the maximum over two points).
+    allow_full : bool
+        When the wrenches span every wrench, return an elimination without equations (the
+        reading is unconstrained; in a task it still tells this state from states of smaller
+        span) instead of raising.
 
     Returns
     -------
@@ -312,11 +308,12 @@ def eliminate_multipliers(model: ContactModel, wrenches: Sequence, *, seed: int 
     r = max(ranks)
     if r == 0:
         raise GeometryError("the contact wrenches vanish identically", field="wrenches")
-    if r == size:
+    if r == size and not allow_full:
         raise GeometryError(f"the contact wrenches span all {size} wrench components: the "
                             "multipliers absorb any reading, no equation is left",
                             field="wrenches", value=r,
-                            hint="a force-torque sensor adds nothing to this state")
+                            hint="a force-torque sensor adds nothing to this state alone "
+                                 "(allow_full=True keeps it: the reading is unconstrained)")
     num = numeric[ranks.index(r)]
     values = points[ranks.index(r)][0]
     at = PointValue(raw, values)
@@ -324,6 +321,8 @@ def eliminate_multipliers(model: ContactModel, wrenches: Sequence, *, seed: int 
     for k in range(len(wrenches)):
         if _rank([[row[c] for c in cols + [k]] for row in num]) > len(cols):
             cols.append(k)
+    if r == size:  # every reading is some combination of the contact wrenches
+        return WrenchElimination(r, tuple(cols), tuple(range(size)), (), on)
     minors = {}
 
     def minor(rows):
@@ -363,7 +362,7 @@ def eliminate_multipliers(model: ContactModel, wrenches: Sequence, *, seed: int 
 
 
 def with_wrench(model: ContactModel, wrenches: Sequence, *, name: str | None = None,
-                seed: int = 0, note: str = "") -> ContactModel:
+                seed: int = 0, note: str = "", allow_full: bool = False) -> ContactModel:
     """``model`` with the wrench sensors and the minors of :func:`eliminate_multipliers` added.
 
     The result has the sensors ``f_x, f_y, f_z, m_x, m_y, m_z`` (planar ``f_x, f_y, m_z``) after
@@ -381,6 +380,9 @@ def with_wrench(model: ContactModel, wrenches: Sequence, *, name: str | None = N
     seed : int
     note : str
         Extra text for the description (e.g. how the wrenches were reconstructed).
+    allow_full : bool
+        See :func:`eliminate_multipliers`: a state whose wrenches span every wrench gets the
+        wrench sensors and no equation.
 
     Examples
     --------
@@ -391,7 +393,7 @@ def with_wrench(model: ContactModel, wrenches: Sequence, *, name: str | None = N
     >>> ft.name, ft.sensors, len(ft.equations)
     ('toy-ft', ('z', 'f_x', 'f_y', 'f_z', 'm_x', 'm_y', 'm_z'), 6)
     """
-    elim = eliminate_multipliers(model, wrenches, seed=seed)
+    elim = eliminate_multipliers(model, wrenches, seed=seed, allow_full=allow_full)
     size = len(wrenches[0])
     names = WRENCH_SENSORS[3 if size == 6 else 2]
     comps = ", ".join(names)
@@ -400,6 +402,10 @@ def with_wrench(model: ContactModel, wrenches: Sequence, *, name: str | None = N
              "a random point of the parameter and angle circles (no point of the contact "
              "manifold was solved)")
     text = (f"Force-torque sensing: the measured wrench ({comps}, world frame) is "
+            f"sum_i lambda_i W_i over the {len(wrenches)} frictionless contact wrench(es) "
+            f"W_i = (n_i, c_i x n_i), which span every wrench (rank {elim.rank} at {where}): "
+            "any reading is admitted, no equation is added.") if not elim.equations else (
+            f"Force-torque sensing: the measured wrench ({comps}, world frame) is "
             f"sum_i lambda_i W_i over the {len(wrenches)} frictionless contact wrench(es) "
             f"W_i = (n_i, c_i x n_i); the multipliers lambda_i are eliminated exactly: w lies in "
             f"the span of the W_i, of generic rank {elim.rank} (at {where}), so the "
@@ -413,6 +419,36 @@ def with_wrench(model: ContactModel, wrenches: Sequence, *, name: str | None = N
     data["sensors"] = list(model.sensors) + list(names)
     data["equations"] = data["equations"] + [str(e) for e in elim.equations]
     return model_from_mapping(data)
+
+
+def force_torque(model: ContactModel, *, name: str | None = None, seed: int = 0,
+                 allow_full: bool = False) -> ContactModel:
+    """The force-torque model of ``model`` from the lines of action it carries (``wrenches``).
+
+    Catalogue models and the task states composed of them carry the lines of action of their
+    point contacts; this is :func:`with_wrench` of the model and their wrenches.
+
+    Raises
+    ------
+    GeometryError
+        When the model carries no lines of action (a hand-written model without
+        ``wrenches:``).
+
+    Examples
+    --------
+    >>> m = model_from_mapping({"name": "floor", "sensors": ["z"], "parameters": ["d"],
+    ...     "equations": ["z - d"], "wrenches": [{"force": [0, 0, 1], "point": [0, 0, "z"]}]})
+    >>> ft = force_torque(m)
+    >>> ft.name, ft.equations[1:]
+    ('floor-ft', (f_x, f_y, m_x, m_y, m_z))
+    """
+    if not model.wrenches:
+        raise GeometryError("the model carries no lines of action of its contacts",
+                            path=model.path, field="wrenches", value=model.name,
+                            hint="models from cas_plugin.geometry (the catalogue) carry them; "
+                                 "add wrenches: [{force: [...], point: [...]}] per contact")
+    return with_wrench(model, [wrench_of(*w) for w in model.wrenches], name=name, seed=seed,
+                       allow_full=allow_full)
 
 
 def wrench_formation(dim: int, env: Side, obj: Side, *, name: str, pairs=None, title: str = "",

@@ -23,7 +23,7 @@ _MODEL_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")
 _RESERVED = {"sin", "cos", "sqrt", "pi", "E", "I", "oo", "S", "N", "O", "Q"}
 _REQUIRED = ("name", "sensors", "parameters", "equations")
 _OPTIONAL = ("title", "angles", "constraints", "quantities", "known", "definitions", "source",
-             "description")
+             "description", "wrenches")
 
 
 @dataclass(frozen=True)
@@ -48,6 +48,13 @@ class ContactModel:
         Physical quantities whose identifiability is reported.
     known : tuple of str
         Parameters whose values the estimator knows (eq. 28 of the paper).
+    wrenches : tuple of (force, point, direction)
+        Optional: the line of action of each frictionless point contact in the world frame
+        (3-vectors, planar 2): its wrench is ``(force, point x direction)``
+        (:func:`cas_plugin.geometry.wrench.wrench_of`), from which
+        :func:`cas_plugin.geometry.wrench.with_wrench` builds the force-torque model of
+        this state or of a composition of it.  They are not part of the pose model's
+        mathematics (:meth:`canonical_text` leaves them out).
 
     Examples
     --------
@@ -65,6 +72,7 @@ class ContactModel:
     constraints: tuple[sympy.Expr, ...] = ()
     quantities: tuple[tuple[str, tuple[sympy.Expr, ...]], ...] = ()
     known: tuple[str, ...] = ()
+    wrenches: tuple[tuple[tuple[sympy.Expr, ...], ...], ...] = ()
     title: str = ""
     source: str = ""
     description: str = ""
@@ -111,6 +119,8 @@ class ContactModel:
             data["quantities"] = {q: [_to_text(c) for c in comps] for q, comps in self.quantities}
         if self.known:
             data["known"] = list(self.known)
+        if self.wrenches:
+            data["wrenches"] = [_line_text(w) for w in self.wrenches]
         if self.source:
             data["source"] = self.source
         return data
@@ -138,6 +148,14 @@ def _replace(model, **changes):
 
 def _to_text(expr) -> str:
     return str(expr)
+
+
+def _line_text(line) -> dict:
+    force, point, direction = ([_to_text(c) for c in v] for v in line)
+    out = {"force": force, "point": point}
+    if direction != force:
+        out["direction"] = direction
+    return out
 
 
 def _fail(msg, path, field_, value=None, hint=""):
@@ -238,6 +256,7 @@ def model_from_mapping(data, path=None) -> ContactModel:
                              {k: v for k, v in definitions.items()
                               if v.free_symbols <= set(psymbols.values())}, required=False)
     quantities = _quantities(data, path, psymbols, definitions)
+    wrenches = _wrenches(data, path, symbols, angles, definitions)
     known = _name_list(data, "known", path, required=False)
     for i, k in enumerate(known):
         if k not in parameters:
@@ -260,7 +279,8 @@ def model_from_mapping(data, path=None) -> ContactModel:
             _fail("must be a string", path, key, data[key])
     return ContactModel(name=name, sensors=sensors, angles=angles, parameters=parameters,
                         equations=equations, constraints=constraints, quantities=quantities,
-                        known=known, title=data.get("title", ""), source=data.get("source", ""),
+                        known=known, wrenches=wrenches, title=data.get("title", ""),
+                        source=data.get("source", ""),
                         description=data.get("description", ""), path=path)
 
 
@@ -306,6 +326,39 @@ def _quantities(data, path, psymbols, definitions):
                                         field=f"quantities.{key}[{i}]")
                        for i, c in enumerate(comps))
         out.append((key, parsed))
+    return tuple(out)
+
+
+def _wrenches(data, path, symbols, angles, definitions):
+    """``wrenches``: per point contact its line of action ``{force, point[, direction]}``."""
+    raw = data.get("wrenches")
+    if raw is None:
+        return ()
+    if not isinstance(raw, list):
+        _fail("must be a list of lines of action", path, "wrenches", raw,
+              hint="each entry: {force: [...], point: [...], direction: [...] (optional)}")
+    out, size = [], None
+    for i, entry in enumerate(raw):
+        where = f"wrenches[{i}]"
+        if not isinstance(entry, dict) or set(entry) - {"force", "point", "direction"} \
+                or not {"force", "point"} <= set(entry):
+            _fail("a line of action is a mapping with force, point and optionally direction",
+                  path, where, entry)
+        vectors = []
+        for key in ("force", "point", "direction"):
+            comps = entry.get(key, entry["force"])
+            size = size or (len(comps) if isinstance(comps, list) else None)
+            if not isinstance(comps, list) or len(comps) not in (2, 3) or len(comps) != size:
+                _fail("a vector of 3 components (planar 2), the same size in every entry",
+                      path, f"{where}.{key}", comps)
+            vector = []
+            for j, text in enumerate(comps):
+                at = f"{where}.{key}[{j}]"
+                expr = parse_expression(text, symbols, angles, definitions, path=path, field=at)
+                _check_angles_only_in_trig(expr, angles, symbols, path, at)
+                vector.append(expr)
+            vectors.append(tuple(vector))
+        out.append(tuple(vectors))
     return tuple(out)
 
 

@@ -25,20 +25,43 @@ __all__ = [
 
 
 def _vector_fn(exprs: Sequence[sympy.Expr], args: Sequence[sympy.Symbol]):
-    """A NumPy function of ``args`` returning ``exprs`` stacked as ``(len(exprs), *shape)``."""
+    """A NumPy function of ``args`` returning ``exprs`` stacked as ``(len(exprs), *shape)``.
+
+    ``call(*values, shape=..., dtype=...)`` may be told the broadcast shape and the dtype
+    (as :class:`CompiledModel` does: it knows them); otherwise they come from ``values``.
+    The entries are written into one preallocated array (no per-entry ``broadcast_to`` and
+    ``stack``): the values are exactly those of the generated function.
+    """
     exprs = list(exprs)
     fn = sympy.lambdify(list(args), exprs, modules="numpy", cse=True) if exprs else None
+    count = len(exprs)
 
-    def call(*values):
-        shape = np.broadcast_shapes(*(np.shape(v) for v in values)) if values else ()
+    def call(*values, shape=None, dtype=None):
+        if shape is None:
+            shape = np.broadcast_shapes(*(np.shape(v) for v in values)) if values else ()
         if fn is None:
             return np.zeros((0,) + shape)
-        out = fn(*values)
-        # complex parameters (the complex fit) keep their imaginary parts
-        dtype = complex if any(np.iscomplexobj(v) for v in values) else float
-        return np.stack([np.broadcast_to(np.asarray(o, dtype=dtype), shape) for o in out])
+        if dtype is None:
+            # complex parameters (the complex fit) keep their imaginary parts
+            dtype = complex if any(np.iscomplexobj(v) for v in values) else float
+        out = np.empty((count,) + shape, dtype=dtype)
+        for i, o in enumerate(fn(*values)):
+            out[i] = o
+        return out
 
     return call
+
+
+def _dtype(p):
+    """``complex`` for a complex parameter vector (the complex fit), else ``float``."""
+    return complex if np.iscomplexobj(p) else float
+
+
+def _points(S) -> tuple:
+    """The broadcast shape of the sensor columns ``S.T``: ``(N,)`` (``()`` without sensors)."""
+    if S.ndim == 2 and S.shape[1]:
+        return S.shape[:1]
+    return np.broadcast_shapes(*(np.shape(c) for c in S.T))
 
 
 class CompiledModel:
@@ -109,29 +132,32 @@ class CompiledModel:
 
     def f(self, p, S) -> np.ndarray:
         """``F(p, s_i)`` as an ``(N, n_eq)`` array."""
-        return self._f(*p, *np.asarray(S, float).T).T
+        S = np.asarray(S, float)
+        return self._f(*p, *S.T, shape=_points(S), dtype=_dtype(p)).T
 
     def f_p(self, p, S) -> np.ndarray:
         """``dF/dp_free`` as ``(N, n_eq, n_free)``."""
         S = np.asarray(S, float)
-        return self._fp(*p, *S.T).T.reshape(len(S), self.n_eq, self.n_free)
+        return self._fp(*p, *S.T, shape=_points(S), dtype=_dtype(p)).T.reshape(
+            len(S), self.n_eq, self.n_free)
 
     def f_s(self, p, S) -> np.ndarray:
         """``dF/ds`` as ``(N, n_eq, n_sensors)``."""
         S = np.asarray(S, float)
-        return self._fs(*p, *S.T).T.reshape(len(S), self.n_eq, self.n_sensors)
+        return self._fs(*p, *S.T, shape=_points(S), dtype=_dtype(p)).T.reshape(
+            len(S), self.n_eq, self.n_sensors)
 
     def h(self, p) -> np.ndarray:
-        return self._h(*p)
+        return self._h(*p, shape=(), dtype=_dtype(p))
 
     def h_p(self, p) -> np.ndarray:
-        return self._hp(*p).reshape(-1, self.n_free)
+        return self._hp(*p, shape=(), dtype=_dtype(p)).reshape(-1, self.n_free)
 
     def quantity(self, name, p) -> np.ndarray:
-        return self._q[name](*p)
+        return self._q[name](*p, shape=(), dtype=_dtype(p))
 
     def quantity_p(self, name, p) -> np.ndarray:
-        return self._qp[name](*p).reshape(-1, self.n_free)
+        return self._qp[name](*p, shape=(), dtype=_dtype(p)).reshape(-1, self.n_free)
 
     # -- which sensors to solve for ---------------------------------------------------------
     def _affine_in(self, names: set) -> bool:
@@ -162,7 +188,7 @@ class CompiledModel:
         return plans
 
 
-@lru_cache(maxsize=64)
+@lru_cache(maxsize=1024)
 def _compiled_cached(model, sensors, angles, free) -> CompiledModel:
     return CompiledModel(model, sensors, angles, free)
 

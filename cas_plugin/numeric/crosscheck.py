@@ -21,7 +21,7 @@ from fractions import Fraction
 from typing import Any, Iterable, Optional
 
 from cas_plugin.engine.results import DistinguishabilityResult, IdentifiabilityResult, Record
-from cas_plugin.errors import ComputationError
+from cas_plugin.errors import ComputationError, ModelError
 from cas_plugin.model.contact_model import ContactModel
 from cas_plugin.numeric.distinguishability import NumericDistinguishability, fit_evidence
 from cas_plugin.numeric.findings import (DISAGREEMENT, STALE, UNVERIFIED, Finding, identifiability_findings,
@@ -297,10 +297,124 @@ def check_distinguishability(model_a: ContactModel, model_b: ContactModel, *, gi
 
 # -- runs ---------------------------------------------------------------------------------------
 
+def _label(task) -> str:
+    """The progress text of one target: ``identifiability M`` or ``distinguishability A vs B``."""
+    kind, item = task
+    if kind == "identifiability":
+        return f"identifiability {item.name}"
+    a, b, given = item
+    return f"distinguishability {a.name} vs {b.name}" + (f" given {given}" if given else "")
+
+
+def _check(task, seed, path_length, starts, tb):
+    """One target's check; its seeds are ``seed`` itself, whatever ran before or beside it."""
+    kind, item = task
+    if kind == "identifiability":
+        sym, src = symbolic_identifiability(item, seed=seed, use_base=tb is not None, base=tb)
+        return check_identifiability(item, seed=seed, path_length=path_length, starts=starts,
+                                     symbolic=sym, source=src)
+    a, b, given = item
+    sym, src = symbolic_distinguishability(a, b, given=given, seed=seed,
+                                           use_base=tb is not None, base=tb)
+    return check_distinguishability(a, b, given=given, seed=seed, path_length=path_length,
+                                    starts=starts, symbolic=sym, source=src)
+
+
+_WORKER: dict = {}  # in a worker process: its targets, settings and own theorem-base handle
+
+
+def _worker_init(tasks, settings, use_base, base_path, paths) -> None:
+    from cas_plugin.numeric.simulation import share_paths
+
+    share_paths(paths)
+    _WORKER.update(tasks=tasks, settings=settings,
+                   base=open_base(base_path) if use_base else None)
+
+
+def _worker_check(index: int):
+    """``("ok", check)`` or ``("error", text, traceback)``: every failure travels back as data."""
+    import traceback
+
+    try:
+        return "ok", _check(_WORKER["tasks"][index], *_WORKER["settings"], _WORKER["base"])
+    except Exception as exc:  # noqa: BLE001 -- reported by the parent with the target named
+        return "error", f"{type(exc).__name__}: {exc}", traceback.format_exc()
+
+
+def _usable_cpus() -> int:
+    import os
+
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover -- not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _run_parallel(tasks, jobs, settings, use_base, base_path, progress) -> list:
+    """Every task's check in worker processes, in the order of ``tasks``.
+
+    The workers are forked (the targets are inherited, not pickled; ``spawn`` where there
+    is no fork); each opens its own theorem-base handle, and they share their simulated
+    sensor paths (a model's path serves every pair it is the source of; see
+    :func:`~cas_plugin.numeric.simulation.share_paths`).  A worker that raises, or dies,
+    stops the run with a :class:`~cas_plugin.errors.ComputationError` naming the target.
+    """
+    import multiprocessing as mp
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
+
+    methods = mp.get_all_start_methods()
+    ctx = mp.get_context("fork" if "fork" in methods else "spawn")
+    results: list = [None] * len(tasks)
+    manager = ctx.Manager()
+    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_worker_init,
+                               initargs=(tasks, settings, use_base, base_path, manager.dict()))
+    finished = False
+    try:
+        futures = {pool.submit(_worker_check, i): i for i in range(len(tasks))}
+        pending, done_count = set(futures), 0
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for future in sorted(done, key=futures.get):
+                i = futures[future]
+                try:
+                    outcome = future.result()
+                except BrokenProcessPool as exc:
+                    raise ComputationError(
+                        f"a crosscheck worker process died while checking {_label(tasks[i])}",
+                        detail=f"{exc} (killed, out of memory, or a crash in compiled code); "
+                               "rerun with --jobs 1 to see the target's own error") from None
+                if outcome[0] == "error":
+                    raise ComputationError(f"crosscheck of {_label(tasks[i])} failed in a "
+                                           f"worker process: {outcome[1]}", detail=outcome[2])
+                results[i] = outcome[1]
+                done_count += 1
+                if progress:
+                    progress(f"{_label(tasks[i])} (done {done_count}/{len(tasks)})")
+        finished = True
+    finally:
+        if finished:
+            pool.shutdown(wait=True)
+        else:  # an error or an interrupt: stop the other workers now, do not wait for them
+            workers = list((getattr(pool, "_processes", None) or {}).values())
+            pool.shutdown(wait=False, cancel_futures=True)
+            for proc in workers:
+                if proc.is_alive():
+                    proc.kill()
+        manager.shutdown()
+    return results
+
+
 def crosscheck(models: Iterable[ContactModel] = (), pairs: Iterable = (), *, seed: int = 0,
                path_length: int = DEFAULT_PATH_LENGTH, starts: int = DEFAULT_STARTS,
-               use_base: bool = True, base_path=None, progress=None) -> CrosscheckReport:
+               use_base: bool = True, base_path=None, progress=None,
+               jobs: int = 1) -> CrosscheckReport:
     """Check every model's identifiability and every pair's distinguishability.
+
+    Every target (a model, a pair or a given condition) is checked on its own: its
+    random points, paths and starts are seeded by ``seed`` alone, never by what ran
+    before or beside it, and the checks keep the order of ``models`` and ``pairs``, so
+    ``jobs`` changes neither what is checked nor the report's order.
 
     Parameters
     ----------
@@ -312,7 +426,23 @@ def crosscheck(models: Iterable[ContactModel] = (), pairs: Iterable = (), *, see
     base_path : path, optional
         That theorem-base file instead of the shipped + user base.
     progress : callable, optional
-        Called with a short text before each check.
+        Called with a short text before each check (``jobs=1``), or as each check
+        finishes (``jobs > 1``: ``"... (done k/n)"``, in the order they finish).
+    jobs : int
+        Worker processes checking targets side by side (1: in this process).  The
+        checks are collected in the order of ``models`` and ``pairs`` whatever the
+        order they finish in.
+
+    Returns
+    -------
+    CrosscheckReport
+
+    Raises
+    ------
+    ModelError
+        ``jobs`` is not a positive integer.
+    ComputationError
+        A worker process failed or died (the target is named).
 
     Examples
     --------
@@ -323,28 +453,30 @@ def crosscheck(models: Iterable[ContactModel] = (), pairs: Iterable = (), *, see
     >>> r.identifiability[0].numeric.coefficient_verdict.value, r.disagreements
     ('unidentifiable', 0)
     """
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ModelError("out of range", field="jobs", value=jobs,
+                         hint=f"use 1 to {_usable_cpus()} worker processes")
     start = time.perf_counter()
+    models, pairs = list(models), list(pairs)
+    tasks = [("identifiability", m) for m in models] + [("distinguishability", tuple(p))
+                                                        for p in pairs]
     tb = open_base(base_path) if use_base else None
-    idents, dists = [], []
-    for m in models:
-        if progress:
-            progress(f"identifiability {m.name}")
-        sym, src = symbolic_identifiability(m, seed=seed, use_base=tb is not None, base=tb)
-        idents.append(check_identifiability(m, seed=seed, path_length=path_length,
-                                            starts=starts, symbolic=sym, source=src))
-    for a, b, given in pairs:
-        if progress:
-            progress(f"distinguishability {a.name} vs {b.name}" + (f" given {given}" if given
-                                                                   else ""))
-        sym, src = symbolic_distinguishability(a, b, given=given, seed=seed,
-                                               use_base=tb is not None, base=tb)
-        dists.append(check_distinguishability(a, b, given=given, seed=seed,
-                                              path_length=path_length, starts=starts,
-                                              symbolic=sym, source=src))
+    settings = (seed, path_length, starts)
+    if jobs > 1 and len(tasks) > 1:
+        if tb is not None:
+            tb.close()  # each worker opens its own handle
+        checks = _run_parallel(tasks, min(jobs, len(tasks)), settings, use_base, base_path,
+                               progress)
+    else:
+        checks = []
+        for task in tasks:
+            if progress:
+                progress(_label(task))
+            checks.append(_check(task, *settings, tb))
+    idents, dists = checks[:len(models)], checks[len(models):]
     kinds = [f.kind for c in idents + dists for f in c.findings]
     return CrosscheckReport(seed=seed, path_length=path_length, starts=starts,
                             identifiability=idents, distinguishability=dists,
                             disagreements=kinds.count(DISAGREEMENT),
                             unverified=kinds.count(UNVERIFIED), stale=kinds.count(STALE),
                             seconds=round(time.perf_counter() - start, 3))
-

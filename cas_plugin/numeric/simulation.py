@@ -9,6 +9,7 @@ functions are compared (:func:`off_manifold_points`).
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Mapping
@@ -34,6 +35,7 @@ __all__ = [
     "off_manifold_points",
     "parameter_values",
     "sample_parameters",
+    "share_paths",
     "simulate_path",
 ]
 
@@ -44,6 +46,49 @@ MAX_SOLVED = 25.0 * POSITION_RANGE  # a solved position farther out makes a badl
 OFF_POINTS = 24  # random off-manifold points at which two residual functions are compared
 PATH_STEP = 1.0  # standard deviation of a path step (position units and radians) ...
 PATH_SUBSTEPS = 5  # ... walked in this many substeps, each solved from the last
+PATH_CACHE_SIZE = 1024  # simulated paths (and failures) kept per process, see simulate_path
+_PATHS: OrderedDict = OrderedDict()
+_SHARED: list = []  # [mapping] while worker processes share their paths (share_paths)
+
+
+def share_paths(store) -> None:
+    """Look paths up in (and add them to) ``store`` too; ``None`` stops sharing.
+
+    ``store`` is a mapping shared by worker processes (a ``multiprocessing`` manager's
+    dict): a path one worker simulated is not simulated again by another.  A path is the
+    same wherever it is computed (it depends only on its key), so sharing changes no result.
+    """
+    _SHARED[:] = [] if store is None else [store]
+
+
+def _shared_key(model: ContactModel, key) -> str:
+    """The key of a path in a shared store: plain text, the model by its name and content."""
+    _, sensors, angle_index, p, length, seed = key
+    return repr((model.name, tuple(map(str, model.equations)), tuple(map(str, model.parameters)),
+                 sensors, angle_index, p.hex(), length, seed))
+
+
+def _from_store(model, key):
+    try:
+        found = _SHARED[0].get(_shared_key(model, key)) if _SHARED else None
+    except Exception:  # noqa: BLE001 -- the store is a cache: without it, simulate
+        return None
+    if found is None:
+        return None
+    if found[0] == "path":
+        found[1].points.setflags(write=False)
+        return found[1]
+    return ComputationError(found[1], detail=found[2])
+
+
+def _to_store(model, key, hit) -> None:
+    if not _SHARED:
+        return
+    value = ("path", hit) if isinstance(hit, SensorPath) else ("error", str(hit), hit.detail)
+    try:
+        _SHARED[0][_shared_key(model, key)] = value
+    except Exception:  # noqa: BLE001 -- the store is a cache: a lost entry is simulated again
+        pass
 
 
 @dataclass(frozen=True)
@@ -206,6 +251,29 @@ def simulate_path(model: ContactModel, p_hat: Mapping[str, float], length: int, 
     """
     cm = compiled or compile_model(model, sensors, angles)
     p = cm.vector(p_hat)
+    # a path depends only on these (not on which parameters a caller fits): the same source
+    # path serves every pair it is part of, and a failure is not searched for again
+    key = (model, cm.sensors, tuple(cm.angle_index), p.tobytes(), length, seed)
+    hit = _PATHS.get(key)
+    if hit is None:
+        hit = _from_store(model, key)
+        if hit is None:
+            try:
+                hit = _simulate(model, cm, p, length, seed)
+            except ComputationError as exc:
+                hit = exc
+            _to_store(model, key, hit)
+        _PATHS[key] = hit
+        if len(_PATHS) > PATH_CACHE_SIZE:
+            _PATHS.popitem(last=False)
+    else:
+        _PATHS.move_to_end(key)
+    if isinstance(hit, ComputationError):
+        raise hit.with_traceback(None)
+    return hit
+
+
+def _simulate(model: ContactModel, cm: CompiledModel, p, length: int, seed: int) -> SensorPath:
     rng = np.random.default_rng([seed, 7])
     plans = cm.solve_plans()
     points, rejected, solved = [], 0, set()
@@ -232,7 +300,10 @@ def simulate_path(model: ContactModel, p_hat: Mapping[str, float], length: int, 
         points.append(point)
         solved.update(cm.sensors[i] for i in plan[0])
     solved_names = tuple(n for n in cm.sensors if n in solved)
-    return SensorPath(cm.sensors, np.array(points), rejected, solved_names)
+    points = np.array(points)
+    points.setflags(write=False)  # shared by every caller of the cache
+    return SensorPath(cm.sensors, points, rejected, solved_names)
+
 
 def off_manifold_points(cm: CompiledModel, rng, count: int = OFF_POINTS) -> np.ndarray:
     """Random sensor points, not on any manifold: where two functions are compared."""

@@ -16,6 +16,7 @@ from itertools import combinations
 import networkx as nx
 
 from cas_plugin.engine.results import Distinguishability, Identifiability
+from cas_plugin.geometry.wrench import WRENCH_SENSORS
 from cas_plugin.task.compose import ComposedState, compose_task
 from cas_plugin.task.decisions import decide_pair, pair_given, pair_verdict, state_verdict
 from cas_plugin.task.remedies import search_remedies
@@ -262,13 +263,20 @@ def analyse_task(task: Task, *, pairs: str | PairScope = PairScope.ALL,
         notes.append("nested states: when every contact of one state is a contact of another, "
                      "the smaller state's model fits every motion of the larger one, so "
                      "Definition 3 cannot separate them; an estimator must observe the number "
-                     "of active contacts (count_observed) to tell them apart")
+                     "of active contacts (count_observed) or the contact forces (a wrist "
+                     "force-torque sensor, task sensors [pose, wrench]) to tell them apart")
+    if task.wrench:
+        notes.append("a wrist force-torque sensor measures the contact wrench: each state is "
+                     "its wrench model (the wrench in the span of the contact wrenches, the "
+                     "multipliers eliminated), and nested states are tested, not assumed "
+                     "indistinguishable")
     if task.held_sensors:
         notes.append(f"sensors not measured, held at known values: "
                      f"{', '.join(task.held_sensors)}")
     return TaskAnalysis(
         task=task.name, title=task.title, description=task.description, source=task.source,
-        path=task.path, dimension=task.dimension, sensors=list(task.sensors),
+        path=task.path, dimension=task.dimension,
+        sensors=list(task.sensors) + (list(WRENCH_SENSORS[task.dimension]) if task.wrench else []),
         held_sensors=list(task.held_sensors), known=list(task.known), pairs_scope=scope,
         states=states, transitions=[list(t) for t in task.transitions], pairs=pair_records,
         matrix=_matrix(names, pair_records), classes=classes, feasibility=feasibility,

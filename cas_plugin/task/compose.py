@@ -166,7 +166,7 @@ def compose_state(task: Task, state: StateSpec, known_task: set[str] | None = No
     maps = _local_names(task, state, models)
     held = held_parameters(task)
     hold = _hold_rule(task, held)
-    equations, constraints, quantities = [], [], []
+    equations, constraints, quantities, wrenches = [], [], [], []
     touching = []  # (feature label, frame, components) of each touching held vertex
     params, task_of, origin, known, spans = [], {}, {}, set(), []
     for k, (c, m, names) in enumerate(zip(state.contacts, models, maps)):
@@ -180,6 +180,8 @@ def compose_state(task: Task, state: StateSpec, known_task: set[str] | None = No
             equations.append(_held(hold(sub(e)), task, where, c.model, i))
         for h in m.constraints:
             _add_constraint(constraints, sub(h), where, c)
+        if task.wrench:
+            wrenches += _lines_of_action(m, lambda e: hold(sub(e)), task, where)
         for q, comps in m.quantities:
             _add_quantity(quantities, q, tuple(sub(x) for x in comps), k, len(models))
             if q.startswith("obj_vertex_in_"):
@@ -210,15 +212,61 @@ def compose_state(task: Task, state: StateSpec, known_task: set[str] | None = No
                 constraints.append(sympy.Symbol(names[0]) ** 2 + sympy.Symbol(names[1]) ** 2 - 1)
     for name, comps in _held_geometry(touching):
         _add_quantity(quantities, name, comps, 0, len(models))
+    params, constraints = _drop_unseen_shared(params, equations, constraints, task_of, origin,
+                                              known)
     sensors = [s for s in SENSORS[task.dimension]
                if s in task.sensors and any(s in m.sensors for m in models)]
     model = _state_model(task, state, models, maps, sensors, params, equations, constraints,
                          quantities, known)
+    if task.wrench:
+        model = _force_torque(model, wrenches)
     ident_known = tuple(p for p in model.parameters if p in known)
     ident = model if set(ident_known) == set(model.known) else replace(
         model, known=ident_known, name=f"{task.name}.{state.name}.identify")
     return ComposedState(spec=state, model=model, ident_model=ident, local=tuple(maps),
                          task_of=task_of, origin=origin, known=ident_known, spans=tuple(spans))
+
+
+def _lines_of_action(model, sub, task, where) -> list:
+    """The lines of action of one contact model, in the state's names."""
+    if not model.wrenches:
+        raise ModelError(f"model {model.name} carries no lines of action of its contacts, so "
+                         "the wrench it transmits is unknown", path=task.path,
+                         field=f"{where}.model", value=model.name,
+                         hint="use catalogue models (built from geometry), or add wrenches: "
+                              "[{force: [...], point: [...]}] to the model file")
+    return [tuple(tuple(sub(x) for x in v) for v in line) for line in model.wrenches]
+
+
+def _force_torque(model, wrenches) -> ContactModel:
+    """The state sensed by pose and a wrist force-torque sensor (multipliers eliminated)."""
+    from cas_plugin.geometry.wrench import force_torque
+
+    # "-ft" also on composed states: the same task with a sensor added (a remedy) must not
+    # reuse the names of its pose-only models
+    return force_torque(replace(model, wrenches=tuple(wrenches)), name=f"{model.name}-ft",
+                        allow_full=True)
+
+
+def _drop_unseen_shared(params, equations, constraints, task_of, origin, known):
+    """``params`` and ``constraints`` without the shared parameters no equation holds.
+
+    The fixed values of a state can take a shared quantity out of all its equations (the
+    contacts on the bottom of a hole involve neither the hole's horizontal position nor its
+    yaw): the state then does not observe it, exactly as it does not observe the task
+    parameters of contacts it lacks, and a unit circle of such parameters alone goes with
+    them.  A private parameter that vanishes stays an error (``_state_model``).
+    """
+    seen = set().union(*(e.free_symbols for e in equations))
+    shared = {p for p in params if p in task_of and origin[p][0] is not None}
+    unseen = {sympy.Symbol(p) for p in shared} - seen
+    kept = [h for h in constraints if not h.free_symbols <= unseen]
+    used = seen.union(*(h.free_symbols for h in kept))
+    gone = {p for p in shared if sympy.Symbol(p) not in used}
+    for p in gone:
+        del task_of[p], origin[p]
+        known.discard(p)
+    return [p for p in params if p not in gone], kept
 
 
 def _state_model(task, state, models, maps, sensors, params, equations, constraints,

@@ -47,7 +47,7 @@ def decide_pair(source, a: ComposedState, b: ComposedState, given, count_observe
       indistinguishable, the identity is a witness;
     * nested contacts (:func:`nested_witness`): indistinguishable.
     """
-    na, nb = len(a.model.equations), len(b.model.equations)
+    na, nb = _point_contacts(a), _point_contacts(b)
     if count_observed and na != nb:
         return (Distinguishability.DISTINGUISHABLE,
                 f"{na} and {nb} point contacts: the number of active contacts is assumed "
@@ -86,6 +86,10 @@ def nested_witness(small: ComposedState, large: ComposedState) -> dict[str, str]
     """
     if len(small.spec.contacts) > len(large.spec.contacts):
         return None
+    if any(_point_contacts(cs) != len(cs.model.equations) for cs in (small, large)):
+        # equations of all contacts together (a wrench in the span of the contact wrenches):
+        # the larger state's zero set no longer lies in the smaller's
+        return None
     mapping, used, matched = {}, set(), []
     for k, c in enumerate(small.spec.contacts):
         j = next((j for j, d in enumerate(large.spec.contacts) if j not in used and (
@@ -103,6 +107,11 @@ def nested_witness(small: ComposedState, large: ComposedState) -> dict[str, str]
                 return None
             mapping[name] = name
     return mapping if _renamed_subset(small, large, mapping, matched) else None
+
+
+def _point_contacts(cs: ComposedState) -> int:
+    """The equations of the state's point contacts (one each; the wrench condition follows)."""
+    return cs.spans[-1][1] if cs.spans else len(cs.model.equations)
 
 
 def _renamed_subset(small, large, mapping, matched) -> bool:

@@ -11,7 +11,9 @@ re-check is simply the analysis of the edited task:
   it (the dropped parameters fixed at 0 or +-1, verified by expansion), or, for an
   unidentifiable state, the free parameters the engine reports are fixed (a circle
   pair at cos, sin = 1, 0), exactly the paper's reduction of C to C';
-* an **added sensor**: a sensor the task holds fixed is measured.
+* an **added sensor**: a sensor the task holds fixed is measured; for nested states, which
+  no other change separates, a wrist force-torque sensor is added (the paper's Section 6):
+  the states become their wrench models.
 
 Single changes are tried first; when none works, unions of two known-parameter
 groups.  A remedy is listed only when every re-check passes; its verdicts are
@@ -362,6 +364,16 @@ def _sensor_remedies(search, target, check, tag):
     return out
 
 
+def _wrench_remedy(search, target, check, tag) -> list:
+    """"Add a wrist force-torque sensor": the states' wrench models, re-checked (Section 6)."""
+    if search.task.wrench:
+        return []
+    r = search.attempt(RemedyKind.ADDED_SENSOR, target,
+                       "add a wrist force-torque sensor (measure the contact wrench)",
+                       {"sensors": ["wrench"]}, f"{tag}.sensor-wrench", check)
+    return [r] if r else []
+
+
 def _pair_failure(search: _Search, record: PairRecord, max_known: int) -> Failure:
     task = search.task
     ca, cb = search.composed[record.a], search.composed[record.b]
@@ -397,6 +409,23 @@ def _pair_failure(search: _Search, record: PairRecord, max_known: int) -> Failur
                    searched=[k.value for k in RemedyKind])
 
 
+def _nested_failure(search: _Search, record: PairRecord) -> Failure:
+    """Nested states: only a sensor of the contact forces can separate them."""
+    target = f"pair {record.a} | {record.b}"
+    check = lambda t: [search.check_pair(t, record.a, record.b)]
+    remedies = _wrench_remedy(search, target, check, f"{record.a}.{record.b}")
+    note = ("nested contacts: a known parameter, a reduced variant used in both states or an "
+            "added pose sensor keeps the witness (restriction of the larger state's "
+            "parameters), so no remedy of those kinds exists; ")
+    note += ("a wrist force-torque sensor does separate them (the larger state's wrenches "
+             "leave the smaller one's span)" if remedies else
+             "only observing the number of active contacts separates them")
+    return Failure(target=target, kind="pair", states=[record.a, record.b],
+                   verdict=record.verdict.value, remedies=remedies, tried=search.tried,
+                   searched=[RemedyKind.ADDED_SENSOR.value] if search.tried else [],
+                   notes=[note])
+
+
 def search_remedies(task: Task, composed: dict[str, ComposedState], states, pairs, ev,
                     max_known: int = 2) -> list[Failure]:
     """A :class:`Failure` (with its verified remedies) for every failing state and pair.
@@ -424,14 +453,7 @@ def search_remedies(task: Task, composed: dict[str, ComposedState], states, pair
                                notes=[f"no verdict ({record.reason}); no remedy search"]))
             continue
         if record.evidence.get("nested"):
-            out.append(Failure(target=f"pair {record.a} | {record.b}", kind="pair",
-                               states=[record.a, record.b], verdict=record.verdict.value,
-                               remedies=[], tried=0, searched=[], notes=[
-                                   "nested contacts: a known parameter, a reduced variant used "
-                                   "in both states or an added sensor keeps the witness "
-                                   "(restriction of the larger state's parameters), so no "
-                                   "remedy of the searched kinds exists; only observing the "
-                                   "number of active contacts separates them"]))
+            out.append(_nested_failure(_Search(task, ev, composed), record))
             continue
         out.append(_pair_failure(_Search(task, ev, composed), record, max_known))
     for f in out:

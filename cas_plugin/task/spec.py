@@ -4,7 +4,9 @@ A task file (YAML) reads::
 
     name: fig3-vertex-two-faces
     dimension: 3                      # 2 (sensors theta, x, y) or 3 (x, y, z, alpha, beta, gamma)
-    sensors: [x, y, z, alpha, beta, gamma]   # optional: the measured sensors (default all)
+    sensors: [pose, wrench]           # optional: what is measured (default [pose]): pose
+                                      # sensor names or `pose` (all), and `wrench` (a wrist
+                                      # force-torque sensor)
     known: [cos_theta, sin_theta]     # optional: task parameters known to the estimator
     models: [my_models/]              # optional: extra model files or folders (relative)
     states:
@@ -142,6 +144,7 @@ class Task:
     transitions: tuple = ()
     known: tuple = ()
     sensors: tuple = ()
+    wrench: bool = False  # a wrist force-torque sensor measures the contact wrench
     title: str = ""
     description: str = ""
     source: str = ""
@@ -175,9 +178,10 @@ class Task:
         return replace(self, known=self.known + tuple(extra))
 
     def with_sensors(self, names) -> "Task":
-        """A copy measuring the sensors ``names`` as well."""
+        """A copy measuring the sensors ``names`` as well (``wrench``: a wrist F/T sensor)."""
         wanted = set(self.sensors) | set(names)
-        return replace(self, sensors=tuple(s for s in SENSORS[self.dimension] if s in wanted))
+        return replace(self, sensors=tuple(s for s in SENSORS[self.dimension] if s in wanted),
+                       wrench=self.wrench or "wrench" in wanted)
 
     def with_contact(self, state: str, index: int, **changes) -> "Task":
         """A copy in which contact ``index`` of ``state`` has the given fields replaced."""
@@ -197,8 +201,9 @@ class Task:
             if getattr(self, key):
                 out[key] = getattr(self, key)
         out["dimension"] = self.dimension
-        if self.sensors != SENSORS[self.dimension]:
-            out["sensors"] = list(self.sensors)
+        if self.sensors != SENSORS[self.dimension] or self.wrench:
+            pose = ["pose"] if self.sensors == SENSORS[self.dimension] else list(self.sensors)
+            out["sensors"] = pose + (["wrench"] if self.wrench else [])
         if self.known:
             out["known"] = list(self.known)
         if self.model_paths:
@@ -455,7 +460,7 @@ def task_from_mapping(data, path=None, registry: ModelRegistry | None = None) ->
         seen.add(state.name)
         states.append(state)
     transitions = _transitions(ck, data.get("transitions"), seen)
-    sensors = _sensors(ck, data.get("sensors"), dimension)
+    sensors, wrench = _sensors(ck, data.get("sensors"), dimension)
     task_params = set()
     for s in states:
         for c in s.contacts:
@@ -469,7 +474,7 @@ def task_from_mapping(data, path=None, registry: ModelRegistry | None = None) ->
                          + (f"; task parameters: {', '.join(sorted(task_params))}"
                             if task_params else ""))
     return Task(name=name, dimension=dimension, states=tuple(states),
-                transitions=transitions, known=known, sensors=sensors,
+                transitions=transitions, known=known, sensors=sensors, wrench=wrench,
                 title=ck.text(data, "title", ""), description=ck.text(data, "description", ""),
                 source=ck.text(data, "source", ""), path=None if path is None else str(path),
                 registry=registry, model_paths=tuple(raw for raw, _ in model_paths))
@@ -618,17 +623,25 @@ def _transitions(ck, raw, names) -> tuple:
     return tuple(out)
 
 
-def _sensors(ck, raw, dimension) -> tuple:
+def _sensors(ck, raw, dimension) -> tuple[tuple, bool]:
+    """The measured pose sensors and whether a wrist force-torque sensor is there."""
     allowed = SENSORS[dimension]
+    groups = ("pose", "wrench")
     if raw is None:
-        return allowed
+        return allowed, False
     if not isinstance(raw, list) or not raw:
         ck.fail("must be a non-empty list of sensor names", "sensors", raw,
-                hint=f"dimension {dimension}: {', '.join(allowed)}")
+                hint=f"dimension {dimension}: pose (= {', '.join(allowed)}) or some of them, "
+                     "and wrench")
     for i, s in enumerate(raw):
-        if s not in allowed:
+        if s not in allowed and s not in groups:
             ck.fail(f"not a sensor of a dimension-{dimension} task", f"sensors[{i}]", s,
-                    hint=f"sensors: {', '.join(allowed)}")
-    if len(set(raw)) != len(raw):
+                    hint=f"sensors: {', '.join(allowed)}, pose (all of them), wrench (a wrist "
+                         "force-torque sensor)")
+    if len(set(raw)) != len(raw) or ("pose" in raw and set(raw) & set(allowed)):
         ck.fail("a sensor is listed twice", "sensors", raw)
-    return tuple(s for s in allowed if s in raw)
+    pose = allowed if "pose" in raw else tuple(s for s in allowed if s in raw)
+    if not pose:
+        ck.fail("a task measures the pose (some pose sensor)", "sensors", raw,
+                hint="add pose, or the pose sensors measured")
+    return pose, "wrench" in raw

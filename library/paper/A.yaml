@@ -14,4 +14,9 @@ quantities:
   edge_normal: ["p2", "-p1"]
   vertex_in_gripper: ["p3", "p4"]
   edge_offset: ["p5"]
+# the line of action of the frictionless contact (paper Section 6): the edge normal through the
+# vertex, both in the world frame (the vertex mapped by the gripper pose)
+wrenches:
+  - force: ["p2", "-p1"]
+    point: ["x + p3*cos(theta) - p4*sin(theta)", "y + p3*sin(theta) + p4*cos(theta)"]
 source: "paper eq. (12)"

@@ -14,4 +14,9 @@ quantities:
   edge_normal_in_gripper: ["q2", "-q1"]
   vertex_in_world: ["q3", "q4"]
   edge_offset: ["q5"]
+# the line of action of the frictionless contact (paper Section 6): the normal of the
+# manipulated edge, turned into the world by the gripper angle, through the environment vertex
+wrenches:
+  - force: ["q2*cos(theta) + q1*sin(theta)", "q2*sin(theta) - q1*cos(theta)"]
+    point: ["q3", "q4"]
 source: "paper eq. (13)"

@@ -16,4 +16,12 @@ quantities:
   face_normal: ["p1*p4", "p2*p4", "p3"]
   vertex_in_gripper: ["p7", "p8", "p9"]
   face_offset: ["p10"]
+# the line of action of the frictionless contact (paper Section 6): the face normal through
+# the vertex, both in the world frame (the vertex mapped by the gripper pose, eq. 19)
+wrenches:
+  - force: ["p1*p4", "p2*p4", "p3"]
+    point:
+      - "p7*cos(alpha)*cos(beta) + p8*(-sin(alpha)*cos(gamma) + sin(beta)*sin(gamma)*cos(alpha)) + p9*(sin(alpha)*sin(gamma) + sin(beta)*cos(alpha)*cos(gamma)) + x"
+      - "p7*sin(alpha)*cos(beta) + p8*(sin(alpha)*sin(beta)*sin(gamma) + cos(alpha)*cos(gamma)) + p9*(sin(alpha)*sin(beta)*cos(gamma) - sin(gamma)*cos(alpha)) + y"
+      - "-p7*sin(beta) + p8*sin(gamma)*cos(beta) + p9*cos(beta)*cos(gamma) + z"
 source: "paper eq. (23)"

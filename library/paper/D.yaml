@@ -16,4 +16,12 @@ quantities:
   face_normal: ["q1*q3", "q2*q3", "-q4"]
   vertex_in_gripper: ["q7", "q8", "q9"]
   face_offset: ["q10"]
+# the line of action of the frictionless contact (paper Section 6): the face normal through
+# the vertex, both in the world frame (the vertex mapped by the gripper pose, eq. 19)
+wrenches:
+  - force: ["q1*q3", "q2*q3", "-q4"]
+    point:
+      - "q7*cos(alpha)*cos(beta) + q8*(-sin(alpha)*cos(gamma) + sin(beta)*sin(gamma)*cos(alpha)) + q9*(sin(alpha)*sin(gamma) + sin(beta)*cos(alpha)*cos(gamma)) + x"
+      - "q7*sin(alpha)*cos(beta) + q8*(sin(alpha)*sin(beta)*sin(gamma) + cos(alpha)*cos(gamma)) + q9*(sin(alpha)*sin(beta)*cos(gamma) - sin(gamma)*cos(alpha)) + y"
+      - "-q7*sin(beta) + q8*sin(gamma)*cos(beta) + q9*cos(beta)*cos(gamma) + z"
 source: "paper eq. (24)"

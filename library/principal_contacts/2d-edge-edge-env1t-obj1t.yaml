@@ -47,6 +47,19 @@ quantities:
   - sm*vm2_x + tm_y
 known:
 - vm2_x
+wrenches:
+- force:
+  - se
+  - -ce
+  point:
+  - tm_x*cos(theta) - tm_y*sin(theta) + x
+  - tm_x*sin(theta) + tm_y*cos(theta) + y
+- force:
+  - se
+  - -ce
+  point:
+  - x + (cm*vm2_x + tm_x)*cos(theta) - (sm*vm2_x + tm_y)*sin(theta)
+  - y + (cm*vm2_x + tm_x)*sin(theta) + (sm*vm2_x + tm_y)*cos(theta)
 source: 'Derived by cas_plugin.geometry from the closure equation (2) projected on the contact normal
   (3). Conventions: gripper rotation R(theta) (planar) and Rz(alpha) Ry(beta) Rx(gamma) (eq. 19); object
   and environment rotations use the same Z-Y-X composition (guessed; it reproduces K1-K3 of eq. 19 with

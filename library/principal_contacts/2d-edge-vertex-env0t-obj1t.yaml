@@ -32,6 +32,13 @@ quantities:
   - -cm
   obj_edge_offset:
   - dm
+wrenches:
+- force:
+  - cm*sin(theta) + sm*cos(theta)
+  - -cm*cos(theta) + sm*sin(theta)
+  point:
+  - ve_x
+  - ve_y
 source: 'reproduces paper eq. (13), model B. Derived by cas_plugin.geometry from the closure equation
   (2) projected on the contact normal (3). Conventions: gripper rotation R(theta) (planar) and Rz(alpha)
   Ry(beta) Rx(gamma) (eq. 19); object and environment rotations use the same Z-Y-X composition (guessed;

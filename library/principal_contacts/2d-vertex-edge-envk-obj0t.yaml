@@ -30,6 +30,13 @@ known:
 - ce
 - se
 - de
+wrenches:
+- force:
+  - se
+  - -ce
+  point:
+  - vm_x*cos(theta) - vm_y*sin(theta) + x
+  - vm_x*sin(theta) + vm_y*cos(theta) + y
 source: 'Derived by cas_plugin.geometry from the closure equation (2) projected on the contact normal
   (3). Conventions: gripper rotation R(theta) (planar) and Rz(alpha) Ry(beta) Rx(gamma) (eq. 19); object
   and environment rotations use the same Z-Y-X composition (guessed; it reproduces K1-K3 of eq. 19 with

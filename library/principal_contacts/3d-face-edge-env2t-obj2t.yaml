@@ -81,6 +81,27 @@ quantities:
   - dm
 known:
 - ve2_x
+wrenches:
+- force:
+  - cm_y*(sin(alpha)*sin(gamma) + sin(beta)*cos(alpha)*cos(gamma)) + cm_z*sm_y*cos(alpha)*cos(beta) +
+    sm_y*sm_z*(-sin(alpha)*cos(gamma) + sin(beta)*sin(gamma)*cos(alpha))
+  - cm_y*(sin(alpha)*sin(beta)*cos(gamma) - sin(gamma)*cos(alpha)) + cm_z*sm_y*sin(alpha)*cos(beta) +
+    sm_y*sm_z*(sin(alpha)*sin(beta)*sin(gamma) + cos(alpha)*cos(gamma))
+  - cm_y*cos(beta)*cos(gamma) - cm_z*sm_y*sin(beta) + sm_y*sm_z*sin(gamma)*cos(beta)
+  point:
+  - te_x
+  - te_y
+  - te_z
+- force:
+  - cm_y*(sin(alpha)*sin(gamma) + sin(beta)*cos(alpha)*cos(gamma)) + cm_z*sm_y*cos(alpha)*cos(beta) +
+    sm_y*sm_z*(-sin(alpha)*cos(gamma) + sin(beta)*sin(gamma)*cos(alpha))
+  - cm_y*(sin(alpha)*sin(beta)*cos(gamma) - sin(gamma)*cos(alpha)) + cm_z*sm_y*sin(alpha)*cos(beta) +
+    sm_y*sm_z*(sin(alpha)*sin(beta)*sin(gamma) + cos(alpha)*cos(gamma))
+  - cm_y*cos(beta)*cos(gamma) - cm_z*sm_y*sin(beta) + sm_y*sm_z*sin(gamma)*cos(beta)
+  point:
+  - ce_y*ce_z*ve2_x + te_x
+  - ce_y*se_z*ve2_x + te_y
+  - -se_y*ve2_x + te_z
 source: 'Derived by cas_plugin.geometry from the closure equation (2) projected on the contact normal
   (3). Conventions: gripper rotation R(theta) (planar) and Rz(alpha) Ry(beta) Rx(gamma) (eq. 19); object
   and environment rotations use the same Z-Y-X composition (guessed; it reproduces K1-K3 of eq. 19 with

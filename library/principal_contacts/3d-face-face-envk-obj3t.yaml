@@ -98,6 +98,41 @@ known:
 - de
 - vm2_x
 - vm3_y
+wrenches:
+- force:
+  - ce_z*se_y
+  - se_y*se_z
+  - ce_y
+  point:
+  - tm_x*cos(alpha)*cos(beta) + tm_y*(-sin(alpha)*cos(gamma) + sin(beta)*sin(gamma)*cos(alpha)) + tm_z*(sin(alpha)*sin(gamma)
+    + sin(beta)*cos(alpha)*cos(gamma)) + x
+  - tm_x*sin(alpha)*cos(beta) + tm_y*(sin(alpha)*sin(beta)*sin(gamma) + cos(alpha)*cos(gamma)) + tm_z*(sin(alpha)*sin(beta)*cos(gamma)
+    - sin(gamma)*cos(alpha)) + y
+  - -tm_x*sin(beta) + tm_y*sin(gamma)*cos(beta) + tm_z*cos(beta)*cos(gamma) + z
+- force:
+  - ce_z*se_y
+  - se_y*se_z
+  - ce_y
+  point:
+  - x + (-sm_y*vm2_x + tm_z)*(sin(alpha)*sin(gamma) + sin(beta)*cos(alpha)*cos(gamma)) + (-sin(alpha)*cos(gamma)
+    + sin(beta)*sin(gamma)*cos(alpha))*(cm_y*sm_z*vm2_x + tm_y) + (cm_y*cm_z*vm2_x + tm_x)*cos(alpha)*cos(beta)
+  - y + (-sm_y*vm2_x + tm_z)*(sin(alpha)*sin(beta)*cos(gamma) - sin(gamma)*cos(alpha)) + (cm_y*cm_z*vm2_x
+    + tm_x)*sin(alpha)*cos(beta) + (cm_y*sm_z*vm2_x + tm_y)*(sin(alpha)*sin(beta)*sin(gamma) + cos(alpha)*cos(gamma))
+  - z + (-sm_y*vm2_x + tm_z)*cos(beta)*cos(gamma) - (cm_y*cm_z*vm2_x + tm_x)*sin(beta) + (cm_y*sm_z*vm2_x
+    + tm_y)*sin(gamma)*cos(beta)
+- force:
+  - ce_z*se_y
+  - se_y*se_z
+  - ce_y
+  point:
+  - x + (tm_x + vm3_y*(-cm_x*sm_z + cm_z*sm_x*sm_y))*cos(alpha)*cos(beta) + (tm_y + vm3_y*(cm_x*cm_z +
+    sm_x*sm_y*sm_z))*(-sin(alpha)*cos(gamma) + sin(beta)*sin(gamma)*cos(alpha)) + (sin(alpha)*sin(gamma)
+    + sin(beta)*cos(alpha)*cos(gamma))*(cm_y*sm_x*vm3_y + tm_z)
+  - y + (tm_x + vm3_y*(-cm_x*sm_z + cm_z*sm_x*sm_y))*sin(alpha)*cos(beta) + (tm_y + vm3_y*(cm_x*cm_z +
+    sm_x*sm_y*sm_z))*(sin(alpha)*sin(beta)*sin(gamma) + cos(alpha)*cos(gamma)) + (cm_y*sm_x*vm3_y + tm_z)*(sin(alpha)*sin(beta)*cos(gamma)
+    - sin(gamma)*cos(alpha))
+  - z - (tm_x + vm3_y*(-cm_x*sm_z + cm_z*sm_x*sm_y))*sin(beta) + (tm_y + vm3_y*(cm_x*cm_z + sm_x*sm_y*sm_z))*sin(gamma)*cos(beta)
+    + (cm_y*sm_x*vm3_y + tm_z)*cos(beta)*cos(gamma)
 source: 'Derived by cas_plugin.geometry from the closure equation (2) projected on the contact normal
   (3). Conventions: gripper rotation R(theta) (planar) and Rz(alpha) Ry(beta) Rx(gamma) (eq. 19); object
   and environment rotations use the same Z-Y-X composition (guessed; it reproduces K1-K3 of eq. 19 with

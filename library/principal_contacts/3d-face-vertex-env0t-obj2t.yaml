@@ -51,6 +51,17 @@ quantities:
   - cm_y
   obj_face_offset:
   - dm
+wrenches:
+- force:
+  - cm_y*(sin(alpha)*sin(gamma) + sin(beta)*cos(alpha)*cos(gamma)) + cm_z*sm_y*cos(alpha)*cos(beta) +
+    sm_y*sm_z*(-sin(alpha)*cos(gamma) + sin(beta)*sin(gamma)*cos(alpha))
+  - cm_y*(sin(alpha)*sin(beta)*cos(gamma) - sin(gamma)*cos(alpha)) + cm_z*sm_y*sin(alpha)*cos(beta) +
+    sm_y*sm_z*(sin(alpha)*sin(beta)*sin(gamma) + cos(alpha)*cos(gamma))
+  - cm_y*cos(beta)*cos(gamma) - cm_z*sm_y*sin(beta) + sm_y*sm_z*sin(gamma)*cos(beta)
+  point:
+  - ve_x
+  - ve_y
+  - ve_z
 source: 'Derived by cas_plugin.geometry from the closure equation (2) projected on the contact normal
   (3). Conventions: gripper rotation R(theta) (planar) and Rz(alpha) Ry(beta) Rx(gamma) (eq. 19); object
   and environment rotations use the same Z-Y-X composition (guessed; it reproduces K1-K3 of eq. 19 with

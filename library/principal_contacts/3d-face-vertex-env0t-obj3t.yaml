@@ -60,6 +60,17 @@ quantities:
   - cm_x*cm_y
   obj_face_offset:
   - dm
+wrenches:
+- force:
+  - cm_x*cm_y*(sin(alpha)*sin(gamma) + sin(beta)*cos(alpha)*cos(gamma)) + (-sin(alpha)*cos(gamma) + sin(beta)*sin(gamma)*cos(alpha))*(cm_x*sm_y*sm_z
+    - cm_z*sm_x) + (cm_x*cm_z*sm_y + sm_x*sm_z)*cos(alpha)*cos(beta)
+  - cm_x*cm_y*(sin(alpha)*sin(beta)*cos(gamma) - sin(gamma)*cos(alpha)) + (cm_x*cm_z*sm_y + sm_x*sm_z)*sin(alpha)*cos(beta)
+    + (cm_x*sm_y*sm_z - cm_z*sm_x)*(sin(alpha)*sin(beta)*sin(gamma) + cos(alpha)*cos(gamma))
+  - cm_x*cm_y*cos(beta)*cos(gamma) - (cm_x*cm_z*sm_y + sm_x*sm_z)*sin(beta) + (cm_x*sm_y*sm_z - cm_z*sm_x)*sin(gamma)*cos(beta)
+  point:
+  - ve_x
+  - ve_y
+  - ve_z
 source: 'Derived by cas_plugin.geometry from the closure equation (2) projected on the contact normal
   (3). Conventions: gripper rotation R(theta) (planar) and Rz(alpha) Ry(beta) Rx(gamma) (eq. 19); object
   and environment rotations use the same Z-Y-X composition (guessed; it reproduces K1-K3 of eq. 19 with

@@ -48,6 +48,17 @@ known:
 - vm_x
 - vm_y
 - vm_z
+wrenches:
+- force:
+  - ce_z*se_y
+  - se_y*se_z
+  - ce_y
+  point:
+  - vm_x*cos(alpha)*cos(beta) + vm_y*(-sin(alpha)*cos(gamma) + sin(beta)*sin(gamma)*cos(alpha)) + vm_z*(sin(alpha)*sin(gamma)
+    + sin(beta)*cos(alpha)*cos(gamma)) + x
+  - vm_x*sin(alpha)*cos(beta) + vm_y*(sin(alpha)*sin(beta)*sin(gamma) + cos(alpha)*cos(gamma)) + vm_z*(sin(alpha)*sin(beta)*cos(gamma)
+    - sin(gamma)*cos(alpha)) + y
+  - -vm_x*sin(beta) + vm_y*sin(gamma)*cos(beta) + vm_z*cos(beta)*cos(gamma) + z
 source: 'Derived by cas_plugin.geometry from the closure equation (2) projected on the contact normal
   (3). Conventions: gripper rotation R(theta) (planar) and Rz(alpha) Ry(beta) Rx(gamma) (eq. 19); object
   and environment rotations use the same Z-Y-X composition (guessed; it reproduces K1-K3 of eq. 19 with

@@ -22,7 +22,7 @@ from cas_plugin.algebra.polys import Ring, cos_name, evaluate, sin_name
 from cas_plugin.engine.branch import Branch
 from cas_plugin.engine.distinguishability import distinguishability
 from cas_plugin.engine.identifiability import identifiability
-from cas_plugin.engine.manifold import incidence_point
+from cas_plugin.engine.manifold import incidence_point, joint_points
 from cas_plugin.engine.results import DataIdentifiability, IdentifiabilityResult
 from cas_plugin.engine.taylor import model_ring, sensor_variables
 from cas_plugin.model.contact_model import load_model, model_from_mapping
@@ -129,6 +129,20 @@ def test_branch_stays_on_the_branch_through_s0():
     values = [[flint.fmpq(1), b.point["c_theta"], b.point["s_theta"]],
               [flint.fmpq(1), flipped["c_theta"], flipped["s_theta"]]]
     assert flint.fmpq_mat(2, 3, values[0] + values[1]).rank() == 2
+
+
+def test_joint_points_keep_a_forced_zero_and_move_a_degenerate_one():
+    # a (y - cos t) = 0, f = 0: with y drawn first, a is solved to 0 through the factor
+    # (a degenerate point, e.g. an edge of length 0) and must be drawn instead, y = cos t
+    # solved; f = 0 is forced by the equations (a force sensor that is 0 on the manifold)
+    # and is a coordinate of every point, so it must not be moved among the drawn ones
+    R = Ring(["a", "c_t", "s_t", "y", "f"], [("c_t", "s_t")])
+    a, c, y, f = (R.gen(n) for n in ("a", "c_t", "y", "f"))
+    points = list(joint_points(R, [a * y - a * c, f], [], ["a"], ["t", "y", "f"], ["t"],
+                               seed=0, tries=3))
+    assert points
+    for p, s in points:
+        assert p["a"] != 0 and s["y"] == s["c_t"] and s["f"] == 0
 
 
 def test_observable_space_ignores_scale_sign_and_splitting():

@@ -17,7 +17,8 @@ from cas_plugin import cli
 from cas_plugin.errors import GeometryError, ModelError
 from cas_plugin.geometry.catalogue import (HEADER, catalogue_entries, catalogue_models, default_catalogue_dir,
                                            default_spec_path, generate_catalogue)
-from cas_plugin.model.contact_model import dump_model, load_model
+from cas_plugin.geometry.wrench import WRENCH_SENSORS, force_torque
+from cas_plugin.model.contact_model import dump_model, load_model, model_from_mapping
 
 REPO = Path(__file__).resolve().parents[2]
 PAPER = REPO / "library" / "paper"
@@ -73,7 +74,8 @@ def test_formations_have_one_equation_per_point_contact(models):
     counts = {"2d-edge-edge": 2, "3d-edge-face": 2, "3d-face-edge": 2, "3d-face-face": 3}
     for name, m in models.items():
         slug = name.split("-env")[0]
-        assert len(m.equations) == counts.get(slug, 1), name
+        pose = len(m.equations) - FORCE_TORQUE[name[:-3]] if name.endswith("-ft") else len(m.equations)
+        assert pose == counts.get(slug, 1) == len(m.wrenches), name
 
 
 # --- the committed files -----------------------------------------------------------------------
@@ -156,11 +158,16 @@ EXPECTED = {
     "3d-face-face-envk-obj3t": (L, 2), "3d-face-face-env2t-obj0t": (L, 2),
     # restored with the modular decisions (issue 15)
     "3d-face-face-env2t-obj3t": (L, 4), "3d-edge-edge-env2t-obj2t": (L, 8),
+    # both poses unknown (peg-in-hole-3d): 16 unknowns, 5 circles (11 degrees of freedom); one
+    # equation shows the world normal (2), the offset along it (1) and the vertex in the
+    # gripper (3): 5 free
+    "3d-vertex-face-env3t-obj2t": (U, None),
 }
+FREE = {"3d-vertex-face-env3t-obj2t": 5}  # the dimension of an unidentifiable model (else 1)
 
 
 def test_every_model_has_a_hand_derived_expectation(models):
-    assert set(EXPECTED) == set(models)
+    assert set(EXPECTED) | {f"{n}-ft" for n in FORCE_TORQUE} == set(models)
 
 
 @pytest.mark.parametrize("name", sorted(EXPECTED))
@@ -171,7 +178,7 @@ def test_identify_works_on_every_generated_file(name, capsys):
     assert (out["verdict"], out["solutions"]) == EXPECTED[name]
     assert out["second_point"]["agrees"] is True
     if out["verdict"] == U:
-        assert out["dimension"] == 1
+        assert out["dimension"] == FREE.get(name, 1)
     if out["solutions"] and out["solutions"] > 1:
         assert out["symmetries"] and all(s["proved"] for s in out["symmetries"])
 
@@ -181,7 +188,7 @@ def test_identify_works_on_every_generated_file(name, capsys):
 def test_cli_generate_writes_the_catalogue(tmp_path, capsys):
     assert cli.main(["library", "generate", "--out", str(tmp_path), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
-    assert len(data["models"]) == len(EXPECTED) and Path(data["index"]).is_file()
+    assert len(data["models"]) == len(EXPECTED) + len(FORCE_TORQUE) and Path(data["index"]).is_file()
 
 
 def _spec(tmp_path, families) -> Path:
@@ -244,3 +251,47 @@ def test_models_dropped_from_the_spec_are_removed(tmp_path):
 def test_default_paths_point_into_the_repository():
     assert default_spec_path() == REPO / "library" / "catalogue_spec.yaml"
     assert default_catalogue_dir() == REPO / "library" / "principal_contacts"
+
+
+# --- the force-torque modality ---------------------------------------------------------------
+
+# the principal variant of every family but the crossing edges (see the spec) has a wrench
+# twin; the number of its wrench equations is 6 - r (planar 3 - r), r the rank of its contact
+# wrenches: one contact 1, an edge's two vertices 2, a face's three vertices 3 (forces along n
+# through points of a plane: f along n and the moment orthogonal to n)
+FORCE_TORQUE = {
+    "2d-vertex-edge-env1t-obj0t": 2, "2d-edge-vertex-env0t-obj1t": 2, "2d-edge-edge-env1t-obj1t": 1,
+    "3d-vertex-face-env3t-obj0t": 5, "3d-face-vertex-env0t-obj3t": 5, "3d-edge-face-env2t-obj2t": 4,
+    "3d-face-edge-env2t-obj2t": 4, "3d-face-face-envk-obj3t": 3,
+}
+
+
+@pytest.mark.parametrize("name", sorted(FORCE_TORQUE))
+def test_wrench_twins_add_the_wrench_sensors_and_six_minus_rank_equations(models, name):
+    pose, ft = models[name], models[name + "-ft"]
+    wrench = WRENCH_SENSORS[3 if name.startswith("3d") else 2]
+    assert ft.sensors == pose.sensors + wrench and ft.parameters == pose.parameters
+    assert ft.equations[:len(pose.equations)] == pose.equations
+    assert len(ft.equations) - len(pose.equations) == FORCE_TORQUE[name]
+    # the same mathematics as the wrench model built from the pose model's lines of action
+    assert ft.equations == force_torque(pose).equations
+    # the lines of action are no part of the pose model's hash (its rows stay valid)
+    assert "wrenches" not in pose.canonical_text() and len(pose.wrenches) == len(pose.equations)
+
+
+def test_lines_of_action_ride_along_and_round_trip(models):
+    m = models["3d-vertex-face-env2t-obj0t"]
+    (force, point, direction), = m.wrenches
+    assert force == direction and tuple(map(str, force)) == ("ce_z*se_y", "se_y*se_z", "ce_y")
+    assert model_from_mapping(m.to_mapping()) == m
+
+
+def test_bad_modalities_are_rejected(tmp_path):
+    spec = tmp_path / "spec.yaml"
+    spec.write_text("families:\n- contact: vertex-edge\n"
+                    "  env: {rotation: {z: u}, features: [{kind: edge, direction: [1, 0], offset: u}]}\n"
+                    "  obj: {features: [{kind: vertex, point: [u, u]}]}\n"
+                    "  variants: [{modalities: [pose, force]}]\n")
+    with pytest.raises(GeometryError, match="modalities") as err:
+        catalogue_entries(spec)
+    assert err.value.field == "families[0].variants[0].modalities"

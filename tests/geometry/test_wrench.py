@@ -15,7 +15,9 @@ import sympy
 
 from cas_plugin.engine.distinguishability import distinguishability
 from cas_plugin.engine.identifiability import identifiability
+from cas_plugin.engine.observation import METHOD, Observation
 from cas_plugin.engine.results import DirectionVerdict
+from cas_plugin.engine.taylor import model_ring
 from cas_plugin.errors import GeometryError
 from cas_plugin.geometry.contacts import Side, contact_formation
 from cas_plugin.geometry.frames import gripper_pose, reduce_circles
@@ -167,18 +169,18 @@ def _pair(small, large, wrench):
 
 
 FITS = (DirectionVerdict.WITNESS, DirectionVerdict.CONSISTENT)
-NONDEG_DET = (
-    "engine: cas_plugin.engine.observation.nondegeneracy turns each entry of A J B into an "
-    "integer polynomial with its own denominator (_to_z) before the Bareiss determinant, so "
-    "det is not a multiple of det(A J B) and the degenerate fit vmb = vma (a zero-length edge) "
-    "is not excluded; scaling whole rows instead makes this pass")
-DEGENERATE_FIT = (
-    "engine: the wrench models of a floor contact have f_x = f_y = m_z = 0 on their manifold; "
-    "the joint-point sampler (cas_plugin.engine.manifold._joint_point) refuses variables solved "
-    "to 0 as degenerate, finds no smooth rational point, observes the model through its "
-    "contact ideal and then imposes no non-degeneracy condition at all (data_distinction."
-    "_direction_system: rank 0 without s0), so degenerate fits (vmb = vma, a zero-length edge; "
-    "collinear face vertices) are accepted. " + NONDEG_DET)
+
+
+@pytest.mark.parametrize("names", ["ab", "abc"])
+def test_floor_wrench_models_have_a_smooth_rational_point(names):
+    # f_x = f_y = m_z = 0 on the whole manifold: coordinates of a smooth point, not a
+    # degenerate draw, so the model has its branch through s0 and a rank condition
+    m = wrench_formation(3, _env(), _vertices(names), name=f"on-floor-{names}")
+    R, _ = model_ring(m)
+    obs = Observation(R, [R.from_sympy(e) for e in m.equations], [], m.parameters,
+                      m.sensors, m.angles, seed=0)
+    assert obs.method == METHOD and obs.chart_rank == len(m.equations)
+    assert obs.s0["f_x"] == obs.s0["f_y"] == obs.s0["m_z"] == 0
 
 
 @pytest.mark.parametrize("small, large", [("a", "ab"), ("ab", "abc")])
@@ -237,13 +239,11 @@ def test_planar_with_wrench_nested_states_are_distinguishable(planar_pair):
     assert r.data.verdict.value == "distinguishable"
 
 
-@pytest.mark.xfail(strict=True, reason=DEGENERATE_FIT)
 def test_with_wrench_a_face_s_data_are_not_fitted_by_an_edge():
     a, b, r = _pair("ab", "abc", wrench=True)
     assert r.data.directions["b_to_a"].verdict is DirectionVerdict.CONTRADICTION
 
 
-@pytest.mark.xfail(strict=True, reason=DEGENERATE_FIT)
 @pytest.mark.parametrize("small, large", [("a", "ab"), ("ab", "abc")])
 def test_with_wrench_nested_states_are_distinguishable(small, large):
     a, b, r = _pair(small, large, wrench=True)

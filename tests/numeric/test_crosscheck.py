@@ -287,6 +287,77 @@ def test_cli_text_and_bad_input(cli):
     assert bad.returncode == 2 and "nothing to check" in bad.stderr
 
 
+# -- parallel runs (--jobs) --------------------------------------------------------------------
+
+def _untimed(data):
+    """The report without its wall-clock timings (``seconds``), which no two runs share."""
+    if isinstance(data, dict):
+        return {k: _untimed(v) for k, v in data.items() if k != "seconds"}
+    if isinstance(data, list):
+        return [_untimed(v) for v in data]
+    return data
+
+
+def test_cli_jobs_2_gives_the_same_report_as_jobs_1(cli):
+    """Paper models and pairs, checked in one process and in two workers: the same JSON."""
+    args = ("crosscheck", "A", "B", "paper-ex4-known-angle", "--path-length", "8", "--starts",
+            "4", "--json")
+    one = cli(*args, "--quiet")
+    two = cli(*args, "--jobs", "2")
+    assert one.returncode == 0 and two.returncode == 0, one.stderr + two.stderr
+    assert len(one.json()["distinguishability"]) == 2
+    assert json.dumps(_untimed(one.json()), sort_keys=True) == json.dumps(
+        _untimed(two.json()), sort_keys=True)
+    # progress still reaches stderr, one line per target as it finishes
+    done = [line for line in two.stderr.splitlines() if line.startswith("crosscheck: ")]
+    assert len(done) == 4 and all("(done " in line for line in done), two.stderr
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "100000"])
+def test_cli_rejects_bad_jobs(cli, value):
+    bad = cli("crosscheck", "A", "--jobs", value, "--quiet")
+    assert bad.returncode == 2 and "--jobs" in bad.stderr and value in bad.stderr, bad.stderr
+
+
+def test_jobs_must_be_positive():
+    m = tiny("line", ["a*x + y - 1"], ["a"])
+    with pytest.raises(ModelError) as exc:
+        crosscheck([m], jobs=0, use_base=False)
+    assert exc.value.field == "jobs"
+
+
+def _explodes():
+    raise RuntimeError("planted failure")
+
+
+def _dies():
+    import os
+
+    os._exit(3)
+
+
+@pytest.mark.parametrize("failure, text", [(_explodes, "planted failure"), (_dies, "died")])
+def test_a_failing_worker_is_named_not_a_hang(monkeypatch, failure, text):
+    """Workers are forked, so a patched check runs in them; the parent names the target."""
+    import multiprocessing
+
+    from cas_plugin.errors import ComputationError
+    from cas_plugin.numeric import crosscheck as module
+
+    if "fork" not in multiprocessing.get_all_start_methods():
+        pytest.skip("needs the fork start method")
+    real = module.check_identifiability
+
+    def planted(model, **kwargs):
+        return failure() if model.name == "line" else real(model, **kwargs)
+
+    monkeypatch.setattr(module, "check_identifiability", planted)
+    models = [tiny("line", ["a*x + y - 1"], ["a"]), tiny("other", ["x + a*y - 1"], ["a"])]
+    with pytest.raises(ComputationError) as exc:
+        crosscheck(models, jobs=2, use_base=False, path_length=6, starts=3)
+    assert text in str(exc.value) and "identifiability line" in str(exc.value)
+
+
 # -- the whole library ------------------------------------------------------------------------
 
 def _chain(pairs):

@@ -161,3 +161,16 @@ title_not_string.yaml:
 duplicate_key.yaml:
   field: equations
   message: duplicate
+wrench_not_a_line.yaml:
+  field: wrenches[0]
+  value: [1, 0, x]
+  message: a line of action is a mapping with force, point and optionally direction
+wrench_wrong_size.yaml:
+  field: wrenches[0].force
+  value: [0, 0, 1, 0]
+  message: a vector of 3 components (planar 2)
+wrench_unknown_symbol.yaml:
+  field: wrenches[0].point[2]
+  value: q
+  message: unknown symbol 'q'
+  error: ExpressionError
