@@ -583,10 +583,16 @@ def test_nested_states_are_not_assumed_indistinguishable_with_a_wrench_sensor():
 
 
 def test_a_model_without_lines_of_action_cannot_be_sensed_by_force(tmp_path):
-    data = _with(sensors=["pose", "wrench"])
+    (tmp_path / "my_models").mkdir()
+    (tmp_path / "my_models" / "line.yaml").write_text(yaml.safe_dump({
+        "name": "my-line", "sensors": ["theta", "x", "y"], "angles": ["theta"],
+        "parameters": ["d"], "equations": ["x - d"]}))
+    path = _write(tmp_path, {"name": "t", "dimension": 2, "models": ["my_models"],
+                             "sensors": ["pose", "wrench"],
+                             "states": [{"name": "a", "contacts": [{"model": "my-line"}]}]})
     with pytest.raises(ModelError, match="carries no lines of action") as err:
-        compose_task(load_task(_write(tmp_path, data)))
-    assert err.value.field == "states[0].contacts[0].model" and err.value.value == "paper-A"
+        compose_task(load_task(path))
+    assert err.value.field == "states[0].contacts[0].model" and err.value.value == "my-line"
 
 
 def test_cube_with_force_torque_decides_every_nested_pair(shipped_results):
