@@ -27,7 +27,7 @@ import sympy
 from cas_plugin.errors import GeometryError
 from cas_plugin.geometry.features import Edge, Feature, Vertex, feature_from_data
 from cas_plugin.geometry.frames import ParameterBook, PoseSpec, gripper_pose, reduce_circles
-from cas_plugin.model.contact_model import ContactModel, model_from_mapping
+from cas_plugin.model.contact_model import ContactModel, line_of_action_text, model_from_mapping
 
 __all__ = [
     "CONVENTIONS",
@@ -374,17 +374,9 @@ def contact_formation(dim: int, env: Side, obj: Side, *, name: str, pairs=None, 
         equations.append(eq)
     # the lines of action of the same scene ride along, so that a composition of this model
     # (a task state) can be sensed by force-torque too (cas_plugin.geometry.wrench)
-    lines = [_wrench_entry(line_of_action(scene, scene.placed["object"][i],
+    lines = [line_of_action_text(line_of_action(scene, scene.placed["object"][i],
                                           scene.placed["environment"][j])) for i, j in pairs]
     return _model(scene, equations, kinds, name, title, description, source, lines)
-
-
-def _wrench_entry(line) -> dict:
-    force, point, direction = ([str(c) for c in v] for v in line)
-    entry = {"force": force, "point": point}
-    if direction != force:
-        entry["direction"] = direction
-    return entry
 
 
 def _model(scene: _Scene, equations, kinds, name, title, description, source,

@@ -16,7 +16,7 @@ from cas_plugin.errors import ModelError
 from cas_plugin.model.expressions import parse_expression
 from cas_plugin.model.yaml_text import read_yaml
 
-__all__ = ["ContactModel", "dump_model", "load_model", "model_from_mapping"]
+__all__ = ["ContactModel", "dump_model", "line_of_action_text", "load_model", "model_from_mapping"]
 
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 _MODEL_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")
@@ -120,7 +120,7 @@ class ContactModel:
         if self.known:
             data["known"] = list(self.known)
         if self.wrenches:
-            data["wrenches"] = [_line_text(w) for w in self.wrenches]
+            data["wrenches"] = [line_of_action_text(w) for w in self.wrenches]
         if self.source:
             data["source"] = self.source
         return data
@@ -150,7 +150,16 @@ def _to_text(expr) -> str:
     return str(expr)
 
 
-def _line_text(line) -> dict:
+def line_of_action_text(line) -> dict:
+    """A line of action ``(force, point, direction)`` in the model-file schema.
+
+    Examples
+    --------
+    >>> import sympy
+    >>> x = sympy.Symbol("x")
+    >>> line_of_action_text(((0, 0, 1), (x, 0, 0), (0, 0, 1)))
+    {'force': ['0', '0', '1'], 'point': ['x', '0', '0']}
+    """
     force, point, direction = ([_to_text(c) for c in v] for v in line)
     out = {"force": force, "point": point}
     if direction != force:
