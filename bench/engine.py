@@ -428,8 +428,8 @@ def scale_costs():
     backend = get_backend("modular")
     t_ours, dim = best(lambda: Ideal(ring, polys, "modular").dimension, repeat=5)
     t_raw, _ = best(raw_singular(polys, ring, backend.primes[:2]), repeat=5)
-    q_code = (f"from engine import hard_system\nfrom cas_plugin.algebra.backends import "
-              f"SingularBackend\nr, p = hard_system()\nSingularBackend(timeout=None).groebner_z(p, r)")
+    q_code = ("from engine import hard_system\nfrom cas_plugin.algebra.backends import "
+              "SingularBackend\nr, p = hard_system()\nSingularBackend(timeout=None).groebner_z(p, r)")
     t_q = capped(q_code)
     print(f"  hard fixture ({len(polys)} equations, {ring.nvars} unknowns, dimension {dim}): ours "
           f"{t_ours:.3f} s (target <= 0.5 s), raw Singular slimgb modulo the same two primes "

@@ -207,7 +207,9 @@ from the families and variants of ``library/catalogue_spec.yaml``;
    angle (the environment's for ``vertex-edge``, the one in the gripper for ``edge-vertex``) is
    known to the estimator (listed under ``known:``, as in eq. 28); ``known-ry`` -- the
    ``y`` angle of the environment face is known; ``normal-x`` -- the environment face has its
-   normal along the environment ``x`` axis instead of ``z``.
+   normal along the environment ``x`` axis instead of ``z``.  ``ft`` is the modality, not a
+   variant: the same model sensed with a wrist force-torque sensor as well as the pose (the
+   measured wrench is a further sensor; the spec's ``modalities: [pose, pose+wrench]``).
 
 For example, ``2d-edge-edge-env1t-obj1t`` is the planar edge-on-edge formation with the
 environment edge (one angle and its offset) and the edge in the gripper (one angle and a

@@ -470,6 +470,26 @@ def test_corrupt_user_base_does_not_break_shipped_queries(tmp_path):
     assert user.read_bytes() == before  # never overwritten
 
 
+def test_a_tampered_row_is_refused_by_name(small_base, tmp_path):
+    """Bytes changed inside a stored result pass SQLite's quick_check, not the row checksum."""
+    models, copy = _copied(small_base, tmp_path)
+    conn = sqlite3.connect(copy)
+    try:
+        digest, = conn.execute("SELECT hash FROM identifiability WHERE model = 'good'").fetchone()
+        conn.execute("UPDATE identifiability SET result = replace(result, 'globally', 'GLOBALLY') "
+                     "WHERE hash = ?", (digest,))
+        conn.commit()
+        assert conn.execute("PRAGMA quick_check").fetchone()[0] == "ok"
+    finally:
+        conn.close()
+    run = run_cli("library", "query", "good", "--base", copy)
+    check(run, 2, str(copy), "table identifiability", digest, "checksum mismatch")
+    run = run_cli("library", "build", "--check", "--base", copy, "--models", models)
+    check(run, 1)
+    assert f"damaged row in table identifiability, hash {digest} (model good): checksum " \
+           "mismatch" in run.stdout
+
+
 def test_unreachable_scheduler_fails_fast(tmp_path):
     pytest.importorskip("distributed")
     run = run_cli("library", "build", "--no-progress", "--base", tmp_path / "tb.sqlite",

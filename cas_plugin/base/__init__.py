@@ -3,6 +3,7 @@
 Modules, bottom to top (each imports only those before it):
 
 * :mod:`~cas_plugin.base.keys`: computation settings, model content hashes, given conditions;
+* :mod:`~cas_plugin.base.integrity`: the checksum of a row and the consistency of its columns;
 * :mod:`~cas_plugin.base.store`: one SQLite file (schema, validation, rows, writes) and
   where the shipped and user bases are;
 * :mod:`~cas_plugin.base.records`: model files as records with their hash, discovery of a

@@ -21,12 +21,17 @@ workers run inside Dask workers.
 
 Results are deterministic (fixed seed, workers run with ``PYTHONHASHSEED=0``):
 rebuilding from scratch gives byte-identical result JSON.
+
+A damaged row (:mod:`cas_plugin.base.integrity`: checksum, columns that contradict the
+result JSON) counts as missing, so a build computes it again; :func:`check` lists it.
+:func:`upgrade` gives a base built before checksums its checksums.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import shlex
 import sys
 import time
 from dataclasses import asdict, dataclass, field
@@ -35,11 +40,10 @@ from pathlib import Path
 from cas_plugin.base.executors import DaskExecutor, ProcessExecutor
 from cas_plugin.base.keys import DEFAULT_BUDGET, reverse_given
 from cas_plugin.base.records import Catalogue, ModelRecord, discover
-from cas_plugin.base.store import Store, shipped_base_path
+from cas_plugin.base.store import DamagedRowError, Store, add_checksums, shipped_base_path
 from cas_plugin.errors import ModelError, TheoremBaseError
 
-__all__ = ["BuildSummary", "DEFAULT_BUDGET", "build", "check"]
-
+__all__ = ["BuildSummary", "DEFAULT_BUDGET", "add_checksums_command", "build", "check", "upgrade"]
 
 
 @dataclass(frozen=True)
@@ -321,14 +325,14 @@ def build(paths=None, base=None, *, jobs: int = 1, budget: float | None = DEFAUL
             store.put_meta()
             catalogue = discover(paths, store.known_texts(), before_parsing=runner.prestart)
             for m in catalogue.models:
-                info = store.model_info(m.name)
+                info = _unless_damaged(store.model_info, m.name)  # a damaged row is replaced
                 fields = m.index_fields()
                 if info is None or any(info[k] != (list(v) if isinstance(v, tuple) else v)
                                        for k, v in fields.items() if k != "digest") \
                         or info["hash"] != m.digest or info["origin"] != "build":
                     store.put_model(**fields, origin="build")
             for c in catalogue.conditions:
-                if store.condition(c.name) != {**asdict(c), "origin": "build"}:
+                if _unless_damaged(store.condition, c.name) != {**asdict(c), "origin": "build"}:
                     store.put_condition(**asdict(c), origin="build")
             pruned = store.prune([m.name for m in catalogue.models],
                                  [c.name for c in catalogue.conditions]) if prune or rebuild else 0
@@ -369,6 +373,13 @@ def build(paths=None, base=None, *, jobs: int = 1, budget: float | None = DEFAUL
         budget=budget, verdicts=verdicts, failures=sorted(failures))
 
 
+def _unless_damaged(read, name):
+    try:
+        return read(name)
+    except DamagedRowError:
+        return None
+
+
 def _same_file(a: Path, b: Path) -> bool:
     try:
         return a.resolve() == Path(b).resolve() or a.samefile(b)
@@ -377,11 +388,14 @@ def _same_file(a: Path, b: Path) -> bool:
 
 
 def check(paths=None, base=None) -> list[str]:
-    """What in the base is stale for the model files (empty when it is up to date).
+    """What in the base is damaged or stale for the model files (empty when it is up to date).
 
-    Reports missing, changed (hash differs) and removed models and given conditions,
-    and missing identifiability and pair rows.  File paths are not compared: a renamed
-    file invalidates nothing.
+    Reports every damaged row first (``damaged row in table T, KEY: PROBLEM``: a checksum
+    mismatch, columns that contradict the result JSON, unparsable JSON, ``status=ok`` with
+    no result), then a base without checksums (``no checksums: run ...``, the command that
+    adds them), then missing, changed (hash differs) and removed models and given
+    conditions, and missing identifiability and pair rows.  File paths are not compared: a
+    renamed file invalidates nothing.
 
     Raises
     ------
@@ -391,9 +405,12 @@ def check(paths=None, base=None) -> list[str]:
     base = Path(shipped_base_path() if base is None else base)
     store = Store(base)
     try:
+        problems = store.damaged_rows()
+        if not store.checksums:
+            problems.append(f"no checksums: run `{add_checksums_command(base)}` (the base was "
+                            "built before rows had checksums; nothing is recomputed)")
         catalogue = discover(paths, store.known_texts())
-        problems = []
-        stored = {m["name"]: m for m in store.models() if m["origin"] == "build"}
+        stored = {m["name"]: m for m in store.models(verify=False) if m["origin"] == "build"}
         for m in catalogue.models:
             if m.name not in stored:
                 problems.append(f"model {m.name} ({m.path}) is not in the base")
@@ -403,11 +420,12 @@ def check(paths=None, base=None) -> list[str]:
             problems.append(f"model {name} is in the base but no longer in the model files")
         stored_c = set(store.condition_names())
         for c in catalogue.conditions:
-            if store.condition(c.name) is None or store.condition(c.name)["given"] != c.given:
+            found = store.condition(c.name, verify=False)
+            if found is None or found["given"] != c.given:
                 problems.append(f"given condition {c.name} is missing or changed")
         for name in sorted(stored_c - {c.name for c in catalogue.conditions}):
             problems.append(f"given condition {name} is no longer in the model files")
-        ident, pairs = store.result_keys()
+        ident, pairs = store.result_keys(verify=False)  # damaged rows are reported above
         for m in catalogue.models:
             if m.digest not in ident:
                 problems.append(f"identifiability of {m.name} is not stored")
@@ -420,3 +438,21 @@ def check(paths=None, base=None) -> list[str]:
         return problems
     finally:
         store.close()
+
+
+def add_checksums_command(base) -> str:
+    """The command that gives ``base`` its checksums (what ``--check`` tells to run)."""
+    return f"cas-plugin library build --add-checksums --base {shlex.quote(str(base))}"
+
+
+def upgrade(base=None, *, wait: bool = True) -> int:
+    """Give a base built before checksums (schema version 1) its checksums, under the build lock.
+
+    :func:`cas_plugin.base.store.add_checksums` (a sealed copy replaces the file); returns
+    the number of rows sealed, ``0`` when the base has checksums already (nothing written).
+    """
+    base = Path(shipped_base_path() if base is None else base)
+    if not base.is_file():
+        return add_checksums(base)  # its message: missing, or not a regular file
+    with _BuildLock(base, wait=wait):
+        return add_checksums(base)

@@ -122,6 +122,6 @@ def over_budget(budget: float, elapsed: float) -> dict:
     >>> over_budget(2, 2.00004)["status"]
     'inconclusive'
     """
-    return {"status": "inconclusive", "seconds": round(elapsed, 4),
+    return {"status": "inconclusive", "seconds": round(elapsed, 4), "budget": budget,
             "reason": f"budget of {budget:g} s per test exceeded: the worker process was killed "
                       "(raise --budget to try again)"}

@@ -24,6 +24,16 @@ where ``ensure_*`` raises :class:`~cas_plugin.errors.TheoremBaseError` on a miss
 ``TheoremBase.open(path, writable=True)`` opens (or creates) one file for writing.
 :meth:`TheoremBase.identifiability` and :meth:`TheoremBase.distinguishability` return a
 result only for ``ok`` rows; :meth:`TheoremBase.entry` returns the row whatever its status.
+
+Damaged rows
+------------
+A row that fails its checksum or contradicts its result JSON
+(:class:`~cas_plugin.base.integrity.DamagedRowError`) is never returned.  A later layer
+answers in its place when it has the row, with a warning (:attr:`TheoremBase.warnings`);
+otherwise the query raises the error, which names the file, the table and the key.
+``ensure_*`` computes a damaged row again and stores it (in the user base, replacing a
+damaged row there), also with a warning.  Since the shipped base is read first, a damaged
+user base never changes the answer for a shipped model.
 """
 
 from __future__ import annotations
@@ -33,7 +43,7 @@ from typing import Callable, Iterator
 
 from cas_plugin.base.keys import canonical_given, model_hash
 from cas_plugin.base.records import model_record
-from cas_plugin.base.store import Entry, Store, shipped_base_path, user_base_path
+from cas_plugin.base.store import DamagedRowError, Entry, Store, shipped_base_path, user_base_path
 from cas_plugin.engine.results import DistinguishabilityResult, IdentifiabilityResult
 from cas_plugin.errors import BudgetExceededError, ComputationError, TheoremBaseError
 
@@ -45,6 +55,9 @@ Compute = Callable[..., dict]
 ``model_b`` is ``None`` for identifiability; the outcome is the plain mapping of
 :func:`cas_plugin.base.outcome.run_payload`.
 """
+
+
+_AGAIN = "computing it again"
 
 
 def _default_compute(model_a, model_b, given, budget) -> dict:
@@ -64,6 +77,11 @@ class TheoremBase:
     engine_calls : int
         Engine computations this object performed in ``ensure_*`` (0 when every
         result came from the base).
+    warnings : list of str
+        What went wrong without stopping the query: a missing shipped base, a user base that
+        cannot be written, a damaged row answered by another layer or computed again.
+    on_warning : callable, optional
+        Called with each warning as it is added (the command line prints it).
 
     Parameters
     ----------
@@ -100,6 +118,7 @@ class TheoremBase:
         self._compute = _default_compute if compute is None else compute
         self.engine_calls = 0
         self.warnings: list[str] = []  # e.g. "no shipped theorem base" from layered()
+        self.on_warning: Callable[[str], None] | None = None
         self._write_problem: str | None = None  # why the user base cannot be written, if so
 
     @classmethod
@@ -208,6 +227,36 @@ class TheoremBase:
         writes = "" if self._write_path is None else f"; writes to {self._write_path}"
         return f"<TheoremBase {', '.join(parts)}{writes}>"
 
+    def _warn(self, message: str) -> None:
+        if message not in self.warnings:
+            self.warnings.append(message)
+            if self.on_warning is not None:
+                self.on_warning(message)
+
+    def _first(self, read, recover: str | None = None):
+        """``read(store)`` of the first layer that answers (not ``None``), past damaged rows.
+
+        A damaged row in one layer is passed over (with a warning) when a later layer answers;
+        when none does the damage is raised, or with ``recover`` (``ensure_*``, which stores
+        the row again; the text says how) warned about and ``None`` returned.
+        """
+        damage = None
+        for store in self._stores:
+            try:
+                found = read(store)
+            except DamagedRowError as exc:
+                damage = damage or exc
+                continue
+            if found is not None:
+                if damage is not None:
+                    self._warn(f"{damage}; answered from {store.path}")
+                return found
+        if damage is not None:
+            if not recover:
+                raise damage
+            self._warn(f"{damage}; {recover}")
+        return None
+
     @property
     def paths(self) -> list[Path]:
         """The files read, in look-up order."""
@@ -234,12 +283,12 @@ class TheoremBase:
         """Names of the stored given conditions (e.g. ``paper-ex4-known-angle``)."""
         return sorted({n for s in self._stores for n in s.condition_names()})
 
-    def _find_model(self, name):
-        for store in self._stores:
+    def _find_model(self, name, recover: str | None = None):
+        def read(store):
             digest = store.hash_of(name)
-            if digest is not None:
-                return store, digest
-        return None
+            return None if digest is None else (store, digest)
+
+        return self._first(read, recover)
 
     def model_info(self, name: str) -> dict:
         """The stored facts about a model: name, hash, path, title, sensors, angles, parameters,
@@ -250,20 +299,18 @@ class TheoremBase:
         KeyError
             No model of that name.
         """
-        for store in self._stores:
+        def read(store):
             info = store.model_info(name)
-            if info is not None:
-                info["base"] = str(store.path)
-                return info
-        raise KeyError(self._unknown(name))
+            return None if info is None else {**info, "base": str(store.path)}
+
+        info = self._first(read)
+        if info is None:
+            raise KeyError(self._unknown(name))
+        return info
 
     def condition(self, name: str) -> dict | None:
         """A stored given condition by name, or ``None``."""
-        for store in self._stores:
-            found = store.condition(name)
-            if found is not None:
-                return found
-        return None
+        return self._first(lambda store: store.condition(name))
 
     def _unknown(self, name) -> str:
         names = self.names()
@@ -292,19 +339,11 @@ class TheoremBase:
             raise KeyError(self._unknown(b))
         return self._pair_entry(found_a[1], found_b[1], canonical_given(given), a, b)
 
-    def _ident_entry(self, digest, name):
-        for store in self._stores:
-            row = store.identifiability_row(digest, name)
-            if row is not None:
-                return row
-        return None
+    def _ident_entry(self, digest, name, recover: str | None = None):
+        return self._first(lambda store: store.identifiability_row(digest, name), recover)
 
-    def _pair_entry(self, ha, hb, given, a, b):
-        for store in self._stores:
-            row = store.pair_row(ha, hb, given, a, b)
-            if row is not None:
-                return row
-        return None
+    def _pair_entry(self, ha, hb, given, a, b, recover: str | None = None):
+        return self._first(lambda store: store.pair_row(ha, hb, given, a, b), recover)
 
     def verdict(self, a: str, b: str | None = None, given=None) -> str | None:
         """Just the stored verdict of ``a`` (or of the pair ``a, b``): the fastest query.
@@ -325,11 +364,9 @@ class TheoremBase:
                 raise KeyError(self._unknown(name))
             hashes.append(found[1])
         key = canonical_given(given) if b is not None else ""
-        for store in self._stores:
-            row = store.verdict_of(*hashes, given=key) if b is not None else store.verdict_of(
-                hashes[0])
-            if row is not None:
-                return row[1] if row[0] in ("ok", "inconclusive") else None
+        row = self._first(lambda store: store.verdict_of(*hashes, given=key))
+        if row is not None:
+            return row[1] if row[0] in ("ok", "inconclusive") else None
         return None
 
     def identifiability(self, name: str) -> IdentifiabilityResult | None:
@@ -394,7 +431,7 @@ class TheoremBase:
             A miss on a read-only base opened with an explicit path.
         """
         digest = model_hash(model)
-        row = self._ident_entry(digest, model.name)
+        row = self._ident_entry(digest, model.name, recover=_AGAIN)
         if row is None or _retry(row, budget):
             target = self._target()
             record = model_record(model)
@@ -403,7 +440,8 @@ class TheoremBase:
             target.put_model(**record.index_fields(), origin="ensure")
             target.put_identifiability(digest, model.name, outcome)
             row = target.identifiability_row(digest, model.name)
-        elif self._write_store is not None and self._find_model(model.name) is None:
+        elif self._write_store is not None and \
+                self._find_model(model.name, "indexing the name again") is None:
             # same mathematics under a new name: index the name so later look-ups by name work
             self._write_store.put_model(**model_record(model).index_fields(), origin="ensure")
         return _result_or_raise(row)
@@ -417,14 +455,14 @@ class TheoremBase:
         is as for :func:`cas_plugin.engine.distinguishability.distinguishability`.
         """
         ha, hb, g = model_hash(model_a), model_hash(model_b), canonical_given(given)
-        row = self._pair_entry(ha, hb, g, model_a.name, model_b.name)
+        row = self._pair_entry(ha, hb, g, model_a.name, model_b.name, recover=_AGAIN)
         if row is None or _retry(row, budget):
             target = self._target()
             ra, rb = model_record(model_a), model_record(model_b)
             outcome = self._compute(model_a, model_b, g, budget)
             self.engine_calls += 1
             for rec in (ra, rb):  # the row refers to both hashes: index both in its file
-                if target.hash_of(rec.name) != rec.digest:
+                if _stored_hash(target, rec.name) != rec.digest:
                     target.put_model(**rec.index_fields(), origin="ensure")
             target.put_pair(ha, hb, g, model_a.name, model_b.name, outcome)
             row = target.pair_row(ha, hb, g, model_a.name, model_b.name)
@@ -447,11 +485,24 @@ def _open_user_base(path: Path):
         return None, f"user theorem base {exc}"
 
 
+def _stored_hash(store: Store, name: str):
+    """The hash ``store`` indexes ``name`` under; ``None`` for a damaged row (it is replaced)."""
+    try:
+        return store.hash_of(name)
+    except DamagedRowError:
+        return None
+
+
 def _retry(row: Entry, budget) -> bool:
-    """Recompute a budget-exceeded row when a larger (or no) budget is offered."""
+    """Recompute a budget-exceeded row when a larger (or no) budget is offered.
+
+    A row stored without its budget (older bases) ran for at most its ``seconds``: that is
+    the budget it had, so a larger one still retries it.
+    """
     if row.status != "inconclusive":
         return False
-    return budget is None or (row.budget is not None and budget > row.budget)
+    spent = row.budget if row.budget is not None else row.seconds
+    return budget is None or (spent is not None and budget > spent)
 
 
 def _result_or_raise(row: Entry):

@@ -35,6 +35,14 @@ models on different sensor sets, which the builder does not compare; see
 
 The result JSON is stored with sorted keys and without the ``seconds`` field
 (timing has its own column) so that rebuilding gives byte-identical JSON.
+
+Integrity
+---------
+Each row has a ``checksum`` (schema version 2, :mod:`cas_plugin.base.integrity`) written in
+its transaction; reads verify it and the columns against the result JSON, and a damaged row
+raises :class:`~cas_plugin.base.integrity.DamagedRowError` instead of being returned.  A
+version-1 base is upgraded in place when opened writable, read without checksums when
+opened read-only, and upgraded through a copy by :func:`add_checksums`.
 """
 
 from __future__ import annotations
@@ -48,6 +56,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping
 
+from cas_plugin.base.integrity import (CHECKSUM_TABLES, KEY_COLUMNS, STATUSES, DamagedRowError, damage_text,
+                                       decode_text, describe_key, replace_with_sealed_copy, row_problems, seal_all,
+                                       seal_row)
 from cas_plugin.base.keys import (BACKEND, ENGINE_VERSION, MAX_ORDER, SEED, SETTINGS, normalize_result_json,
                                   reverse_given)
 from cas_plugin.engine.results import DistinguishabilityResult, IdentifiabilityResult
@@ -57,16 +68,20 @@ from cas_plugin.paths import library_dir
 __all__ = [
     "APPLICATION_ID",
     "BASE_FILE",
+    "DamagedRowError",
     "Entry",
     "SCHEMA_VERSION",
     "STATUSES",
     "Store",
+    "add_checksums",
     "shipped_base_path",
     "user_base_path",
 ]
 
-SCHEMA_VERSION = 1
-"""``PRAGMA user_version`` of the file layout this module reads and writes."""
+SCHEMA_VERSION = 2
+"""``PRAGMA user_version`` of the file layout this module writes (2: per-row checksums)."""
+
+_UNSEALED_VERSION = 1  # the layout before checksums: still read, upgraded when written
 
 APPLICATION_ID = 0x43415342  # "CASB": marks the file as a cas-plugin theorem base
 
@@ -88,7 +103,8 @@ CREATE TABLE models (
     parameters TEXT NOT NULL,
     text TEXT NOT NULL,
     origin TEXT NOT NULL,
-    settings TEXT NOT NULL
+    settings TEXT NOT NULL,
+    checksum TEXT
 );
 CREATE INDEX models_hash ON models (hash);
 CREATE TABLE conditions (
@@ -98,7 +114,8 @@ CREATE TABLE conditions (
     model_b TEXT NOT NULL,
     given TEXT NOT NULL,
     source TEXT NOT NULL DEFAULT '',
-    origin TEXT NOT NULL
+    origin TEXT NOT NULL,
+    checksum TEXT
 );
 CREATE TABLE identifiability (
     hash TEXT PRIMARY KEY,
@@ -111,7 +128,8 @@ CREATE TABLE identifiability (
     result TEXT,
     reason TEXT,
     budget REAL,
-    seconds REAL
+    seconds REAL,
+    checksum TEXT
 );
 CREATE TABLE distinguishability (
     hash_a TEXT NOT NULL,
@@ -130,11 +148,10 @@ CREATE TABLE distinguishability (
     reason TEXT,
     budget REAL,
     seconds REAL,
+    checksum TEXT,
     PRIMARY KEY (hash_a, hash_b, given)
 );
 """
-
-STATUSES = ("ok", "inconclusive", "error", "skipped")
 
 
 #: SQLite errors of access (permissions, read-only media), not of a damaged file
@@ -292,6 +309,8 @@ class Store:
         self._index = None
         self._index_checked = 0.0
         self._data_version = None
+        self._sound: dict = {}  # verified index entries: (table, key) -> value, per index
+        self.checksums = True  # False: a read-only base of schema version 1
         if self.path.exists() and not self.path.is_file():
             raise TheoremBaseError("not a theorem base file (a directory, device or other "
                                    "non-regular file)", path=self.path)
@@ -307,6 +326,7 @@ class Store:
             _check_header(self.path)
         try:
             self.conn = self._connect(fresh)
+            self.conn.text_factory = decode_text  # damaged UTF-8 reaches the checksum
             if fresh:
                 self._create()
             else:
@@ -369,16 +389,36 @@ class Store:
                 f"{APPLICATION_ID:#x}); point --base elsewhere or rebuild it with "
                 "`cas-plugin library build --rebuild`", path=self.path)
         version = self.conn.execute("PRAGMA user_version").fetchone()[0]
-        if version != SCHEMA_VERSION:
+        if version not in (SCHEMA_VERSION, _UNSEALED_VERSION):
             raise TheoremBaseError(
-                f"theorem base of schema version {version}, this cas-plugin reads version "
-                f"{SCHEMA_VERSION}; rebuild it with `cas-plugin library build --rebuild`",
-                path=self.path)
+                f"theorem base of schema version {version}, this cas-plugin reads versions "
+                f"{_UNSEALED_VERSION} and {SCHEMA_VERSION}; rebuild it with "
+                "`cas-plugin library build --rebuild`", path=self.path)
         check = self.conn.execute("PRAGMA quick_check").fetchone()[0]
         if check != "ok":
             check = " ".join(check.split())[:160]
             raise TheoremBaseError(f"corrupt theorem base (quick_check: {check}); rebuild it "
                                    "with `cas-plugin library build --rebuild`", path=self.path)
+        if version == _UNSEALED_VERSION:
+            if self.writable:
+                self._upgrade()
+            else:
+                self.checksums = False
+
+    def _upgrade(self) -> None:
+        """Add the checksums to a writable version-1 base in place, in one transaction (not
+        through a copy: a process that has the base open would write to the replaced file)."""
+        conn = self.conn
+        conn.execute("BEGIN IMMEDIATE")
+        try:
+            if conn.execute("PRAGMA user_version").fetchone()[0] == _UNSEALED_VERSION:
+                seal_all(conn)  # (not when another process upgraded it meanwhile)
+                conn.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+            conn.execute("COMMIT")
+        except BaseException:
+            if conn.in_transaction:
+                conn.execute("ROLLBACK")
+            raise
 
     def close(self) -> None:
         """Close the connection (checkpointing the WAL into the main file when writable)."""
@@ -397,6 +437,36 @@ class Store:
             raise TheoremBaseError(f"cannot read the theorem base ({exc}); rebuild it with "
                                    "`cas-plugin library build --rebuild`", path=self.path) from None
 
+    def _rows(self, table: str, where: str = "", args=()):
+        """Every column (the checksum too) of the rows of ``table`` matching ``where``, as dicts."""
+        sql = f"SELECT * FROM {table}" + (f" WHERE {where}" if where else "")
+        try:
+            cursor = self.conn.execute(sql, args)
+            names = [d[0] for d in cursor.description]
+            for values in cursor:
+                yield dict(zip(names, values))
+        except sqlite3.DatabaseError as exc:
+            raise TheoremBaseError(f"cannot read the theorem base ({exc}); rebuild it with "
+                                   "`cas-plugin library build --rebuild`", path=self.path) from None
+
+    def _row(self, table: str, where: str, args) -> dict | None:
+        """The row matching ``where`` (or ``None``); :class:`DamagedRowError` if it is damaged."""
+        for row in list(self._rows(table, where, args)):
+            problems = row_problems(table, row, self.checksums)
+            if problems:
+                raise DamagedRowError(f"{damage_text(table, row, problems)}; the row is not "
+                                      "used (a build, or computing the result again, replaces "
+                                      "it)", path=self.path, table=table,
+                                      key=describe_key(table, row), problems=problems)
+            return row
+        return None
+
+    def damaged_rows(self) -> list[str]:
+        """Every damaged row (checksum, inconsistent columns, unparsable JSON), described."""
+        return [damage_text(table, row, problems) for table in CHECKSUM_TABLES
+                for row in self._rows(table)
+                for problems in [row_problems(table, row, self.checksums)] if problems]
+
     def meta(self) -> dict[str, str]:
         """The meta table (format, engine version, seed, backend, max order)."""
         return dict(self._query("SELECT key, value FROM meta"))
@@ -409,39 +479,45 @@ class Store:
         """Names of the stored given-condition files, sorted."""
         return [r[0] for r in self._query("SELECT name FROM conditions ORDER BY name")]
 
-    def model_info(self, name: str) -> dict | None:
-        """The model's row (hash, path, title, sensors, angles, parameters, text, origin)."""
-        rows = self._query(f"SELECT {', '.join(_MODEL_KEYS)} FROM models WHERE name = ?",
-                           (name,))
-        return _model_row(rows[0]) if rows else None
+    def _named(self, table: str, name: str, verify: bool) -> dict | None:
+        if verify:
+            return self._row(table, "name = ?", (name,))
+        return next(iter(list(self._rows(table, "name = ?", (name,)))), None)
+
+    def model_info(self, name: str, verify: bool = True) -> dict | None:
+        """The model's row (hash, path, title, sensors, angles, parameters, text, origin).
+
+        ``verify=False`` returns a damaged row too (for ``--check``, which reports it).
+        """
+        row = self._named("models", name, verify)
+        return None if row is None else _model_row(row)
 
     def known_texts(self) -> dict[str, dict]:
-        """Model-file text -> its row, for rows hashed under the current :data:`SETTINGS`.
+        """Model-file text -> its row, for sound rows hashed under the current :data:`SETTINGS`.
 
         Lets the builder skip parsing (and SymPy) for files that did not change.
         """
-        rows = self._query(f"SELECT {', '.join(_MODEL_KEYS)} FROM models "
-                           "WHERE settings = ?", (SETTINGS,))
-        return {row["text"]: row for row in map(_model_row, rows)}
+        return {row["text"]: _model_row(row) for row in self._rows("models", "settings = ?",
+                                                                    (SETTINGS,))
+                if not row_problems("models", row, self.checksums)}
 
-    def models(self) -> list[dict]:
+    def models(self, verify: bool = True) -> list[dict]:
         """Every model row (as :meth:`model_info`), sorted by name."""
-        return [self.model_info(n) for n in self.names()]
+        return [self.model_info(n, verify) for n in self.names()]
 
-    def condition(self, name: str) -> dict | None:
+    def condition(self, name: str, verify: bool = True) -> dict | None:
         """A stored given condition: name, path, model_a, model_b, given, source, origin."""
-        rows = self._query("SELECT name, path, model_a, model_b, given, source, origin "
-                           "FROM conditions WHERE name = ?", (name,))
+        row = self._named("conditions", name, verify)
         keys = ("name", "path", "model_a", "model_b", "given", "source", "origin")
-        return dict(zip(keys, rows[0])) if rows else None
+        return None if row is None else {k: row[k] for k in keys}
 
     def _verdict_index(self) -> tuple[dict, dict, dict]:
         """Names -> hashes and keys -> ``(status, verdict)``, held in memory.
 
         Verdict queries of a read-only store are dictionary look-ups (a writable store, written
-        row by row, queries SQLite instead).  The index is rebuilt, at most
-        :attr:`INDEX_RECHECK` seconds late, after another connection's commit
-        (``PRAGMA data_version`` changes).
+        row by row, queries SQLite instead); each row found is verified once, when first asked
+        for (:meth:`_verified`).  The index is rebuilt, at most :attr:`INDEX_RECHECK` seconds
+        late, after another connection's commit (``PRAGMA data_version`` changes).
         """
         now = time.monotonic()
         if self._index is not None and now - self._index_checked < self.INDEX_RECHECK:
@@ -450,6 +526,7 @@ class Store:
         version = self._query("PRAGMA data_version")[0][0]
         if self._index is None or version != self._data_version:
             self._data_version = version
+            self._sound = {}
             self._index = (
                 dict(self._query("SELECT name, hash FROM models")),
                 {h: (st, v) for h, st, v in self._query(
@@ -458,84 +535,106 @@ class Store:
                     "SELECT hash_a, hash_b, given, status, verdict FROM distinguishability")})
         return self._index
 
+    def _verified(self, table: str, key: tuple, pick):
+        """``pick(row)`` of an indexed row, read and verified on the first look-up only."""
+        if (table, key) not in self._sound:
+            where = " AND ".join(f"{c} = ?" for c in KEY_COLUMNS[table])
+            row = self._row(table, where, key)
+            self._sound[(table, key)] = None if row is None else pick(row)
+        return self._sound[(table, key)]
+
     def hash_of(self, name: str) -> str | None:
         """Content hash of the model called ``name``."""
         if self.writable:  # written row by row (ensure_*): no index to rebuild after each
-            rows = self._query("SELECT hash FROM models WHERE name = ?", (name,))
-            return rows[0][0] if rows else None
-        return self._verdict_index()[0].get(name)
+            row = self._row("models", "name = ?", (name,))
+            return None if row is None else row["hash"]
+        if name not in self._verdict_index()[0]:
+            return None
+        return self._verified("models", (name,), lambda row: row["hash"])
 
     def identifiability_row(self, digest: str, name: str) -> Entry | None:
         """The identifiability row of the model of hash ``digest``, reported under ``name``."""
-        rows = self._query("SELECT status, verdict, reason, seconds, budget, engine_version, "
-                           "result FROM identifiability WHERE hash = ?", (digest,))
-        if not rows:
+        row = self._row("identifiability", "hash = ?", (digest,))
+        if row is None:
             return None
-        status, verdict, reason, seconds, budget, version, result = rows[0]
-        return Entry("identifiability", name, None, "", status, verdict, None, reason, seconds,
-                     budget, version, result)
+        return Entry("identifiability", name, None, "", row["status"], row["verdict"], None,
+                     row["reason"], row["seconds"], row["budget"], row["engine_version"],
+                     row["result"])
+
+    def _pair(self, hash_a: str, hash_b: str, given: str):
+        """``(row, swapped)`` of the pair row in either stored order, or ``(None, False)``."""
+        for key, swapped in (((hash_a, hash_b, given), False),
+                             ((hash_b, hash_a, reverse_given(given)), True)):
+            row = self._row("distinguishability", "hash_a = ? AND hash_b = ? AND given = ?", key)
+            if row is not None:
+                return row, swapped
+        return None, False
 
     def pair_row(self, hash_a: str, hash_b: str, given: str, name_a: str, name_b: str
                  ) -> Entry | None:
         """The pair row of two hashes in either stored order, with the names in stored order."""
-        sql = ("SELECT status, verdict, uniform_verdict, reason, seconds, budget, "
-               "engine_version, result FROM distinguishability "
-               "WHERE hash_a = ? AND hash_b = ? AND given = ?")
-        for ha, hb, g, na, nb in ((hash_a, hash_b, given, name_a, name_b),
-                                  (hash_b, hash_a, reverse_given(given), name_b, name_a)):
-            rows = self._query(sql, (ha, hb, g))
-            if rows:
-                status, verdict, uniform, reason, seconds, budget, version, result = rows[0]
-                return Entry("distinguishability", na, nb, g, status, verdict, uniform, reason,
-                             seconds, budget, version, result)
-        return None
+        row, swapped = self._pair(hash_a, hash_b, given)
+        if row is None:
+            return None
+        na, nb = (name_b, name_a) if swapped else (name_a, name_b)
+        return Entry("distinguishability", na, nb, row["given"], row["status"], row["verdict"],
+                     row["uniform_verdict"], row["reason"], row["seconds"], row["budget"],
+                     row["engine_version"], row["result"])
 
     def verdict_of(self, hash_a: str, hash_b: str | None = None, given: str = ""):
-        """``(status, verdict)`` of a stored row, reading only those two columns, or ``None``."""
+        """``(status, verdict)`` of a stored row (verified), or ``None``."""
         if self.writable:
-            if hash_b is None:
-                rows = self._query("SELECT status, verdict FROM identifiability WHERE hash = ?",
-                                   (hash_a,))
-            else:
-                rows = self._query("SELECT status, verdict FROM distinguishability WHERE "
-                                   "(hash_a = ? AND hash_b = ? AND given = ?) OR "
-                                   "(hash_a = ? AND hash_b = ? AND given = ?)",
-                                   (hash_a, hash_b, given, hash_b, hash_a, reverse_given(given)))
-            return rows[0] if rows else None
+            row = self._row("identifiability", "hash = ?", (hash_a,)) if hash_b is None \
+                else self._pair(hash_a, hash_b, given)[0]
+            return None if row is None else (row["status"], row["verdict"])
         _, models, pairs = self._verdict_index()
+        pick = lambda row: (row["status"], row["verdict"])  # noqa: E731
         if hash_b is None:
-            return models.get(hash_a)
-        found = pairs.get((hash_a, hash_b, given))
-        if found is None:
-            found = pairs.get((hash_b, hash_a, reverse_given(given) if given else ""))
-        return found
+            return self._verified("identifiability", (hash_a,), pick) if hash_a in models else None
+        for key in ((hash_a, hash_b, given), (hash_b, hash_a, reverse_given(given))):
+            if key in pairs:
+                return self._verified("distinguishability", key, pick)
+        return None
 
     def has_identifiability(self, digest: str) -> bool:
         """Whether any row exists for the model hash."""
         return bool(self._query("SELECT 1 FROM identifiability WHERE hash = ?", (digest,)))
 
-    def result_keys(self) -> tuple[set, set]:
-        """All stored hashes and (hash_a, hash_b, given) keys with their status and budget."""
-        ident = {r[0]: (r[1], r[2]) for r in
-                 self._query("SELECT hash, status, budget FROM identifiability")}
-        pairs = {(r[0], r[1], r[2]): (r[3], r[4]) for r in
-                 self._query("SELECT hash_a, hash_b, given, status, budget "
-                             "FROM distinguishability")}
-        return ident, pairs
+    def result_keys(self, verify: bool = True) -> tuple[dict, dict]:
+        """All stored hashes and (hash_a, hash_b, given) keys with their status and budget.
+
+        With ``verify`` (what the builder plans from) damaged rows are left out, so a build
+        computes them again; ``verify=False`` reads only the key columns.
+        """
+        if not verify:
+            ident = {r[0]: (r[1], r[2]) for r in
+                     self._query("SELECT hash, status, budget FROM identifiability")}
+            pairs = {(r[0], r[1], r[2]): (r[3], r[4]) for r in
+                     self._query("SELECT hash_a, hash_b, given, status, budget "
+                                 "FROM distinguishability")}
+            return ident, pairs
+        sound = lambda table: (r for r in self._rows(table)  # noqa: E731
+                               if not row_problems(table, r, self.checksums))
+        return ({r["hash"]: (r["status"], r["budget"]) for r in sound("identifiability")},
+                {(r["hash_a"], r["hash_b"], r["given"]): (r["status"], r["budget"])
+                 for r in sound("distinguishability")})
 
     def dump_rows(self) -> dict[str, list[tuple]]:
-        """Every row of every table except timing columns, sorted: for comparing two bases."""
+        """Every row of every table except timing and checksum columns, sorted: for comparing."""
         out = {}
-        for table, skip in (("models", ()), ("conditions", ()),
-                            ("identifiability", ("seconds",)),
-                            ("distinguishability", ("seconds",))):
-            cols = [r[1] for r in self._query(f"PRAGMA table_info({table})") if r[1] not in skip]
+        for table in CHECKSUM_TABLES:
+            cols = [r[1] for r in self._query(f"PRAGMA table_info({table})")
+                    if r[1] not in ("seconds", "checksum")]
             out[table] = sorted(self._query(f"SELECT {', '.join(cols)} FROM {table}"),
                                 key=lambda row: tuple("" if v is None else str(v) for v in row))
         return out
 
     # -- writes (each one transaction) ---------------------------------------------------
-    def _write(self, statements) -> None:
+    def _write(self, statements, seal=()) -> None:
+        """Run ``statements`` and write the checksums of the rows ``seal`` names, atomically.
+
+        ``seal`` holds ``(table, key)`` pairs (the key as in :data:`KEY_COLUMNS`).
+        """
         if not self.writable:
             raise TheoremBaseError("the theorem base is open read-only", path=self.path)
         conn = self.conn
@@ -543,6 +642,8 @@ class Store:
             conn.execute("BEGIN IMMEDIATE")
             for sql, args in statements:
                 conn.execute(sql, args)
+            for table, key in seal:
+                seal_row(conn, table, key)
             conn.execute("COMMIT")
         except BaseException as exc:
             if conn.in_transaction:
@@ -551,6 +652,13 @@ class Store:
                 raise TheoremBaseError(f"cannot write the theorem base ({exc})",
                                        path=self.path) from None
             raise
+
+    def _put(self, table: str, values: dict, before=()) -> None:
+        """``INSERT OR REPLACE`` one row (columns by name) and seal it, after ``before``."""
+        sql = (f"INSERT OR REPLACE INTO {table} ({', '.join(values)}) "
+               f"VALUES ({', '.join('?' * len(values))})")
+        key = tuple(values[c] for c in KEY_COLUMNS[table])
+        self._write([*before, (sql, tuple(values.values()))], seal=[(table, key)])
 
     def put_meta(self) -> None:
         """Record the current engine version and settings in the meta table."""
@@ -561,15 +669,17 @@ class Store:
     def put_model(self, *, name, digest, path, title, sensors, angles, parameters, text,
                   origin) -> None:
         """Insert or update a model's index row."""
-        self._write([("INSERT OR REPLACE INTO models VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                      (name, digest, path, title or "", json.dumps(list(sensors)),
-                       json.dumps(list(angles)), json.dumps(list(parameters)), text, origin,
-                       SETTINGS))])
+        self._put("models", {"name": name, "hash": digest, "path": path, "title": title or "",
+                             "sensors": json.dumps(list(sensors)),
+                             "angles": json.dumps(list(angles)),
+                             "parameters": json.dumps(list(parameters)), "text": text,
+                             "origin": origin, "settings": SETTINGS})
 
     def put_condition(self, *, name, path, model_a, model_b, given, source, origin) -> None:
         """Insert or update a given-condition row."""
-        self._write([("INSERT OR REPLACE INTO conditions VALUES (?, ?, ?, ?, ?, ?, ?)",
-                      (name, path, model_a, model_b, given, source or "", origin))])
+        self._put("conditions", {"name": name, "path": path, "model_a": model_a,
+                                 "model_b": model_b, "given": given, "source": source or "",
+                                 "origin": origin})
 
     def put_identifiability(self, digest: str, model: str, outcome: Mapping) -> None:
         """Store a worker outcome (see :func:`cas_plugin.base.outcome.run_payload`) for a model hash."""
@@ -579,10 +689,11 @@ class Store:
             verdict = data["verdict"]
             bounds, cert = json.dumps(data["bounds"], sort_keys=True), json.dumps(
                 data["certificate"])
-        self._write([("INSERT OR REPLACE INTO identifiability VALUES "
-                      "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                      (digest, ENGINE_VERSION, model, outcome["status"], verdict, bounds, cert,
-                       result, outcome.get("reason"), outcome.get("budget"), seconds))])
+        self._put("identifiability", {
+            "hash": digest, "engine_version": ENGINE_VERSION, "model": model,
+            "status": outcome["status"], "verdict": verdict, "bounds": bounds,
+            "certificate": cert, "result": result, "reason": outcome.get("reason"),
+            "budget": outcome.get("budget"), "seconds": seconds})
 
     def put_pair(self, hash_a: str, hash_b: str, given: str, model_a: str, model_b: str,
                  outcome: Mapping) -> None:
@@ -596,13 +707,15 @@ class Store:
             cert = json.dumps(data["certificate"], sort_keys=True)
             witness = None if data["witness"] is None else json.dumps(data["witness"],
                                                                       sort_keys=True)
-        self._write([("DELETE FROM distinguishability WHERE hash_a = ? AND hash_b = ? AND "
-                      "given = ?", (hash_b, hash_a, reverse_given(given))),
-                     ("INSERT OR REPLACE INTO distinguishability VALUES "
-                      "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                      (hash_a, hash_b, given, ENGINE_VERSION, model_a, model_b,
-                       outcome["status"], verdict, uniform, bounds, cert, witness, result,
-                       outcome.get("reason"), outcome.get("budget"), seconds))])
+        self._put("distinguishability", {
+            "hash_a": hash_a, "hash_b": hash_b, "given": given,
+            "engine_version": ENGINE_VERSION, "model_a": model_a, "model_b": model_b,
+            "status": outcome["status"], "verdict": verdict, "uniform_verdict": uniform,
+            "bounds": bounds, "certificate": cert, "witness": witness, "result": result,
+            "reason": outcome.get("reason"), "budget": outcome.get("budget"),
+            "seconds": seconds},
+            before=[("DELETE FROM distinguishability WHERE hash_a = ? AND hash_b = ? AND "
+                     "given = ?", (hash_b, hash_a, reverse_given(given)))])
 
     def prune(self, keep_models, keep_conditions, origin: str = "build") -> int:
         """Drop index rows of ``origin`` not kept, then results no model refers to.
@@ -636,10 +749,14 @@ _MODEL_KEYS = ("name", "hash", "path", "title", "sensors", "angles", "parameters
                "origin")
 
 
-def _model_row(row) -> dict:
-    info = dict(zip(_MODEL_KEYS, row))
+def _model_row(row: Mapping) -> dict:
+    """The model fields of a ``models`` row, the JSON lists decoded (``None`` if they do not parse)."""
+    info = {key: row[key] for key in _MODEL_KEYS}
     for key in ("sensors", "angles", "parameters"):
-        info[key] = json.loads(info[key])
+        try:
+            info[key] = json.loads(info[key])
+        except (TypeError, ValueError):
+            info[key] = None  # a damaged row read with verify=False (``--check`` reports it)
     return info
 
 
@@ -653,3 +770,31 @@ def _unpack(outcome: Mapping):
         return result, seconds, None, None, None
     verdict = "inconclusive" if status == "inconclusive" else None
     return None, outcome.get("seconds"), verdict, None, None
+
+
+def add_checksums(path) -> int:
+    """Give a theorem base of schema version 1 its checksums; the number of rows sealed.
+
+    A sealed copy replaces the file in one ``os.replace``, so the base is never half-written
+    (:func:`cas_plugin.base.integrity.replace_with_sealed_copy`; rows whose columns contradict
+    their result JSON stay unsealed, i.e. damaged).  A base with checksums is left untouched
+    (``0``): running it twice changes nothing.  Nothing else may write the base meanwhile
+    (``cas-plugin library build --add-checksums`` holds the build lock).
+
+    Raises
+    ------
+    TheoremBaseError
+        The file is missing, foreign, corrupt or cannot be written.
+    """
+    path = Path(path)
+    source = Store(path)  # validated: header, application id, schema version, quick_check
+    try:
+        if source.checksums:
+            return 0
+        return replace_with_sealed_copy(source.conn, path, SCHEMA_VERSION, source.close)
+    except (sqlite3.DatabaseError, OSError) as exc:
+        if isinstance(exc, TheoremBaseError):
+            raise
+        raise TheoremBaseError(f"cannot add checksums ({exc})", path=path) from None
+    finally:
+        source.close()

@@ -33,7 +33,12 @@ def register(sub, library):
                         "(without it nothing is ever deleted; the shipped base also needs "
                         "--rebuild)")
     b.add_argument("--check", action="store_true",
-                   help="compute nothing; exit 1 when the base is stale for the model files")
+                   help="compute nothing; exit 1 when the base is stale for the model files, "
+                        "has damaged rows (checksum, verdict columns, JSON) or no checksums")
+    b.add_argument("--add-checksums", action="store_true",
+                   help="compute nothing; give a base built before row checksums its "
+                        "checksums (a checked copy replaces the file; a no-op when it has "
+                        "them), then --check if given")
     b.add_argument("--base", default=None, help="the base file (default: the shipped base)")
     b.add_argument("--models", nargs="+", default=None, metavar="PATH",
                    help="model directories or files (default: library/paper and "
@@ -61,18 +66,36 @@ def register(sub, library):
     q.set_defaults(func=run_query)
 
 
+def _warn(message: str) -> None:
+    print(f"cas-plugin: {message}", file=sys.stderr)
+
+
 def _open(args):
     from cas_plugin.base.queries import TheoremBase
 
     tb = TheoremBase.open(args.base)
     for warning in getattr(tb, "warnings", []):
-        print(f"cas-plugin: {warning}", file=sys.stderr)
+        _warn(warning)
+    tb.on_warning = _warn  # e.g. a damaged row answered by another layer
     return tb
 
 
-def run_build(args) -> int:
-    from cas_plugin.base.builder import DEFAULT_BUDGET, build, check
+def _problem_line(problem: str) -> str:
+    return problem if problem.startswith(("damaged row", "no checksums")) else f"stale: {problem}"
 
+
+def run_build(args) -> int:
+    from cas_plugin.base.builder import DEFAULT_BUDGET, build, check, upgrade
+
+    if args.add_checksums:
+        from cas_plugin.base.store import shipped_base_path
+
+        base = args.base or shipped_base_path()
+        sealed = upgrade(base)
+        print(f"cas-plugin: {base}: " + (f"checksums added to {sealed} rows" if sealed else
+                                         "has checksums already (unchanged)"), file=sys.stderr)
+        if not args.check:
+            return EXIT_OK
     if args.check:
         from cas_plugin.errors import TheoremBaseError
 
@@ -80,8 +103,9 @@ def run_build(args) -> int:
             problems = check(args.models, args.base)
         except TheoremBaseError as exc:
             problems = [str(exc)]
-        emit({"stale": bool(problems), "problems": problems}, args.json,
-             "\n".join(f"stale: {p}" for p in problems) or "theorem base is up to date")
+        damaged = [p for p in problems if p.startswith("damaged row")]
+        emit({"stale": bool(problems), "problems": problems, "damaged": damaged}, args.json,
+             "\n".join(map(_problem_line, problems)) or "theorem base is up to date")
         return EXIT_STALE if problems else EXIT_OK
     executor = "dask" if args.scheduler else args.executor
     jobs = args.jobs if args.scheduler else cap_jobs(args.jobs)
@@ -115,18 +139,23 @@ def _ident_line(entry) -> str:
 
 def run_list(args) -> int:
     with _open(args) as tb:
-        rows = []
+        rows, lines = [], []
         for name in tb.names():
-            info = tb.model_info(name)
-            entry = tb.entry(name)
+            info = _unless_damaged(tb.model_info, name)
+            entry = _DAMAGED if info is _DAMAGED else _unless_damaged(tb.entry, name)
+            damaged = entry is _DAMAGED
+            if info is _DAMAGED:
+                info = {"sensors": [], "path": None, "title": "", "hash": None}
             rows.append({"name": name, "sensors": info["sensors"], "path": info["path"],
                          "title": info["title"], "hash": info["hash"],
-                         "status": None if entry is None else entry.status,
-                         "verdict": None if entry is None else entry.verdict})
+                         "status": "damaged" if damaged else None if entry is None else
+                         entry.status,
+                         "verdict": None if damaged or entry is None else entry.verdict})
+            lines.append(_DAMAGED_LINE if damaged else _ident_line(entry))
         conditions = tb.condition_names()
         width = max([len(r["name"]) for r in rows] + [4])
-        text = [f"{r['name']:<{width}}  {_ident_line(tb.entry(r['name'])):<40}  "
-                f"({', '.join(r['sensors'])})" for r in rows]
+        text = [f"{r['name']:<{width}}  {line:<40}  ({', '.join(r['sensors'])})"
+                for r, line in zip(rows, lines)]
         text += [f"given condition: {c}" for c in conditions]
         emit({"models": rows, "conditions": conditions, "bases": [str(p) for p in tb.paths]},
              args.json, "\n".join(text) or "the theorem base is empty")
@@ -144,7 +173,12 @@ def run_show(args) -> int:
         pairs = []
         for other in tb.names():
             if other != args.name:
-                row = tb.entry(args.name, other)
+                row = _unless_damaged(tb.entry, args.name, other)
+                if row is _DAMAGED:
+                    pairs.append({"with": other, "status": "damaged", "verdict": None,
+                                  "data_verdict": None, "uniform_verdict": None,
+                                  "reason": _DAMAGED_LINE})
+                    continue
                 pairs.append({"with": other, "status": None if row is None else row.status,
                               "verdict": None if row is None else row.verdict,
                               "data_verdict": _data_verdict(row),
@@ -169,6 +203,22 @@ def run_show(args) -> int:
         emit({"model": info, "identifiability": None if entry is None else entry.to_dict(),
               "pairs": pairs}, args.json, "\n".join(lines))
     return EXIT_OK
+
+
+_DAMAGED = object()
+_DAMAGED_LINE = "damaged row (see `cas-plugin library build --check`)"
+
+
+def _unless_damaged(read, *args):
+    """``read(*args)``, or ``_DAMAGED`` for a damaged row (warned about on stderr): one
+    damaged row does not end a whole listing."""
+    from cas_plugin.base.integrity import DamagedRowError
+
+    try:
+        return read(*args)
+    except DamagedRowError as exc:
+        _warn(str(exc))
+        return _DAMAGED
 
 
 def _data_verdict(row):

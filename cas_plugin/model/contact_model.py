@@ -217,6 +217,9 @@ def _expr_list(data, key, path, symbols, angles, definitions, *, required):
 def model_from_mapping(data, path=None) -> ContactModel:
     """Validate a mapping in the model-file schema and build a :class:`ContactModel`.
 
+    Expressions are strings, numbers or SymPy expressions; all go through the same whitelist
+    parser (:func:`cas_plugin.model.expressions.parse_expression`).
+
     Raises
     ------
     ModelError

@@ -55,8 +55,9 @@ def parse_expression(
 
     Parameters
     ----------
-    text : str
-        The expression, in Python syntax.
+    text : str or sympy.Expr
+        The expression, in Python syntax (a SymPy expression is printed and parsed the same
+        way).
     symbols : mapping of str to sympy.Symbol
         Declared names (parameters and sensors).
     angles : iterable of str
@@ -86,6 +87,10 @@ def parse_expression(
     p*cos(theta) + 1/2
     """
     where = {"path": path, "field": field}
+    if isinstance(text, sympy.Basic):
+        # a SymPy expression from the Python API: printed, then held to the same whitelist
+        # (never trusted as built: it could hold any function or an undeclared symbol)
+        text = sympy.sstr(text)
     if isinstance(text, bool) or not isinstance(text, (str, int, float)):
         raise ExpressionError(
             "an expression must be a string or a number", value=text,

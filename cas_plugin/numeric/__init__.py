@@ -13,6 +13,9 @@ from many random starts:
   smallest residual, as a distance in sensor space relative to the path's
   spread, separates "fits exactly" from "cannot fit".
 
+A force-torque model's wrench readings are simulated as its contacts exert them,
+``w = sum_i lambda_i W_i`` with ``lambda_i > 0`` along a path of its pose equations.
+
 Sensor data only see zero sets, while the paper's Taylor-coefficient test
 compares functions, so every result has two levels: what the data show, and the
 *same-function* level, which is what Definitions 3 and 4 decide and what the
@@ -22,6 +25,7 @@ Modules, each importing only those listed before it:
 
 * :mod:`~cas_plugin.numeric.records` -- record bases: run settings, a pair of models;
 * :mod:`~cas_plugin.numeric.compiled` -- a model as vectorised NumPy functions;
+* :mod:`~cas_plugin.numeric.wrench_data` -- wrench readings of pushing contacts (``lambda_i > 0``);
 * :mod:`~cas_plugin.numeric.simulation` -- parameter points, sensor points and paths;
 * :mod:`~cas_plugin.numeric.fitting` -- multistart least squares, clusters, ranks;
 * :mod:`~cas_plugin.numeric.identifiability` and

@@ -28,8 +28,9 @@ from cas_plugin.numeric.fitting import (DEFAULT_STARTS, RESIDUAL_TOL, ResidualFi
                                         length_note, multistart, path_length_for, path_weights, random_starts,
                                         relation)
 from cas_plugin.numeric.records import ModelPair, RunSettings
-from cas_plugin.numeric.simulation import (DEFAULT_PATH_LENGTH, SensorPath, off_manifold_points,
+from cas_plugin.numeric.simulation import (DEFAULT_PATH_LENGTH, off_manifold_points,
                                            parameter_values, sample_parameters, simulate_path)
+from cas_plugin.numeric.wrench_data import wrench_sensing
 
 __all__ = [
     "ESCAPE",
@@ -200,7 +201,8 @@ def _direction_fit(name, src, dst, gmap, sensors, angles, seed, length, starts, 
         raise ComputationError(f"every least-squares fit of {dst.name} to {src.name} failed")
     S_off = off_manifold_points(cs, rng)
     f_src = cs.f(p, S_off)
-    notes = []
+    sensing = wrench_sensing(src)
+    notes = [] if sensing is None else [f"{src.name}: {sensing.note}"]  # how its wrenches were made
     fitting = cluster([x for x, r in runs if r < RESIDUAL_TOL])
     chosen = _same_function(cd, zero, fitting, S_off, f_src, permute)
     if chosen is None and fitting and cs.n_eq == cd.n_eq:
@@ -261,8 +263,7 @@ def _source_paths(src, cs, point, seed, tag, length):
         values = parameter_values(src, given_point, seed + k)
         try:
             whole = simulate_path(src, values, 2 * length, seed=seed * 10 + tag, compiled=cs)
-            halves = [SensorPath(whole.sensors, pts, whole.rejected, whole.solved)
-                      for pts in (whole.points[:length], whole.points[length:])]
+            halves = [whole.rows(0, length), whole.rows(length, 2 * length)]
             return (values, *halves)
         except ComputationError:
             if k == len(tries) - 1:

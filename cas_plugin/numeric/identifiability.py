@@ -32,6 +32,7 @@ from cas_plugin.numeric.fitting import (CLUSTER_TOL, DEFAULT_STARTS, RELATION_TO
 from cas_plugin.numeric.records import RunSettings
 from cas_plugin.numeric.simulation import (DEFAULT_PATH_LENGTH, off_manifold_points, parameter_values,
                                            simulate_path)
+from cas_plugin.numeric.wrench_data import wrench_sensing
 
 __all__ = [
     "CONDITION_RULE",
@@ -159,6 +160,9 @@ def identifiability_evidence(model: ContactModel, *, p_hat: Mapping[str, Any] | 
     twins = [{"solution": dict(zip(cm.free, map(float, x))),
               **relation(f_hat, cm.f(cm.with_free(p, x), S_off))} for x in others[:20]]
     notes = [] if path_length == requested else [length_note(requested, path_length, cm)]
+    sensing = wrench_sensing(model)
+    if sensing is not None:  # how the wrench readings were made: lambda_i >= 0, or not
+        notes.append(sensing.note)
     if cm.n_sensors <= cm.n_eq:
         notes.append(f"{cm.n_eq} equation(s) in {cm.n_sensors} sensor(s): the contact manifold "
                      "is a finite set of sensor points, so the path repeats them")

@@ -3,8 +3,10 @@
 A model is simulated as a robot would see it -- a path of sensor points ``s_i``
 on the contact manifold ``F(p_hat, s) = 0`` -- with the parameters ``p_hat``
 drawn from the engine's sampler (a random rational point on the constraint
-set).  Random sensor points *off* every manifold are where two residual
-functions are compared (:func:`off_manifold_points`).
+set).  A force-torque model's wrench readings are what its contacts exert along
+a path of its pose equations (:mod:`cas_plugin.numeric.wrench_data`).  Random
+sensor points *off* every manifold are where two residual functions are
+compared (:func:`off_manifold_points`).
 """
 
 from __future__ import annotations
@@ -22,6 +24,9 @@ from cas_plugin.algebra.sampling import Sampler
 from cas_plugin.errors import ComputationError, ModelError
 from cas_plugin.model.contact_model import ContactModel
 from cas_plugin.numeric.compiled import CompiledModel, compile_model
+from cas_plugin.numeric.wrench_data import (LAMBDA_RANGE, WrenchSensing, check_wrench_path,
+                                            contact_wrench_values, draw_multipliers, measured_wrenches,
+                                            wrench_sensing)
 
 __all__ = [
     "ANGLE_MARGIN",
@@ -63,9 +68,21 @@ def share_paths(store) -> None:
 
 def _shared_key(model: ContactModel, key) -> str:
     """The key of a path in a shared store: plain text, the model by its name and content."""
-    _, sensors, angle_index, p, length, seed = key
+    _, sensors, angle_index, p, length, seed, data = key
     return repr((model.name, tuple(map(str, model.equations)), tuple(map(str, model.parameters)),
-                 sensors, angle_index, p.hex(), length, seed))
+                 sensors, angle_index, p.hex(), length, seed, data))
+
+
+def _data_kind(model: ContactModel) -> tuple:
+    """How the path's readings are made, as plain text: part of every path key.
+
+    The model's name and equations do not say it (the shared store keys by text): the same
+    equations with and without lines of action, or with other ones, give other wrench data.
+    """
+    sensing = wrench_sensing(model)
+    if sensing is None or not sensing.simulated:
+        return ("manifold",)
+    return ("wrench", LAMBDA_RANGE, tuple(str(line) for line in model.wrenches))
 
 
 def _from_store(model, key):
@@ -76,7 +93,9 @@ def _from_store(model, key):
     if found is None:
         return None
     if found[0] == "path":
-        found[1].points.setflags(write=False)
+        for array in (found[1].points, found[1].multipliers):
+            if array is not None:
+                array.setflags(write=False)
         return found[1]
     return ComputationError(found[1], detail=found[2])
 
@@ -93,12 +112,22 @@ def _to_store(model, key, hit) -> None:
 
 @dataclass(frozen=True)
 class SensorPath:
-    """Sensor points on a contact manifold (rows of ``points`` follow ``sensors``)."""
+    """Sensor points on a contact manifold (rows of ``points`` follow ``sensors``).
+
+    ``multipliers`` (wrench data only, else None): the ``lambda_i`` of each point's measured
+    wrench ``sum_i lambda_i W_i``, one row per point, one column per contact.
+    """
 
     sensors: tuple[str, ...]
     points: np.ndarray
     rejected: int
     solved: tuple[str, ...]
+    multipliers: np.ndarray | None = None
+
+    def rows(self, start: int, stop: int) -> "SensorPath":
+        """The points ``start:stop`` (and their multipliers) as a path of their own."""
+        lam = None if self.multipliers is None else self.multipliers[start:stop]
+        return SensorPath(self.sensors, self.points[start:stop], self.rejected, self.solved, lam)
 
     @property
     def scale(self) -> float:
@@ -238,6 +267,13 @@ def simulate_path(model: ContactModel, p_hat: Mapping[str, float], length: int, 
     an edge, and see one parameter direction less).  Points where the manifold is
     singular (tiny ``dF/ds``) or that land far away are rejected.
 
+    A force-torque model that carries its lines of action (``model.wrenches``) is simulated
+    as its robot measures it: the path follows its pose equations alone, and each point's
+    wrench is ``sum_i lambda_i W_i`` with random ``lambda_i`` in
+    :data:`~cas_plugin.numeric.wrench_data.LAMBDA_RANGE` (``SensorPath.multipliers``), drawn
+    from the path's random generator; every equation, the minors included, is then checked
+    on it (:func:`~cas_plugin.numeric.wrench_data.check_wrench_path`).
+
     Examples
     --------
     >>> from cas_plugin.model.contact_model import model_from_mapping
@@ -253,7 +289,7 @@ def simulate_path(model: ContactModel, p_hat: Mapping[str, float], length: int, 
     p = cm.vector(p_hat)
     # a path depends only on these (not on which parameters a caller fits): the same source
     # path serves every pair it is part of, and a failure is not searched for again
-    key = (model, cm.sensors, tuple(cm.angle_index), p.tobytes(), length, seed)
+    key = (model, cm.sensors, tuple(cm.angle_index), p.tobytes(), length, seed, _data_kind(model))
     hit = _PATHS.get(key)
     if hit is None:
         hit = _from_store(model, key)
@@ -274,7 +310,37 @@ def simulate_path(model: ContactModel, p_hat: Mapping[str, float], length: int, 
 
 
 def _simulate(model: ContactModel, cm: CompiledModel, p, length: int, seed: int) -> SensorPath:
+    """The path of ``simulate_path``: wrench data when the model can make them, else a walk."""
     rng = np.random.default_rng([seed, 7])
+    sensing = wrench_sensing(model)
+    if sensing is not None and sensing.simulated:
+        return _wrench_path(model, cm, sensing, p, length, rng)
+    return _walk(model, cm, p, length, rng)
+
+
+def _wrench_path(model: ContactModel, cm: CompiledModel, sensing: WrenchSensing, p,
+                 length: int, rng) -> SensorPath:
+    """A walk on the pose equations, then the measured wrenches ``sum_i lambda_i W_i``.
+
+    The pose walk uses the same generator first, so the robot's motion is the pose model's
+    path of the same seed; the multipliers follow from it, one independent row per point.
+    """
+    pose_sensors = tuple(s for s in cm.sensors if s not in sensing.sensors)
+    angles = [cm.sensors[i] for i in cm.angle_index]
+    pose = _walk(sensing.pose, compile_model(sensing.pose, pose_sensors, angles), p, length, rng)
+    S = np.zeros((length, cm.n_sensors))
+    S[:, [cm.sensors.index(s) for s in pose_sensors]] = pose.points
+    lam = draw_multipliers(rng, length, len(model.wrenches))
+    W = contact_wrench_values(model, cm.sensors, p, S)  # free of the wrench columns (still 0)
+    S[:, [cm.sensors.index(s) for s in sensing.sensors]] = measured_wrenches(W, lam)
+    check_wrench_path(model, cm, p, S)
+    for array in (S, lam):
+        array.setflags(write=False)  # shared by every caller of the cache
+    return SensorPath(cm.sensors, S, pose.rejected, pose.solved, lam)
+
+
+def _walk(model: ContactModel, cm: CompiledModel, p, length: int, rng) -> SensorPath:
+    """``length`` connected regular points of ``F(p, s) = 0`` (see :func:`simulate_path`)."""
     plans = cm.solve_plans()
     points, rejected, solved = [], 0, set()
     while len(points) < length:

@@ -12,6 +12,7 @@ from cas_plugin.report.views import (TABLE1_COLUMNS, TABLE2_COLUMNS, bounds_bloc
 
 __all__ = [
     "FULL_PAIR_LIMIT",
+    "sensor_comparison",
     "task_report",
 ]
 
@@ -148,6 +149,83 @@ def _feasibility_block(analysis) -> dict:
             "reasons": list(analysis.reasons), "classes": classes, "failures": failures}
 
 
+def _sensor_twin(task):
+    """The task with the other sensor set: without the wrench if it measures one, else with it."""
+    from dataclasses import replace
+
+    return replace(task, wrench=False) if task.wrench else task.with_sensors(["wrench"])
+
+
+def _state_cell(s) -> str:
+    return (_value(s.verdict) if s.status == "ok" and s.verdict is not None else s.status) or ""
+
+
+def sensor_comparison(task, analysis, source, pairs: str = "all") -> dict:
+    """The block setting the task's analysis beside the same task with the other sensor set.
+
+    Pose alone and pose + wrist force-torque sensor, whichever the task declares: the
+    feasibility, each state's identifiability and the pairs told apart (all at the data
+    level, Definitions 1-2), and the pairs whose verdict the wrench changes.  The other
+    analysis is read from (or computed into) the same verdict source, without remedies.
+
+    Parameters
+    ----------
+    task : Task
+        The task as declared.
+    analysis : TaskAnalysis
+        Its analysis (with ``source``).
+    source : VerdictSource
+        Where the other sensor set's verdicts come from.
+    pairs : {"all", "adjacent"}
+
+    Returns
+    -------
+    dict
+        A ``sensors`` block: ``columns``, ``rows`` (``what``, ``cells``), ``changed`` pairs and
+        ``unavailable`` (why the other set could not be analysed, else ``None``).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from cas_plugin.task.analysis import analyse_task
+    >>> from cas_plugin.task.spec import task_from_mapping
+    >>> from cas_plugin.task.verdicts import VerdictSource, open_base
+    >>> t = task_from_mapping({"name": "ex", "dimension": 2, "states": [
+    ...     {"name": "vertex-edge", "contacts": [{"model": "paper-A"}]},
+    ...     {"name": "edge-vertex", "contacts": [{"model": "paper-B"}]}]})
+    >>> src = VerdictSource(open_base(os.path.join(tempfile.mkdtemp(), "u.sqlite")), budget=None)
+    >>> block = sensor_comparison(t, analyse_task(t, source=src, remedies=False), src)
+    >>> block["columns"], [(r["what"], r["cells"]) for r in block["rows"]][-1], block["changed"]
+    (['pose alone', 'pose + wrench'], ('pairs told apart', ['1 of 1', '1 of 1']), [])
+    """
+    from cas_plugin.errors import CasPluginError
+    from cas_plugin.task.analysis import analyse_task
+
+    columns = ["pose alone", "pose + wrench"]
+    own = 1 if task.wrench else 0
+    block = {"kind": "sensors", "columns": columns, "own": own, "rows": [], "changed": [],
+             "unavailable": None}
+    try:
+        other = analyse_task(_sensor_twin(task), pairs=pairs, source=source, remedies=False)
+    except CasPluginError as exc:  # e.g. a contact model without lines of action
+        block["unavailable"] = str(exc)
+        return block
+    both = (analysis, other) if own == 0 else (other, analysis)
+    block["rows"].append({"what": "feasibility",
+                          "cells": [_value(a.feasibility) for a in both]})
+    for s in analysis.states:
+        block["rows"].append({"what": f"state {s.name}", "cells": [
+            _state_cell(a.state(s.name)) for a in both]})
+    block["rows"].append({"what": "pairs told apart", "cells": [
+        f"{sum(p.distinguishable for p in a.pairs)} of {len(a.pairs)}" for a in both]})
+    for p in both[0].pairs:
+        q = both[1].pair(p.a, p.b)
+        if _value(p.verdict) != _value(q.verdict):
+            block["changed"].append({"a": p.a, "b": p.b,
+                                     "cells": [_value(p.verdict), _value(q.verdict)]})
+    return block
+
+
 def _pair_row(p, result, pair: "ModelPair | None") -> dict:
     order = nu = certificate = witness = None
     if result is not None:
@@ -247,7 +325,8 @@ def task_report(task, seed: int = 0, *, source=None, pairs: str = "all") -> dict
                               "coefficient": _state_levels(s)["coefficient"]}
                              for s in analysis.states], analysis.transitions,
                             [(p.a, p.b) for p in analysis.pairs if not p.distinguishable]),
-                _feasibility_block(analysis)]
+                _feasibility_block(analysis),
+                sensor_comparison(task, analysis, source, pairs)]
     overview += [prose("Note: ", n) for n in analysis.notes]
     sections = [{"id": "overview", "title": "Task, graph and feasibility", "blocks": overview}]
 

@@ -221,7 +221,7 @@ def _fresh_interpreter(code: str):
 def test_api_query_never_imports_sympy(built):
     base, _ = built
     out = _fresh_interpreter(f"""
-import json, sys
+import json, os, sys, time
 from cas_plugin.base.queries import TheoremBase
 with TheoremBase.open({str(base)!r}) as tb:
     print(json.dumps([tb.identifiability("tiny").verdict.value,
@@ -356,6 +356,88 @@ def test_kill_9_mid_build_loses_nothing_and_resumes(built, models_dir, tmp_path)
     assert result_rows(base) == result_rows(built[0])
 
 
+
+_READER = """
+import json, os, sys, time
+from cas_plugin.base.queries import TheoremBase
+from cas_plugin.errors import TheoremBaseError
+base, n, stop = sys.argv[1], int(sys.argv[2]), sys.argv[3]
+keys = [["tiny"], ["paper-A"], ["paper-B"], ["paper-A", "paper-B"], ["paper-A", "tiny"],
+        ["paper-B", "tiny"]]
+seen, errors, done, rows, start = {}, [], 0, 0, time.monotonic()
+# at least n queries, and on until the builds are over (the stop file), paced to span them
+while (done < n or not os.path.exists(stop)) and time.monotonic() - start < 240:
+    time.sleep(0.005)
+    try:
+        with TheoremBase.open(base) as tb:
+            for k in keys:
+                done += 1
+                try:
+                    e = tb.entry(*k)
+                except KeyError:  # the model row is not written yet
+                    continue
+                if e is not None:
+                    rows += 1
+                    seen.setdefault("|".join(k), set()).add(
+                        json.dumps([e.status, e.verdict, e.uniform_verdict, e.result_json]))
+    except TheoremBaseError as exc:  # not there yet: not a query answered
+        errors.append(str(exc))
+        time.sleep(0.01)
+print(json.dumps({"seen": {k: sorted(v) for k, v in seen.items()}, "errors": errors,
+                  "done": done, "rows": rows}))
+"""
+
+
+def _entries(base) -> dict:
+    """Key -> what the reader records for it, from a finished base."""
+    out = {}
+    with TheoremBase.open(base) as tb:
+        for k in (["tiny"], ["paper-A"], ["paper-B"], ["paper-A", "paper-B"], ["paper-A", "tiny"],
+                  ["paper-B", "tiny"]):
+            e = tb.entry(*k)
+            out["|".join(k)] = json.dumps([e.status, e.verdict, e.uniform_verdict, e.result_json])
+    return out
+
+
+def test_kills_at_random_moments_and_a_reader_see_only_whole_rows(built, models_dir, tmp_path):
+    """kill -9 at random moments of a build and 1,000 queries meanwhile: a query sees a row
+    whole and right or not at all, and the resumed build ends equal to a clean one."""
+    import random
+
+    base = tmp_path / "tb.sqlite"
+    rng = random.Random(17)
+    stop = tmp_path / "stop"
+    reader = subprocess.Popen([sys.executable, "-c", _READER, str(base), "1000", str(stop)],
+                              cwd=ROOT,
+                              env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    args = [sys.executable, "-m", "cas_plugin.cli", "library", "build", "--base", str(base),
+            "--models", str(models_dir), "--jobs", "1", "--no-progress"]
+    kills = 0
+    for _ in range(10):  # until 3 kills: a build here takes 1-2 s, start-up included
+        if kills == 3:
+            break
+        proc = subprocess.Popen(args, cwd=ROOT, env=_env(), stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
+        time.sleep(rng.uniform(0.2, 1.5))
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGKILL)
+            kills += 1
+        proc.wait()
+    summary = build([models_dir], base, progress=False)
+    stop.touch()
+    out, err = reader.communicate(timeout=300)
+    assert reader.returncode == 0, err
+    found = json.loads(out)
+    clean = _entries(built[0])
+    assert kills >= 2 and summary.settled + summary.computed == N_TESTS
+    assert result_rows(base) == result_rows(built[0])
+    for key, values in found["seen"].items():
+        assert values == [clean[key]], key  # never a half-written or different row
+    # a reader may only find the file not there yet or not yet initialised
+    assert all(("no theorem base" in e or "empty" in e) for e in found["errors"]), found["errors"]
+    assert found["done"] >= 1000 and found["rows"] > 0, found  # the queries really ran
+
+
 def test_two_builders_at_once(built, models_dir, tmp_path):
     base = tmp_path / "tb.sqlite"
     args = [sys.executable, "-m", "cas_plugin.cli", "library", "build", "--base", str(base),
@@ -439,6 +521,29 @@ def test_budget_turns_a_runaway_into_an_inconclusive_row(models_dir, tmp_path):
     assert dask_task({"models": [spec], "given": ""}, 0.001)["status"] == "inconclusive"
     assert json.loads(dask_task({"models": [spec], "given": ""}, 60)["result"])["solutions"] == 2
 
+
+
+def test_an_inconclusive_row_records_its_budget_and_a_larger_one_retries(tmp_path):
+    tiny = model_from_mapping(__import__("yaml").safe_load(TINY))
+    with TheoremBase.open(tmp_path / "tb.sqlite", writable=True) as tb:
+        with pytest.raises(BudgetExceededError):
+            tb.ensure_identifiability(tiny, budget=0.001)
+        assert tb.entry("tiny").budget == 0.001 and tb.engine_calls == 1
+        with pytest.raises(BudgetExceededError):  # the same budget: the stored answer
+            tb.ensure_identifiability(tiny, budget=0.001)
+        assert tb.engine_calls == 1
+        assert tb.ensure_identifiability(tiny, budget=60).solutions == 2
+        assert tb.engine_calls == 2
+
+
+def test_a_row_stored_without_its_budget_had_its_seconds():
+    from types import SimpleNamespace
+
+    from cas_plugin.base.queries import _retry
+
+    old = SimpleNamespace(status="inconclusive", budget=None, seconds=30.07)  # bases before
+    assert not _retry(old, 30) and _retry(old, 60) and _retry(old, None)
+    assert not _retry(SimpleNamespace(status="ok", budget=None, seconds=1.0), None)
 
 def test_run_payload_reports_errors_as_rows():
     bad = {"name": "bad", "path": "bad.yaml", "text": "name: bad\nsensors: [x]\n"

@@ -4,7 +4,10 @@ Every system goes to the primes here (``min_unknowns=0``), however small, agains
 exact Gröbner bases over Q: the same verdicts, solution counts, dimensions and nu at both
 levels (coefficient test and data level), and the same pair verdicts.  The two restored
 catalogue variants (12 and 14 unknowns) are left out because over Q they take minutes
-(bench/engine.py times them); their verdicts are checked in tests/engine/test_scale.py.
+(bench/engine.py times them); their verdicts are checked in tests/engine/test_scale.py.  So
+are the spatial models over Q that took more than 60 s each (the peg's 14-parameter vertex on
+a face and four force-torque models, whose wrench minors are large): they exist for the
+modular path and are checked through their tasks and tests/geometry/test_catalogue.py.
 """
 
 from __future__ import annotations
@@ -21,10 +24,13 @@ from cas_plugin.model.contact_model import load_model
 
 LIBRARY = Path(__file__).resolve().parents[2] / "library"
 RESTORED = {"3d-edge-edge-env2t-obj2t", "3d-face-face-env2t-obj3t"}
+SLOW_OVER_Q = {"3d-vertex-face-env3t-obj2t", "3d-edge-face-env2t-obj2t-ft",
+               "3d-face-edge-env2t-obj2t-ft", "3d-face-vertex-env0t-obj3t-ft",
+               "3d-vertex-face-env3t-obj0t-ft"}
 MODELS = sorted([p for p in (LIBRARY / "paper").glob("*.yaml") if p.stem in
                  {"A", "B", "C", "Cprime", "D"}]
                 + [p for p in (LIBRARY / "principal_contacts").glob("*.yaml")
-                   if p.stem != "index" and p.stem not in RESTORED])
+                   if p.stem != "index" and p.stem not in RESTORED | SLOW_OVER_Q])
 
 pytestmark = pytest.mark.skipif(shutil.which("Singular") is None,
                                 reason="Singular not on PATH (CI installs it)")

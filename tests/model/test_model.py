@@ -172,3 +172,19 @@ def test_definitions_and_quantities():
 def test_inline_mapping_equals_file(paper_model, paper_paths):
     data = yaml.safe_load(paper_paths["B"].read_text(encoding="utf-8"))
     assert model_from_mapping(data) == paper_model("B")
+
+
+def test_sympy_expressions_are_held_to_the_whitelist():
+    """The Python API may pass SymPy expressions: the same model as from text (same hash),
+    and what a file could not say is refused the same way, naming the field."""
+    t, x, p1, p2 = sympy.symbols("theta x p1 p2")
+    base = {"name": "v", "sensors": ["theta", "x"], "angles": ["theta"],
+            "parameters": ["p1", "p2"]}
+    text = model_from_mapping({**base, "equations": ["p1*cos(theta) + x - p2/2"]})
+    built = model_from_mapping({**base, "equations": [p1 * sympy.cos(t) + x - p2 / 2]})
+    assert built.equations == text.equations and built.canonical_text() == text.canonical_text()
+    for bad, words in ((p1 * sympy.exp(t) + x, "function exp is not allowed"),
+                       (p1 * sympy.Symbol("q9") + x, "q9")):
+        with pytest.raises(errors.ExpressionError, match=words) as info:
+            model_from_mapping({**base, "equations": [x, bad]})
+        assert "equations[1]" in str(info.value)

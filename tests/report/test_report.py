@@ -701,3 +701,53 @@ def test_task_report_shows_both_levels(diff_task_view):
     tex = R.render(view, "tex")
     assert r"\multicolumn{4}" in tex and r"\multicolumn{6}" in tex
     assert compile_ok(tex).startswith(b"%PDF")
+
+
+def _block(view, kind):
+    return next(b for s in view["sections"] for b in s["blocks"] if b["kind"] == kind)
+
+
+def test_task_report_sets_pose_beside_pose_and_wrench(fig3_view):
+    """Fig. 3 (paper Example 4): the 90-degree witness maps the wrenches too, so the wrench
+    changes nothing; the block is in the overview, after the feasibility."""
+    overview = fig3_view["sections"][0]["blocks"]
+    kinds = [b["kind"] for b in overview]
+    assert kinds.index("sensors") == kinds.index("feasibility") + 1
+    block = _block(fig3_view, "sensors")
+    assert block["columns"] == ["pose alone", "pose + wrench"] and block["own"] == 0
+    assert block["unavailable"] is None and block["changed"] == []
+    assert [r["cells"] for r in block["rows"]] == [
+        ["infeasible"] * 2, ["locally_identifiable"] * 2, ["locally_identifiable"] * 2,
+        ["0 of 1"] * 2]
+    text = _visible(R.render(fig3_view, "html"))
+    assert "Sensors: pose alone and pose + wrench" in text and "No pair changes" in text
+    assert "Sensors: pose alone and pose + wrench" in R.render(fig3_view, "tex")
+
+
+def test_the_wrench_decides_the_nested_pairs_of_the_cube(user_base):
+    """cube-in-corner: pose alone tells 4 of 28 pairs apart (the 24 nested pairs fit each
+    other); with the wrench 26, every nested pair except the wall edge vs the wall face on
+    the same wall (tests/task/test_task.py derives why), so 22 verdicts change."""
+    from cas_plugin.task.analysis import analyse_task
+    from cas_plugin.task.spec import load_task
+    from cas_plugin.task.verdicts import VerdictSource, open_base
+
+    task = load_task(library_dir() / "tasks" / "cube-in-corner.yaml")
+    source = VerdictSource(open_base(user_base), budget=10.0)
+    block = report_task.sensor_comparison(task, analyse_task(task, source=source, remedies=False),
+                                          source)
+    rows = {r["what"]: r["cells"] for r in block["rows"]}
+    assert rows["feasibility"] == ["infeasible", "infeasible"]  # the states are not identifiable
+    assert rows["pairs told apart"] == ["4 of 28", "26 of 28"]
+    assert rows["state vertex-floor"] == ["globally_identifiable"] * 2
+    assert len(block["changed"]) == 22
+    assert all(c["cells"] == ["indistinguishable", "distinguishable"] for c in block["changed"])
+    changed = {frozenset((c["a"], c["b"])) for c in block["changed"]}
+    for wall in ("wall1", "wall2"):
+        assert frozenset((f"face-floor-edge-{wall}", f"face-floor-face-{wall}")) not in changed
+
+
+def test_a_model_without_lines_of_action_has_no_wrench_column(diff_task_view):
+    block = _block(diff_task_view, "sensors")
+    assert block["rows"] == [] and "lines of action" in block["unavailable"]
+    assert "was not analysed with pose + wrench" in _visible(R.render(diff_task_view, "html"))
