@@ -18,7 +18,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "cas_plugin"
 
 # bottom to top; a module belongs to the first prefix that matches it
 LAYERS = (
-    ("core", ("cas_plugin._version", "cas_plugin.errors", "cas_plugin.paths")),
+    ("core", ("cas_plugin._version", "cas_plugin.errors", "cas_plugin.paths",
+              "cas_plugin.progress")),
     ("model", ("cas_plugin.model",)),
     ("algebra", ("cas_plugin.algebra",)),
     ("engine", ("cas_plugin.engine",)),

@@ -42,6 +42,7 @@ from cas_plugin.base.keys import DEFAULT_BUDGET, reverse_given
 from cas_plugin.base.records import Catalogue, ModelRecord, discover
 from cas_plugin.base.store import DamagedRowError, Store, add_checksums, shipped_base_path
 from cas_plugin.errors import ModelError, TheoremBaseError
+from cas_plugin.progress import Progress
 
 __all__ = ["BuildSummary", "DEFAULT_BUDGET", "add_checksums_command", "build", "check", "upgrade"]
 
@@ -230,44 +231,6 @@ def _verdict(outcome: dict) -> str:
     return json.loads(outcome["result"])["verdict"]
 
 
-class _Progress:
-    """A rich progress bar on a terminal; on a pipe (CI logs) one plain line per finished test."""
-
-    def __init__(self, enabled: bool, total: int):
-        from rich.console import Console
-
-        self.console = Console(stderr=True)
-        self.total, self.done = total, 0
-        self.live = enabled and self.console.is_terminal
-        self.plain = enabled and not self.live
-        self.bar = None
-
-    def __enter__(self):
-        if self.live:
-            from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
-                                       TimeRemainingColumn)
-
-            self.bar = Progress(TextColumn("{task.description}"), BarColumn(),
-                                MofNCompleteColumn(), TimeElapsedColumn(), TextColumn("ETA"),
-                                TimeRemainingColumn(), console=self.console)
-            self.bar.__enter__()
-            self.job = self.bar.add_task("theorem base", total=self.total)
-        return self
-
-    def advance(self, label: str, verdict: str, seconds) -> None:
-        self.done += 1
-        if self.bar is not None:
-            self.bar.update(self.job, advance=1, description=f"{label}: {verdict}")
-        elif self.plain:
-            took = "" if seconds is None else f" ({seconds:.1f} s)"
-            print(f"[{self.done}/{self.total}] {label}: {verdict}{took}", file=sys.stderr,
-                  flush=True)
-
-    def __exit__(self, *exc):
-        if self.bar is not None:
-            self.bar.__exit__(*exc)
-
-
 def build(paths=None, base=None, *, jobs: int = 1, budget: float | None = DEFAULT_BUDGET,
           executor: str = "process", scheduler: str | None = None, rebuild: bool = False,
           progress: bool = True, wait: bool = True, prune: bool = False) -> BuildSummary:
@@ -346,7 +309,7 @@ def build(paths=None, base=None, *, jobs: int = 1, budget: float | None = DEFAUL
             verdicts: dict[str, int] = {}
             failures = []
             by_key = {t.key: t for t in tasks}
-            with _Progress(progress, len(tasks)) as bar:
+            with Progress("theorem base", len(tasks), enabled=progress, plain=True) as bar:
                 for key, outcome in runner.run([(t.key, t.payload) for t in tasks], budget):
                     task = by_key[key]
                     _record(store, task, outcome, budget)

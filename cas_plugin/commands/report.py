@@ -45,14 +45,16 @@ def _check_output(directory: str) -> None:
 
 
 def run(args) -> int:
+    from cas_plugin.progress import Progress
     from cas_plugin.report import default_job, parse_formats
 
     explicit = args.format is not None
     formats = parse_formats(args.format)
     _check_output(args.output)
-    written, skipped = default_job(tasks=args.tasks, paper=args.paper, directory=args.output,
-                                   formats=formats, seed=args.seed,
-                                   pdf_optional=not explicit)
+    with Progress("report") as bar:  # a bar on a terminal only
+        written, skipped = default_job(tasks=args.tasks, paper=args.paper,
+                                       directory=args.output, formats=formats, seed=args.seed,
+                                       pdf_optional=not explicit, progress=bar)
     for name in skipped:
         print(f"cas-plugin: note: {name}: no LaTeX engine on PATH, PDF skipped "
               "(install texlive-latex-recommended, texlive-latex-extra, latexmk)", file=sys.stderr)

@@ -58,10 +58,13 @@ def _analyse(args, remedies=True):
 
     if args.budget < 0:
         raise ModelError("the budget must be >= 0 seconds", field="--budget", value=args.budget)
+    from cas_plugin.progress import Progress
+
     task = load_task(args.task)
     source = VerdictSource(open_base(args.base), budget=args.budget or None)
-    return analyse_task(task, pairs=args.pairs, source=source, remedies=remedies,
-                        count_observed=args.count_observed)
+    with Progress(f"task {task.name}") as bar:  # a bar on a terminal only
+        return analyse_task(task, pairs=args.pairs, source=source, remedies=remedies,
+                            count_observed=args.count_observed, progress=bar)
 
 
 def run_analyse(args) -> int:

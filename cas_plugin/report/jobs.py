@@ -38,10 +38,12 @@ def default_task_path() -> Path:
 
 def default_job(tasks: Sequence = (), paper: bool = False, directory="reports",
                 formats: Sequence[str] = DEFAULT_FORMATS, seed: int = 0,
-                pdf_optional: bool = True) -> tuple[dict[str, dict[str, Path]], list[str]]:
+                pdf_optional: bool = True, progress=None
+                ) -> tuple[dict[str, dict[str, Path]], list[str]]:
     """Write the reports of ``tasks`` (task files) and, with ``paper``, the paper reproduction.
 
-    With neither, the main job: the planar peg-in-hole task and the paper.
+    With neither, the main job: the planar peg-in-hole task and the paper.  ``progress`` (a
+    :class:`cas_plugin.progress.Progress`) is advanced per state and pair of each task.
 
     Returns
     -------
@@ -60,7 +62,7 @@ def default_job(tasks: Sequence = (), paper: bool = False, directory="reports",
     tasks = list(tasks)
     if not tasks and not paper:
         tasks, paper = [default_task_path()], True
-    views = [task_report(t, seed=seed) for t in tasks]
+    views = [task_report(t, seed=seed, progress=progress) for t in tasks]
     if paper:
         views.append(paper_report(seed=seed))
     written, skipped = {}, []

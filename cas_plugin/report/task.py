@@ -160,7 +160,7 @@ def _state_cell(s) -> str:
     return (_value(s.verdict) if s.status == "ok" and s.verdict is not None else s.status) or ""
 
 
-def sensor_comparison(task, analysis, source, pairs: str = "all") -> dict:
+def sensor_comparison(task, analysis, source, pairs: str = "all", progress=None) -> dict:
     """The block setting the task's analysis beside the same task with the other sensor set.
 
     Pose alone and pose + wrist force-torque sensor, whichever the task declares: the
@@ -177,6 +177,7 @@ def sensor_comparison(task, analysis, source, pairs: str = "all") -> dict:
     source : VerdictSource
         Where the other sensor set's verdicts come from.
     pairs : {"all", "adjacent"}
+    progress : cas_plugin.progress.Progress, optional
 
     Returns
     -------
@@ -206,7 +207,8 @@ def sensor_comparison(task, analysis, source, pairs: str = "all") -> dict:
     block = {"kind": "sensors", "columns": columns, "own": own, "rows": [], "changed": [],
              "unavailable": None}
     try:
-        other = analyse_task(_sensor_twin(task), pairs=pairs, source=source, remedies=False)
+        other = analyse_task(_sensor_twin(task), pairs=pairs, source=source, remedies=False,
+                             progress=progress)
     except CasPluginError as exc:  # e.g. a contact model without lines of action
         block["unavailable"] = str(exc)
         return block
@@ -261,7 +263,8 @@ def _outcome_result(outcome, cls):
     return result
 
 
-def task_report(task, seed: int = 0, *, source=None, pairs: str = "all") -> dict:
+def task_report(task, seed: int = 0, *, source=None, pairs: str = "all",
+                progress=None) -> dict:
     """The view of a task report: graph, states, pairwise matrix, feasibility and remedies,
     with the derivations of every state (and of the pairs) as in the paper's Section 4.
 
@@ -274,6 +277,8 @@ def task_report(task, seed: int = 0, *, source=None, pairs: str = "all") -> dict
     source : VerdictSource, optional
         Where verdicts come from (default: shipped + user theorem base).
     pairs : {"all", "adjacent"}
+    progress : cas_plugin.progress.Progress, optional
+        Advanced per state and pair of the task's analyses (both sensor sets).
 
     Examples
     --------
@@ -295,7 +300,7 @@ def task_report(task, seed: int = 0, *, source=None, pairs: str = "all") -> dict
     if not isinstance(task, Task):
         task = load_task(task)
     source = VerdictSource() if source is None else source
-    analysis = analyse_task(task, pairs=pairs, source=source)
+    analysis = analyse_task(task, pairs=pairs, source=source, progress=progress)
     composed = {cs.name: cs for cs in compose_task(task)}
     # one wording whether a verdict was read or computed now, so that reports are deterministic
     origin = lambda computed: ("theorem base (results the base lacked are computed by the engine "
@@ -326,7 +331,7 @@ def task_report(task, seed: int = 0, *, source=None, pairs: str = "all") -> dict
                              for s in analysis.states], analysis.transitions,
                             [(p.a, p.b) for p in analysis.pairs if not p.distinguishable]),
                 _feasibility_block(analysis),
-                sensor_comparison(task, analysis, source, pairs)]
+                sensor_comparison(task, analysis, source, pairs, progress=progress)]
     overview += [prose("Note: ", n) for n in analysis.notes]
     sections = [{"id": "overview", "title": "Task, graph and feasibility", "blocks": overview}]
 

@@ -18,7 +18,8 @@ import networkx as nx
 from cas_plugin.engine.results import Distinguishability, Identifiability
 from cas_plugin.geometry.wrench import WRENCH_SENSORS
 from cas_plugin.task.compose import ComposedState, compose_task
-from cas_plugin.task.decisions import decide_pair, pair_given, pair_verdict, state_verdict
+from cas_plugin.task.decisions import (decide_pair, pair_given, pair_models, pair_verdict,
+                                       state_verdict)
 from cas_plugin.task.remedies import search_remedies
 from cas_plugin.task.results import (ContactRecord, Feasibility, PairRecord, PairScope, StateRecord,
                                      TaskAnalysis)
@@ -85,16 +86,17 @@ class Evaluator:
 
     def pair_record(self, a: ComposedState, b: ComposedState, adjacent: bool) -> PairRecord:
         given = pair_given(a, b)
+        model_a, model_b = pair_models(a, b, given)
         decided = decide_pair(self.source, a, b, given, self.count_observed)
         if decided is not None:
             verdict, reason, evidence = decided
             uniform, status = verdict, "ok"
         else:
-            outcome = self.distinguishability(a.model, b.model, given)
+            outcome = self.distinguishability(model_a, model_b, given)
             verdict, uniform, reason, evidence = pair_verdict(outcome)
             status = outcome.status
-        return PairRecord(a=a.name, b=b.name, adjacent=adjacent, model_a=a.model.name,
-                          model_b=b.model.name, given=given, status=status, verdict=verdict,
+        return PairRecord(a=a.name, b=b.name, adjacent=adjacent, model_a=model_a.name,
+                          model_b=model_b.name, given=given, status=status, verdict=verdict,
                           uniform_verdict=uniform,
                           distinguishable=verdict is Distinguishability.DISTINGUISHABLE,
                           reason=reason, evidence=evidence,
@@ -199,9 +201,17 @@ def graph_dict(g: nx.DiGraph) -> dict:
             "pairs": list(g.graph.get("pairs", []))}
 
 
+def _step(progress, label: str, record):
+    """``record``, once ``progress`` shows it done."""
+    if progress is not None:
+        progress.advance(label, record.verdict.value if record.verdict else record.status)
+    return record
+
+
 def analyse_task(task: Task, *, pairs: str | PairScope = PairScope.ALL,
                  source: VerdictSource | None = None, remedies: bool = True,
-                 max_known: int = 2, count_observed: bool = False) -> TaskAnalysis:
+                 max_known: int = 2, count_observed: bool = False,
+                 progress=None) -> TaskAnalysis:
     """Analyse a task: can a contact-state estimator work with these models and sensors?
 
     Parameters
@@ -222,6 +232,8 @@ def analyse_task(task: Task, *, pairs: str | PairScope = PairScope.ALL,
         distinguishable.  Off by default: Definition 3 compares coefficients only,
         and a state whose contacts are a subset of another's is indistinguishable
         from it.
+    progress : cas_plugin.progress.Progress, optional
+        Advanced once per state and pair (a command's bar on stderr).
 
     Examples
     --------
@@ -242,9 +254,14 @@ def analyse_task(task: Task, *, pairs: str | PairScope = PairScope.ALL,
     calls_before = source.engine_calls
     ev = Evaluator(source, count_observed)
     composed = {cs.name: cs for cs in compose_task(task)}
-    states = [ev.state_record(task, cs) for cs in composed.values()]
-    pair_records = [ev.pair_record(composed[a], composed[b], adj)
-                    for a, b, adj in _pairs(task, scope)]
+    todo = _pairs(task, scope)
+    if progress is not None:
+        progress.add(len(composed) + len(todo))
+    states = [_step(progress, f"state {cs.name}", ev.state_record(task, cs))
+              for cs in composed.values()]
+    pair_records = [_step(progress, f"pair {a} | {b}", ev.pair_record(composed[a], composed[b],
+                                                                        adj))
+                    for a, b, adj in todo]
     names = list(composed)
     classes = classes_of(names, pair_records)
     feasibility, reasons = _feasibility(states, pair_records)
@@ -254,8 +271,8 @@ def analyse_task(task: Task, *, pairs: str | PairScope = PairScope.ALL,
     notes = []
     if any(p.given for p in pair_records) or task.known:
         notes.append("known parameters shared by two states enter their pair test as equal "
-                     "known values (paper eq. 28); a known parameter occurring in only one "
-                     "of the two states is treated as unknown there (conservative)")
+                     "known values (paper eq. 28); a known parameter of only one of the two "
+                     "states is a known constant when that state's model is tried")
     if count_observed:
         notes.append("assumption: the number of active point contacts is observed, so states "
                      "with different numbers of contacts are distinguishable")

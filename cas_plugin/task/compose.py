@@ -40,7 +40,8 @@ class ComposedState:
         The model used in pair tests (a catalogue model when the state has one
         unchanged contact).
     ident_model : ContactModel
-        ``model`` with every known parameter declared known (identifiability).
+        ``model`` with every known parameter declared known (identifiability, and pair tests
+        with a parameter known in one state only: :func:`~cas_plugin.task.decisions.pair_models`).
     local : tuple of dict
         Per contact: model parameter -> name in ``model`` (fixed ones omitted).
     task_of : dict

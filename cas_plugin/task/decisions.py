@@ -4,8 +4,8 @@
 :class:`~cas_plugin.task.verdicts.Outcome` into the verdict a task analysis reports
 (the data level decides; the coefficient verdict is kept as evidence).
 :func:`decide_pair` settles the pairs that need no engine call (an observed contact
-count, the same model, nested contacts), and :func:`pair_given` is the given
-condition of a pair of composed states.  Both the analysis
+count, the same model, nested contacts); :func:`pair_given` and :func:`pair_models` are
+the given condition and the two models of the pair test of two composed states.  Both the analysis
 (:mod:`cas_plugin.task.analysis`) and the remedy search (:mod:`cas_plugin.task.remedies`)
 judge through these functions.
 """
@@ -16,7 +16,8 @@ from cas_plugin.engine.results import Distinguishability, Identifiability
 from cas_plugin.task.compose import ComposedState
 from cas_plugin.task.verdicts import Outcome
 
-__all__ = ["decide_pair", "nested_witness", "pair_given", "pair_verdict", "state_verdict"]
+__all__ = ["decide_pair", "nested_witness", "pair_given", "pair_models", "pair_verdict",
+           "state_verdict"]
 
 _IDENTIFIABLE = (Identifiability.GLOBALLY, Identifiability.LOCALLY)
 
@@ -25,9 +26,8 @@ def pair_given(a: ComposedState, b: ComposedState) -> dict[str, str]:
     """Known task parameters occurring in both states: ``{name in A: name in B}``.
 
     They enter Definition 3 as the paper's eq. (28) does (``p3 = q3``): both models
-    take the same, known value.  Known parameters that occur in only one of the
-    two states are left unknown in the pair test, which can only make a
-    ``distinguishable`` verdict harder to reach (never wrongly reached).
+    take the same, known value.  A known parameter of only one of the two states
+    is held by :func:`pair_models` instead.
     """
     out = {}
     for name_a, t in a.task_of.items():
@@ -36,6 +36,41 @@ def pair_given(a: ComposedState, b: ComposedState) -> dict[str, str]:
             if name_b is not None and name_b in b.known:
                 out[name_a] = name_b
     return out
+
+
+def _untied(a: ComposedState, b: ComposedState, given) -> tuple[set, set]:
+    """The known parameters of A and of B that no given condition ties to the other state."""
+    return set(a.known) - set(given), set(b.known) - set(given.values())
+
+
+def pair_models(a: ComposedState, b: ComposedState, given):
+    """The two models of the pair test of states ``a`` and ``b``.
+
+    A parameter known in one state only (a private ``known`` parameter, or a known task
+    parameter the other state does not involve) is known to the estimator when it tries
+    that state's hypothesis: the state's model then declares its known parameters, and
+    the engine holds a destination's known parameter at a generic constant, independent
+    of the source's parameters (a wall whose normal is known does not turn to fit the
+    data of another wall).  Known parameters tied by ``given`` enter as eq. (28).  Without
+    untied known parameters the models are the states' own (the same stored rows).
+
+    Examples
+    --------
+    >>> from cas_plugin.task.compose import compose_task
+    >>> from cas_plugin.task.spec import task_from_mapping
+    >>> wall = lambda n: {"name": f"on-{n}", "contacts": [{"model": "paper-A", "shared": {
+    ...     "p1": f"{n}_c", "p2": f"{n}_s", "p3": "gx", "p4": "gy"}}]}
+    >>> t = task_from_mapping({"name": "walls", "dimension": 2, "known": [
+    ...     "w1_c", "w1_s", "w2_c", "w2_s"], "states": [wall("w1"), wall("w2")]})
+    >>> a, b = compose_task(t)
+    >>> ma, mb = pair_models(a, b, pair_given(a, b))
+    >>> ma.known, mb.known
+    (('p1', 'p2'), ('p1', 'p2'))
+    """
+    untied_a, untied_b = _untied(a, b, given)
+    if untied_a or untied_b:
+        return a.ident_model, b.ident_model
+    return a.model, b.model
 
 
 def decide_pair(source, a: ComposedState, b: ComposedState, given, count_observed=False):
@@ -54,12 +89,17 @@ def decide_pair(source, a: ComposedState, b: ComposedState, given, count_observe
                 "observed", {"by_contact_count": True, "equations": [na, nb],
                               "computed": False,
                               "coefficient_verdict": Distinguishability.DISTINGUISHABLE.value})
+    untied_a, untied_b = _untied(a, b, given)
     if source.digest(a.model) == source.digest(b.model) and all(
-            k == v for k, v in given.items()):
+            k == v for k, v in given.items()) and not (untied_a or untied_b):
         return (Distinguishability.INDISTINGUISHABLE, "the two states have the same model",
                 {"identical_models": True, "witness": "the identity map", "computed": False,
                  "coefficient_verdict": Distinguishability.INDISTINGUISHABLE.value})
-    for small, large in ((a, b), (b, a)):
+    for small, large, untied in ((a, b, untied_a), (b, a, untied_b)):
+        # the witness restricts the larger state's parameters to the smaller's: a known
+        # parameter of the smaller state that the larger does not share is a constant there
+        if untied:
+            continue
         witness = nested_witness(small, large)
         if witness is not None:
             return (Distinguishability.INDISTINGUISHABLE,

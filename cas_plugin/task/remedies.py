@@ -33,7 +33,8 @@ import sympy
 from cas_plugin.engine.results import Distinguishability
 from cas_plugin.errors import ModelError
 from cas_plugin.task.compose import ComposedState, compose_state, known_task_parameters
-from cas_plugin.task.decisions import decide_pair, pair_given, pair_verdict, state_verdict
+from cas_plugin.task.decisions import (decide_pair, pair_given, pair_models, pair_verdict,
+                                       state_verdict)
 from cas_plugin.task.results import Failure, PairRecord, Remedy, RemedyCheck, RemedyKind, StateRecord
 from cas_plugin.task.spec import Task
 
@@ -192,7 +193,8 @@ class _Search:
         known = known_task_parameters(task)
         ca, cb = (compose_state(task, task.state(n), known) for n in (a, b))
         given = pair_given(ca, cb)
-        models = [ca.model.name, cb.model.name]
+        model_a, model_b = pair_models(ca, cb, given)
+        models = [model_a.name, model_b.name]
         decided = decide_pair(self.ev.source, ca, cb, given, self.ev.count_observed)
         if decided is not None:
             verdict, _, evidence = decided
@@ -200,7 +202,7 @@ class _Search:
                                given=given, status="ok", verdict=verdict.value,
                                passed=verdict is Distinguishability.DISTINGUISHABLE,
                                computed=False, evidence=evidence)
-        outcome = self.ev.distinguishability(ca.model, cb.model, given)
+        outcome = self.ev.distinguishability(model_a, model_b, given)
         verdict, _, _, evidence = pair_verdict(outcome)
         return RemedyCheck(test="distinguishability", states=[a, b], models=models,
                            given=given, status=outcome.status, verdict=verdict.value,

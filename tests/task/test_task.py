@@ -337,6 +337,23 @@ def test_adjacent_pairs_are_exactly_the_transition_edges(planar, budget_source):
     assert r.matrix["one-point-side"]["line"] == "not_checked"
 
 
+KNOWN_WALLS = yaml.safe_load((REPO / "tests" / "data" / "tasks" / "known-walls.yaml").read_text())
+
+
+@pytest.mark.parametrize("case", KNOWN_WALLS["cases"], ids=lambda c: "+".join(c["known"]) or "none")
+def test_a_parameter_known_in_one_state_is_known_when_the_other_is_tried(source, case):
+    """Two walls with known normals tell their states apart; one free normal does not."""
+    task = task_from_mapping({**KNOWN_WALLS["task"], "known": case["known"]})
+    analysis = analyse_task(task, source=source, remedies=False)
+    (pair,) = analysis.pairs
+    assert pair.verdict.value == case["verdict"], pair.reason
+    assert pair.coefficient_verdict.value == case["verdict"]
+    if "reason" in case:
+        assert pair.reason == case["reason"]
+    if case["known"]:
+        assert any("known constant" in n for n in analysis.notes)
+
+
 def test_reduced_parameterization_of_model_c_is_model_cprime(source):
     """Example 3: C is unidentifiable; C' is C with p5 = 1, p6 = 0 (eq. 23)."""
     assert catalogue_variants(ModelRegistry(), "paper-C") == [
