@@ -259,6 +259,13 @@ EXPRESSIONS = {
     "deep-unary": (_model("-" * 400 + "x"), "nested deeper"),
     "dunder": (_model("x.__class__"), "not allowed"),
     "lambda": (_model("(lambda: x)()"), "not allowed"),
+    "void-on-circle": (_model("(cos(theta)**2 + sin(theta)**2 - 1)*(p1*x + p2*y + p3 + p4 + p5)",
+                              sensors="[theta, x, y]", extra="angles: [theta]\n"),
+                       "vanishes identically on the unit circles"),
+    "void-on-circle-expanded": (_model("p1*x*cos(t)**2 + p1*x*sin(t)**2 - p1*x + (p2 + p3 + p4 "
+                                       "+ p5)*(cos(u)**4 - sin(u)**4 - cos(u)**2 + sin(u)**2)",
+                                       sensors="[t, u, x]", extra="angles: [t, u]\n"),
+                                "vanishes identically on the unit circles"),
     "no-parameters": (_model("x - 1", parameters="[]"), "no unknown parameters"),
     "all-known": (_model("x - p1", parameters="[p1]", extra="known: [p1]\n"),
                   "no unknown parameters"),

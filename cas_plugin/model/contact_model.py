@@ -276,6 +276,7 @@ def model_from_mapping(data, path=None) -> ContactModel:
                   hint=f"parameters: {', '.join(parameters)}")
     for i, eq in enumerate(equations):
         _check_angles_only_in_trig(eq, angles, symbols, path, f"equations[{i}]")
+        _check_not_void_on_circles(eq, angles, symbols, path, f"equations[{i}]")
     used = set().union(*(e.free_symbols for e in equations))
     for i, eq in enumerate(equations):
         if not any(symbols[s] in eq.free_symbols for s in sensors):
@@ -305,6 +306,42 @@ def _check_angles_only_in_trig(expr, angles, symbols, path, field_):
             _fail(f"angle {a!r} appears outside sin/cos in {expr}", path, field_, a,
                   hint=f"an angle enters only as sin({a}) or cos({a}); if it enters polynomially, "
                        "list it as a position sensor instead")
+
+
+def _check_not_void_on_circles(expr, angles, symbols, path, field_):
+    """An equation that vanishes wherever cos(a)**2 + sin(a)**2 = 1 says nothing: refuse it.
+
+    A value at a random rational point of the circles (and of the other symbols) that is not
+    zero settles it at once; else the equation is reduced modulo each circle
+    (sin(a)**2 -> 1 - cos(a)**2, a division by a monic polynomial) and compared with zero.
+    """
+    if not angles:
+        return
+    import random
+
+    rng = random.Random(0)  # any point will do: a zero only leads to the exact check
+    point = {}
+    for a in angles:
+        t = sympy.Rational(rng.randint(1, 997), rng.randint(998, 2003))
+        point[sympy.cos(symbols[a])] = (1 - t * t) / (1 + t * t)
+        point[sympy.sin(symbols[a])] = 2 * t / (1 + t * t)
+    for sym in expr.free_symbols:
+        if sym.name not in angles:
+            point[sym] = sympy.Rational(rng.randint(-997, 997), rng.randint(1, 101))
+    if expr.xreplace(point) != 0:
+        return
+    reduced = expr
+    for a in angles:
+        c, s = sympy.Dummy("c"), sympy.Dummy("s")
+        reduced = reduced.xreplace({sympy.cos(symbols[a]): c, sympy.sin(symbols[a]): s})
+        poly = sympy.Poly(reduced, s)
+        if poly.degree() >= 2:
+            reduced = sympy.rem(poly, sympy.Poly(s ** 2 + c ** 2 - 1, s)).as_expr()
+        reduced = reduced.xreplace({c: sympy.cos(symbols[a]), s: sympy.sin(symbols[a])})
+    if sympy.expand(reduced) == 0:
+        _fail("equation vanishes identically on the unit circles cos(a)**2 + sin(a)**2 = 1 "
+              f"of the angles ({', '.join(angles)}): it constrains nothing", path, field_,
+              str(expr), hint="remove the factor that vanishes on the circle")
 
 
 def _definitions(data, path, symbols, angles):

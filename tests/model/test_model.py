@@ -188,3 +188,15 @@ def test_sympy_expressions_are_held_to_the_whitelist():
         with pytest.raises(errors.ExpressionError, match=words) as info:
             model_from_mapping({**base, "equations": [x, bad]})
         assert "equations[1]" in str(info.value)
+
+
+def test_an_equation_void_on_the_circle_is_refused_and_one_that_is_not_is_kept():
+    """(cos^2 + sin^2 - 1) * f says nothing on the circle; adding it to an equation is harmless."""
+    def model(eq):
+        return {"name": "m", "sensors": ["theta", "x"], "angles": ["theta"],
+                "parameters": ["p1"], "equations": [eq]}
+
+    with pytest.raises(ModelError, match="vanishes identically on the unit circles"):
+        model_from_mapping(model("(cos(theta)**2 + sin(theta)**2 - 1)*(p1 - x)"))
+    kept = model_from_mapping(model("cos(theta)**2 + sin(theta)**2 - 1 + p1 - x"))
+    assert len(kept.equations) == 1
