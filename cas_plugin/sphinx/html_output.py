@@ -116,8 +116,17 @@ def _arrow(start, end, offset: float, gap: float = 9.0) -> str:
 
 
 def _graph_svg(block: dict) -> str:
-    """The task graph as inline SVG: states on a circle, transitions as arrows."""
+    """The task graph as inline SVG: the report's drawing when the block carries it (task
+    pages), else states on a circle with transitions as arrows."""
     from html import escape
+
+    if block.get("svg"):
+        arcs = (" Dashed arcs join states that cannot be told apart."
+                if block.get("arcs") else "")
+        svg = block["svg"].replace("<svg ", '<svg style="max-width:100%;height:auto" ', 1)
+        return (f'<figure class="cas-task-graph">{svg}<figcaption>Contact states (green: '
+                f"identifiable, red: not, yellow: undecided) and transitions.{arcs}"
+                "</figcaption></figure>")
 
     pos = _graph_layout(block["states"])
     diameter = 2 * (40.0 + 18.0 * max(len(pos), 1))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from cas_plugin.report import graph_block
 from cas_plugin.report.builder import prose
 from cas_plugin.report.escape import verdict_words
 from cas_plugin.sphinx.blocks import verdict_paragraph
@@ -26,8 +27,14 @@ def task_blocks(path: Path, tb, pairs: str, cache: Path | None = None) -> list[d
     if data.get("title") or data.get("description"):
         blocks.append(prose(" ".join(x for x in (data.get("title"), data.get("description"))
                                      if x)))
+    # the report's drawing (Graphviz dot when on PATH), the same SVG as in the task reports
+    drawing = graph_block([{"name": s["name"], "identifiable": s.get("identifiable"),
+                            "verdict": s.get("identifiability"),
+                            "coefficient": s.get("coefficient")} for s in data["states"]],
+                          data["transitions"], data.get("confusable", []))
     blocks.append({"kind": "graph", "states": states,
-                   "edges": [tuple(e) for e in data["transitions"]]})
+                   "edges": [tuple(e) for e in data["transitions"]], "svg": str(drawing["svg"]),
+                   "arcs": drawing["arcs"], "confusable": drawing["confusable"]})
     blocks.append(prose(LEVELS_NOTE))
     blocks.append({"kind": "states", "rows": [
         {"name": s["name"], "models": ", ".join(s.get("models", [])),
@@ -97,7 +104,7 @@ def _normalise_task(d: dict) -> dict:
         if s["status"] == "ok" and data is None:
             verdict, coefficient = None, coefficient or s["verdict"]  # an older engine's row
         states.append({"name": s["name"], "models": [c["model"] for c in s["contacts"]],
-                       "identifiability": verdict,
+                       "identifiability": verdict, "identifiable": s.get("identifiable"),
                        "coefficient": coefficient if s["status"] == "ok" else None})
         if data is not None and data.get("agrees") is False:
             differences.append({"target": f"state {s['name']}", "data": verdict,
@@ -126,5 +133,7 @@ def _normalise_task(d: dict) -> dict:
                                                         else "") + ")"})
     return {"name": d["task"], "title": d.get("title"), "description": d.get("description"),
             "states": states, "transitions": [tuple(t[:2]) for t in d["transitions"]],
+            "confusable": [(p["a"], p["b"]) for p in d.get("pairs", [])
+                           if not p.get("distinguishable")],
             "matrix": d["matrix"], "classes": d["classes"], "feasibility": d["feasibility"],
             "reasons": d.get("reasons", []), "remedies": remedies, "differences": differences}
