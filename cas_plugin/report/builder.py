@@ -181,15 +181,44 @@ def coefficient_listing(model, letter: str, body_order: int = 2) -> CoefficientL
 class ViewBuilder:
     """One report under construction: numbered displays, models already shown, appendices."""
 
-    def __init__(self):
+    def __init__(self, max_lines: int | None = None, max_rows: int | None = None):
         self._numbers = count(1)
+        self.max_lines = max_lines  # compact reports: rows longer than this are cut
+        self.max_rows = max_rows  # compact reports: displays longer than this are cut
+        self.cut = 0  # rows cut so far
         self.listings: dict[str, CoefficientListing] = {}
         self.shown: dict[str, dict] = {}  # model name -> its block (numbers of its displays)
         self.appendix: list[dict] = []
         self.evidence: list[dict] = []
 
-    def display(self, rows: Iterable[Row]) -> Display:
-        return Display(tuple(rows), next(self._numbers))
+    def display(self, rows: Iterable[Row], cut: bool = True) -> Display:
+        """A numbered display; with ``max_lines``, a longer row keeps its first lines and the
+        count of the lines cut, with ``max_rows`` a longer display its first rows and the count
+        of the rows cut (the full expressions are in the analysis JSON); ``cut=False`` keeps
+        every row (witnesses)."""
+        rows = self.compact_rows(rows) if cut else tuple(rows)
+        return Display(rows, next(self._numbers))
+
+    def compact_rows(self, rows: Iterable[Row]) -> tuple[Row, ...]:
+        """``rows`` as a compact report shows them (unchanged without ``max_lines``, ``max_rows``)."""
+        rows = tuple(rows)
+        if self.max_lines is not None:
+            rows = tuple(self._cut(r) for r in rows)
+        if self.max_rows is not None and len(rows) > self.max_rows + 1:
+            self.cut += 1
+            more = len(rows) - self.max_rows
+            rows = rows[:self.max_rows] + (Row("", (
+                rf"\dots\ \text{{and {more} more rows (in full in the analysis JSON)}}",),
+                rel=""),)
+        return rows
+
+    def _cut(self, row: Row) -> Row:
+        if len(row.lines) <= self.max_lines:
+            return row
+        self.cut += 1
+        rest = len(row.lines) - self.max_lines + 1
+        return Row(row.lhs, row.lines[:self.max_lines - 1] + (
+            rf"+ \dots\ (\text{{{rest} more lines; in full in the analysis JSON}})",), row.rel)
 
     def listing(self, model, letter: str) -> CoefficientListing:
         key = f"{model.name}/{letter}"

@@ -123,7 +123,7 @@ def data_identifiability_block(b: ViewBuilder, model, result,
             pivot = _expression_tex(plain, eq.get("pivot") or "1")
             rows.append(Row(f"{label_tex(eq['label'])}\\colon", lines[:-1] + (
                 f"{lines[-1]} = 0 \\qquad ({pivot})",), rel=""))
-        equations = Display(tuple(rows), None)
+        equations = Display(b.compact_rows(rows), None)
     b.evidence.append(_data_evidence(f"data-level identifiability of {model.name} (Definition 2)",
                                      d, origin, notation))
     return {

@@ -14,6 +14,7 @@ from cas_plugin.errors import ModelError
 from cas_plugin.report.escape import TexSafe, tex_escape, verdict_words
 from cas_plugin.report.mathml import mathml
 from cas_plugin.report.notation import Display, Math
+from cas_plugin.report.texlite import html_math
 
 __all__ = [
     "FORMATS",
@@ -74,6 +75,7 @@ def latex_environment():
     env.filters["verdict"] = verdict_words
     env.globals["math"] = lambda m: TexSafe(m.tex) if m is not None else TexSafe("--")
     env.globals["ref"] = lambda n: TexSafe(f"({int(n)})")
+    env.globals["digest"] = False  # the derivation partial sets it: displays left to the HTML
     return env
 
 
@@ -93,7 +95,13 @@ def html_environment():
         trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True,
         undefined=jinja2.StrictUndefined, finalize=_html_finalize)
     env.filters["verdict"] = verdict_words
-    env.globals["math"] = mathml
+
+    @jinja2.pass_context
+    def math(ctx, obj):
+        # inside a derivation partial (``lite`` set) math is light HTML text, MathML elsewhere
+        return html_math(obj) if ctx.get("lite") else mathml(obj)
+
+    env.globals["math"] = math
     env.globals["ref"] = _html_ref
     env.globals.update({k: Math(v) for k, v in (("p", "p"), ("q", "q"), ("phat", r"\hat{p}"),
                                                  ("nu", r"\nu"), ("zero", "s_0"))})

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from cas_plugin.report.builder import ViewBuilder, finish_view, prose, set_tex, tex_math
+from cas_plugin.report.escape import verdict_words
 from cas_plugin.report.graph import graph_block, short_name
 from cas_plugin.report.notation import natural_key, symbol_tex
 from cas_plugin.report.pair import ModelPair
@@ -18,9 +19,22 @@ __all__ = [
 
 
 FULL_PAIR_LIMIT = 10  # with more tested pairs, only failing and transition pairs get derivations
+COMPACT_LINES = 2  # display rows of a task report longer than this are cut (full in the JSON)
+COMPACT_ROWS = 3  # and displays with more rows keep their first rows
 
 _SYMBOL = {"distinguishable": "D", "indistinguishable": "I", "inconclusive": "?",
            "not_checked": "\u00b7"}
+
+
+def _contacts_short(contacts) -> list[str]:
+    """The contacts as the states table shows them: each model once, with the features of
+    its contacts (``vertex/face``); shared, known and fixed parameters are in the prose."""
+    by_model: dict[str, list[str]] = {}
+    for c in contacts:
+        by_model.setdefault(c.model, []).append("/".join(str(v) for v in c.features.values()))
+    return [m + (f" ({len(f)} contacts)" if len(f) > 1 else "")
+            + (": " + ", ".join(x for x in f if x) if any(f) else "")
+            for m, f in by_model.items()]
 
 
 def _contact_text(c) -> str:
@@ -145,8 +159,53 @@ def _feasibility_block(analysis) -> dict:
         failures.append({"target": f.target, "verdict": f.verdict, "remedies": remedies,
                          "tried": f.tried, "searched": list(f.searched), "notes": list(f.notes)})
     classes = [c for c in analysis.classes if len(c) > 1]
+    groups: dict[str, dict] = {}  # failures with the same verdict, remedies and notes: once
+    for f in failures:
+        shape = [(r["kind"], r["description"], r["verified"],
+                  [(c["test"], c["verdict"], c["passed"]) for c in r["checks"]])
+                 for r in f["remedies"]]
+        key = repr((f["verdict"], shape, f["tried"], f["searched"], f["notes"]))
+        if key not in groups:
+            groups[key] = {**f, "targets": [], "checks": []}
+        groups[key]["targets"].append(f["target"])
+        for c in (c for r in f["remedies"] for c in r["checks"]):
+            text = f"{c['test']} of {c['what']}: {verdict_words(c['verdict'])}"
+            groups[key]["checks"].append(text)
+    for g in groups.values():  # a re-check repeated (one per remedy) is written once, counted
+        counts = {t: g["checks"].count(t) for t in g["checks"]}
+        g["checks"] = [t + (f" ({n} remedies)" if n > 1 else "") for t, n in counts.items()]
     return {"kind": "feasibility", "verdict": analysis.feasibility.value,
-            "reasons": list(analysis.reasons), "classes": classes, "failures": failures}
+            "reasons": list(analysis.reasons), "classes": classes, "failures": failures,
+            "groups": list(groups.values())}
+
+
+def _summary_block(analysis) -> dict:
+    """The one-screen summary: feasible or not, why in one sentence, what fails, the best
+    verified remedy (the one that fixes the most failures)."""
+    states = [s.name for s in analysis.states if not s.identifiable]
+    pairs = [f"{p.a} / {p.b}" for p in analysis.pairs if not p.distinguishable]
+    parts = []
+    if states:
+        parts.append(f"{len(states)} of {len(analysis.states)} state"
+                     f"{'s' if len(analysis.states) != 1 else ''} "
+                     f"{'is' if len(states) == 1 else 'are'} not identifiable")
+    if pairs:
+        parts.append(f"{len(pairs)} of {len(analysis.pairs)} tested pair"
+                     f"{'s' if len(analysis.pairs) != 1 else ''} "
+                     f"{'is' if len(pairs) == 1 else 'are'} indistinguishable")
+    reason = (" and ".join(parts) if parts else
+              "every state is identifiable and every tested pair distinguishable") + "."
+    fixes: dict[str, list[str]] = {}
+    for f in analysis.failures:
+        for r in f.remedies:
+            if r.verified and f.target not in fixes.setdefault(r.description, []):
+                fixes[r.description].append(f.target)
+    best = max(fixes.items(), key=lambda kv: len(kv[1]), default=None)
+    remedy = None if best is None else {"description": best[0], "fixes": len(best[1]),
+                                        "of": len(analysis.failures)}
+    return {"kind": "summary", "verdict": analysis.feasibility.value,
+            "reason": reason[0].upper() + reason[1:], "states": states, "pairs": pairs,
+            "remedy": remedy}
 
 
 def _sensor_twin(task):
@@ -229,12 +288,15 @@ def sensor_comparison(task, analysis, source, pairs: str = "all", progress=None)
 
 
 def _pair_row(p, result, pair: "ModelPair | None") -> dict:
-    order = nu = certificate = witness = None
+    order = nu = certificate = witness = direction = None
     if result is not None:
         order, nu = result.order, result.nu if result.nu is not None else result.nu_generic
-        d = result.directions.get("a_to_b", {}).get("generic")
-        if d is not None and d.certificate and pair is not None:
-            certificate = tex_math(set_tex(pair.item_tex(x) for x in d.certificate))
+        for name in ("a_to_b", "b_to_a"):  # the first direction with a certificate, named
+            d = result.directions.get(name, {}).get("generic")
+            if d is not None and d.certificate and pair is not None:
+                certificate = tex_math(set_tex(pair.item_tex(x) for x in d.certificate))
+                direction = name
+                break
         if result.witness and pair is not None:
             items = sorted(result.witness.items(), key=lambda kv: natural_key(kv[0]))
             witness = tex_math(r",\ ".join(f"{pair.b_tex(k)} = {v.replace('-', '- ')}"
@@ -250,7 +312,58 @@ def _pair_row(p, result, pair: "ModelPair | None") -> dict:
             "coefficient": levels["coefficient"], "uniform": levels["uniform"],
             "differs": levels["differs"], "reasons": levels["reasons"],
             "order": order, "nu": nu, "certificate": certificate, "witness": witness,
+            "direction": direction,
             "reason": reason}
+
+
+def _lists_of_notes(node):
+    """The ``notes`` and ``reasons`` lists (of strings) inside the view blocks ``node``."""
+    if isinstance(node, dict):
+        for key, value in node.items():
+            if key in ("notes", "reasons") and isinstance(value, list) and \
+                    all(isinstance(v, str) for v in value):
+                yield value
+            else:
+                yield from _lists_of_notes(value)
+    elif isinstance(node, list):
+        for value in node:
+            yield from _lists_of_notes(value)
+
+
+def _common_notes(blocks, statements: dict, tabled=frozenset()) -> None:
+    """Notes and reasons that recur in the derivations ``blocks``: those of the tables of
+    states and pairs (``tabled``) cited as such, the others stated once among the numbered
+    statements of the evidence appendix and cited by number where they recur."""
+    from collections import Counter
+
+    lists = list(_lists_of_notes(blocks))
+    counts = Counter(text for notes in lists for text in set(notes))
+    for notes in lists:
+        for i, text in enumerate(notes):
+            if text in tabled:
+                notes[i] = "as stated in the table of the states and pairs"
+            elif counts[text] > 1:
+                n = statements.setdefault(text, len(statements) + 1)
+                notes[i] = f"statement [{n}] of Appendix B"
+
+
+def _group_evidence(b: ViewBuilder, statements: dict | None = None) -> None:
+    """Compact evidence: each distinct source, probability statement and note once (numbered;
+    the entries cite them, ``statements``), sample points cut as the displays are (in full in
+    the JSON)."""
+    from cas_plugin.report.notation import Display
+
+    statements = {} if statements is None else statements
+    for e in b.evidence:
+        e["origin"] = f"[{statements.setdefault(e['origin'], len(statements) + 1)}]"
+        refs = []
+        for text in [e["probability"]] + list(e["notes"]):
+            if text:
+                refs.append(statements.setdefault(text, len(statements) + 1))
+        e["statements"] = refs
+        e["points"] = [(label, Display(b.compact_rows(d.rows), d.number))
+                       for label, d in e["points"]]
+    b.statements = [{"number": n, "text": t} for t, n in statements.items()]
 
 
 def _outcome_result(outcome, cls):
@@ -286,8 +399,9 @@ def task_report(task, seed: int = 0, *, source=None, pairs: str = "all",
     >>> from cas_plugin.paths import library_dir
     >>> from cas_plugin.task.verdicts import VerdictSource, open_base
     >>> user = open_base(os.path.join(tempfile.mkdtemp(), "u.sqlite"))
+    >>> # a budget keeps the shipped rows left inconclusive at a larger one (no budget retries them)
     >>> view = task_report(library_dir() / "tasks" / "planar-peg-in-hole.yaml",
-    ...                    source=VerdictSource(user, budget=None))
+    ...                    source=VerdictSource(user, budget=10))
     >>> view["stem"], [s["id"] for s in view["sections"]]
     ('planar-peg-in-hole', ['overview', 'states', 'pairs'])
     """
@@ -305,7 +419,7 @@ def task_report(task, seed: int = 0, *, source=None, pairs: str = "all",
     # one wording whether a verdict was read or computed now, so that reports are deterministic
     origin = lambda computed: ("theorem base (results the base lacked are computed by the engine "
                                "and stored in the user base)")
-    b = ViewBuilder()
+    b = ViewBuilder(max_lines=COMPACT_LINES, max_rows=COMPACT_ROWS)
     names = [s.name for s in analysis.states]
 
     overview = [prose(task.description or "", " " if task.description else "",
@@ -330,33 +444,34 @@ def task_report(task, seed: int = 0, *, source=None, pairs: str = "all",
                               "coefficient": _state_levels(s)["coefficient"]}
                              for s in analysis.states], analysis.transitions,
                             [(p.a, p.b) for p in analysis.pairs if not p.distinguishable]),
+                _matrix_block(analysis),
                 _feasibility_block(analysis),
                 sensor_comparison(task, analysis, source, pairs, progress=progress)]
     overview += [prose("Note: ", n) for n in analysis.notes]
     sections = [{"id": "overview", "title": "Task, graph and feasibility", "blocks": overview}]
 
     state_blocks = [{"kind": "states", "rows": [
-        {"name": s.name, "contacts": [_contact_text(c) for c in s.contacts],
+        {"name": s.name, "contacts": _contacts_short(s.contacts),
          **_state_levels(s), "detail": _state_detail(s),
          "coefficient_detail": _coefficient_detail(s)}
         for s in analysis.states]}]
     bound_rows = {}
     for s in analysis.states:
         cs = composed[s.name]
-        state_blocks.append({"kind": "heading", "title": f"State {s.name}"
-                             + (f": {s.title}" if s.title else "")})
-        state_blocks.append(prose("Contacts: ", "; ".join(_contact_text(c) for c in s.contacts),
-                                  "."))
-        state_blocks.append(model_block(b, cs.ident_model, "a", "Model"))
+        derivation = [prose("Contacts: ", "; ".join(_contact_text(c) for c in s.contacts), "."),
+                      model_block(b, cs.ident_model, "a", "Model")]
+        state_blocks.append({"kind": "derivation", "title": f"State {s.name}"
+                             + (f": {s.title}" if s.title else ""),
+                             "verdict": _state_cell(s), "blocks": derivation})
         outcome = source.identifiability(cs.ident_model)
         result = _outcome_result(outcome, IdentifiabilityResult)
         if result is not None:
-            state_blocks.append(identifiability_block(b, cs.ident_model, result,
-                                                      origin(outcome.computed)))
+            derivation.append(identifiability_block(b, cs.ident_model, result,
+                                                    origin(outcome.computed)))
             bound_rows[s.name] = {"ours": {**result.bounds, "nu": result.nu,
                                            "nu_certificate": result.nu_certificate}}
         else:
-            state_blocks.append(prose(f"No identifiability verdict: {outcome.reason}."))
+            derivation.append(prose(f"No identifiability verdict: {outcome.reason}."))
     if bound_rows:
         state_blocks.append(bounds_block("Bounds of the number of equations for identifiability "
                                          "(as Table 1)", TABLE1_COLUMNS, bound_rows))
@@ -377,13 +492,14 @@ def task_report(task, seed: int = 0, *, source=None, pairs: str = "all",
                           result.model_a != cb.model.name else (cb.model, ca.model))
                 pair = ModelPair(b, ma, mb, result)
                 if full or (p.a, p.b) in failing or p.adjacent:
-                    pair_blocks.append({"kind": "heading", "title": f"States {p.a} and {p.b}"})
-                    pair_blocks.append(distinguishability_block(b, ma, mb, result,
-                                                                origin(outcome.computed)))
+                    pair_blocks.append({"kind": "derivation", "title": f"States {p.a} and {p.b}",
+                                        "verdict": p.verdict.value, "blocks": [
+                                            distinguishability_block(b, ma, mb, result,
+                                                                     origin(outcome.computed))]})
                 dist_rows[f"{p.a} / {p.b}"] = {"ours": {**result.bounds, "nu": result.nu,
                                                          "nu_certificate": result.nu_certificate}}
         pair_rows.append(_pair_row(p, result, pair))
-    pair_section = [_matrix_block(analysis), {"kind": "pairs", "rows": pair_rows}]
+    pair_section = [{"kind": "pairs", "rows": pair_rows}]
     if not full:
         pair_section.append(prose("Derivations follow for the pairs joined by a transition and "
                                   "for every pair not proved distinguishable."))
@@ -394,14 +510,21 @@ def task_report(task, seed: int = 0, *, source=None, pairs: str = "all",
                                          dist_rows))
     sections.append({"id": "pairs", "title": "Distinguishability of the states",
                      "blocks": pair_section})
-    abstract = [prose(f"Design report for the task {task.name}: can a contact-state estimator "
+    abstract = [_summary_block(analysis), prose(f"Design report for the task {task.name}: can a contact-state estimator "
                       "work with these contact models and sensors? Each state's model is tested "
                       "for identifiability and the states for distinguishability at two levels: "
                       "from sensor data (the paper's Definitions 2 and 1), which decides, and "
                       "from Taylor coefficients (Definitions 4 and 3); numbers in parentheses "
                       "are equation numbers of this report.")]
+    statements: dict[str, int] = {}
+    tabled = {r for blk in state_blocks[:1] + [{"rows": pair_rows}] for row in blk["rows"]
+              for r in row["reasons"]}
+    _common_notes([blk for sec in sections for blk in sec["blocks"] if blk["kind"] == "derivation"],
+                  statements, tabled)
+    _group_evidence(b, statements)
     title = task.title or f"Task {task.name}"
     view = finish_view(b, title, abstract, sections, seed, graph=True, kind="task", stem=task.name)
+    view["statements"] = b.statements
     view["meta_lines"].append("Verdicts: the shipped theorem base, then the user base; a result "
                               "missing from both is computed by the engine (same seed, same "
                               "result) and stored in the user base.")

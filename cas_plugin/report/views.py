@@ -151,7 +151,7 @@ def identifiability_block(b: ViewBuilder, model, result, origin: str = "engine",
         for eq in result.family:
             lines = typeset(notation.parse(eq.removesuffix(" = 0")), notation)
             fam_rows.append(Row("", lines[:-1] + (lines[-1] + " = 0",), rel=""))
-        family = b.display(fam_rows)
+        family = b.display(fam_rows, cut=False)  # the family of solutions, whole
     symmetries = []
     for sym in result.symmetries:
         maps = [f"{symbol_tex(k)} \\mapsto {notation.inline(notation.parse(v))}"
@@ -301,7 +301,7 @@ def _witness_display(b: ViewBuilder, pair: ModelPair, direction: str,
             lhs = symbol_tex(key)
             rhs = pair.b_tex(name) if name in pair.b.parameters else tex_escape(name)
         rows.append(Row(lhs, (f"{sign}{rhs}",)))
-    return b.display(rows)
+    return b.display(rows, cut=False)  # a witness is shown whole
 
 
 TABLE1_COLUMNS = (("beta", r"\beta"), ("nu_min", r"\nu_{\min}"),
