@@ -276,6 +276,57 @@ def _check_header(path: Path) -> None:
                                "with `cas-plugin library build --rebuild`", path=path)
 
 
+def _initialise(conn: sqlite3.Connection) -> None:
+    """Write the schema, the meta rows and the file's stamps in one transaction (nothing when
+    another process stamped the file meanwhile)."""
+    conn.execute("PRAGMA journal_mode = WAL")
+    conn.execute("BEGIN IMMEDIATE")
+    try:
+        if conn.execute("PRAGMA application_id").fetchone()[0] == APPLICATION_ID:
+            conn.execute("ROLLBACK")
+            return
+        for statement in _SCHEMA.split(";"):
+            if statement.strip():
+                conn.execute(statement)  # not executescript: it would COMMIT first
+        conn.executemany("INSERT INTO meta VALUES (?, ?)", _meta_rows())
+        conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
+        conn.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+        conn.execute("COMMIT")
+    except BaseException:
+        if conn.in_transaction:
+            conn.execute("ROLLBACK")
+        raise
+
+
+def _no_schema(conn: sqlite3.Connection) -> bool:
+    """True for an SQLite database without a single table, index or view."""
+    return conn.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()[0] == 0
+
+
+def _unlink_with_sidecars(path: Path) -> None:
+    for p in (path, path.with_name(path.name + "-wal"), path.with_name(path.name + "-shm"),
+              path.with_name(path.name + "-journal")):
+        try:
+            p.unlink()
+        except FileNotFoundError:
+            pass
+
+
+def _sweep_stale_creations(path: Path) -> None:
+    """Remove the temporary files of creations whose process is gone (a kill -9)."""
+    prefix = f".{path.name}."
+    for p in path.parent.glob(f"{prefix}*.new"):
+        pid = p.name[len(prefix):-len(".new")]
+        if not pid.isdigit() or int(pid) == os.getpid():
+            continue
+        try:
+            os.kill(int(pid), 0)
+        except ProcessLookupError:
+            _unlink_with_sidecars(p)
+        except OSError:  # alive, of another user
+            pass
+
+
 class Store:
     """One theorem-base file: validation at open, typed reads, one transaction per write.
 
@@ -318,19 +369,16 @@ class Store:
                 not self.path.parent.is_dir():
             raise TheoremBaseError(f"cannot be written: {self.path.parent} is not a folder",
                                    path=self.path)
-        fresh = writable and (not self.path.exists() or self.path.stat().st_size == 0)
-        if not fresh:
+        try:
+            if writable and (not self.path.exists() or self.path.stat().st_size == 0):
+                self._create_file()
             if not self.path.exists():
                 raise TheoremBaseError("no theorem base at this path; build it with "
                                        "`cas-plugin library build`", path=self.path)
             _check_header(self.path)
-        try:
-            self.conn = self._connect(fresh)
+            self.conn = self._connect()
             self.conn.text_factory = decode_text  # damaged UTF-8 reaches the checksum
-            if fresh:
-                self._create()
-            else:
-                self._validate()
+            self._validate()
         except sqlite3.DatabaseError as exc:
             if getattr(exc, "sqlite_errorname", "") in _ACCESS_ERRORS:
                 # permissions, a read-only file system or folder: the file is not damaged
@@ -344,10 +392,8 @@ class Store:
             raise TheoremBaseError(f"{verb}: {exc.strerror or exc}", path=self.path) from None
 
     # -- opening ---------------------------------------------------------------------------
-    def _connect(self, fresh: bool) -> sqlite3.Connection:
+    def _connect(self) -> sqlite3.Connection:
         if self.writable:
-            if fresh:
-                self.path.parent.mkdir(parents=True, exist_ok=True)
             conn = sqlite3.connect(self.path, timeout=60, isolation_level=None)
             conn.execute("PRAGMA busy_timeout = 60000")
             return conn
@@ -361,28 +407,48 @@ class Store:
             # the shipped base is not written while installed, so read it as immutable
             return sqlite3.connect(f"{uri}?mode=ro&immutable=1", uri=True, isolation_level=None)
 
-    def _create(self) -> None:
-        conn = self.conn
-        conn.execute("PRAGMA journal_mode = WAL")
-        conn.execute("BEGIN IMMEDIATE")
+    def _create_file(self) -> None:
+        """Create the base whole under a temporary name, then link it into place.
+
+        SQLite writes a database header before the schema, so creating the file in place
+        leaves a moment (forever, after a kill -9) when the path holds an SQLite file of
+        no theorem base.  Built aside and linked, the path holds nothing or a whole base,
+        and a base another process linked meanwhile is kept (the link fails, theirs stays).
+        """
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        _sweep_stale_creations(self.path)
+        tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.new")
+        _unlink_with_sidecars(tmp)
         try:
-            if conn.execute("PRAGMA application_id").fetchone()[0] == APPLICATION_ID:
-                conn.execute("ROLLBACK")  # another process initialised it meanwhile
+            conn = sqlite3.connect(tmp, isolation_level=None)
+            try:
+                _initialise(conn)
+            finally:
+                conn.close()  # the last connection: SQLite folds the WAL back and removes it
+            if self.path.exists() and self.path.stat().st_size == 0:
+                os.replace(tmp, self.path)  # an empty file holds nothing to keep
                 return
-            for statement in _SCHEMA.split(";"):
-                if statement.strip():
-                    conn.execute(statement)  # not executescript: it would COMMIT first
-            conn.executemany("INSERT INTO meta VALUES (?, ?)", _meta_rows())
-            conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
-            conn.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
-            conn.execute("COMMIT")
-        except BaseException:
-            if conn.in_transaction:
-                conn.execute("ROLLBACK")
-            raise
+            try:
+                os.link(tmp, self.path)
+            except FileExistsError:
+                pass
+            except OSError:  # a file system without hard links
+                if not self.path.exists():
+                    os.replace(tmp, self.path)
+        finally:
+            _unlink_with_sidecars(tmp)
 
     def _validate(self) -> None:
         app = self.conn.execute("PRAGMA application_id").fetchone()[0]
+        if app == 0 and _no_schema(self.conn):
+            # an SQLite file with nothing in it: a creation in place that was interrupted
+            # (an earlier cas-plugin created the base in place)
+            if not self.writable:
+                raise TheoremBaseError("the theorem base is empty (its creation was "
+                                       "interrupted); build it with `cas-plugin library build`",
+                                       path=self.path)
+            _initialise(self.conn)
+            return
         if app != APPLICATION_ID:
             raise TheoremBaseError(
                 f"a foreign SQLite database (application_id {app:#x}, a theorem base has "

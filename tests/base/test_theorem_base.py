@@ -413,13 +413,22 @@ def test_kills_at_random_moments_and_a_reader_see_only_whole_rows(built, models_
     args = [sys.executable, "-m", "cas_plugin.cli", "library", "build", "--base", str(base),
             "--models", str(models_dir), "--jobs", "1", "--no-progress"]
     kills = 0
-    for _ in range(10):  # until 3 kills: a build here takes 1-2 s, start-up included
-        if kills == 3:
+    # Kill at random moments *of the build's progress*, not of the clock: a fixed sleep misses on
+    # a fast machine (the resumed build is done before it), so each round waits for 0 or 1 new
+    # rows, then a random few ms, and kills there: during start-up, a computation or a commit.
+    for _ in range(12):
+        if kills == 3 or _count_results(base) == N_TESTS:
             break
+        before = _count_results(base)
         proc = subprocess.Popen(args, cwd=ROOT, env=_env(), stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL)
-        time.sleep(rng.uniform(0.2, 1.5))
-        if proc.poll() is None:
+        wait_rows = rng.choice((0, 1, 1))
+        deadline = time.monotonic() + 120
+        while (_count_results(base) < before + wait_rows and proc.poll() is None
+               and time.monotonic() < deadline):
+            time.sleep(0.005)
+        time.sleep(rng.uniform(0.0, 0.03) if wait_rows else rng.uniform(0.2, 1.0))
+        if proc.poll() is None and _count_results(base) < N_TESTS:
             proc.send_signal(signal.SIGKILL)
             kills += 1
         proc.wait()
@@ -707,3 +716,33 @@ def test_memory_limit_turns_an_allocation_failure_into_an_inconclusive_row(model
         assert memory and all("memory limit of 1 MiB" in r.reason for r in memory), rows
     monkeypatch.delenv(MEMORY_VARIABLE)
     assert build([models_dir], base, jobs=1, rebuild=True, progress=False).inconclusive == 0
+
+
+def test_a_base_is_created_whole_and_an_interrupted_creation_recovers(tmp_path):
+    """The path holds nothing or a whole base: it is built aside and linked in.  A creation in
+    place that a kill -9 cut short (an SQLite file with no schema) reads as empty and a writer
+    initialises it; a dead creator's temporary file is swept."""
+    base = tmp_path / "tb.sqlite"
+    stale = tmp_path / ".tb.sqlite.999999999.new"  # no such pid
+    stale.write_bytes(b"left by a killed creation")
+    Store(base, writable=True).conn.close()
+    assert not stale.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["tb.sqlite"]  # no temporary left
+    assert TheoremBase.open(base).names() == []
+
+    cut = tmp_path / "cut.sqlite"
+    conn = sqlite3.connect(cut)
+    conn.execute("PRAGMA journal_mode = WAL")  # the header written, the schema not yet
+    conn.close()
+    with pytest.raises(TheoremBaseError, match="empty"):
+        TheoremBase.open(cut)
+    Store(cut, writable=True).conn.close()
+    assert TheoremBase.open(cut).names() == []
+
+    foreign = tmp_path / "foreign.sqlite"
+    conn = sqlite3.connect(foreign)
+    conn.execute("CREATE TABLE t (x)")  # someone's data: never taken over
+    conn.commit()
+    conn.close()
+    with pytest.raises(TheoremBaseError, match="foreign"):
+        Store(foreign, writable=True)
