@@ -1,6 +1,7 @@
 """Benchmark of the theorem base (issue 4), every number measured in this one run.
 
     python bench/theorem_base.py [--models DIR ...] [--repeat N]
+    python bench/theorem_base.py --modalities [--jobs N]
 
 Prints: full build time with ``--jobs 2`` (target <= 60 s), the speed-up of
 ``--jobs 2`` over ``--jobs 1`` (target >= 1.7x), the time to add one new model
@@ -9,6 +10,11 @@ and its ratio to recomputing the same verdict (target >= 1000x), and the
 whole-process ``cas-plugin library query`` time (target <= 0.3 s) next to a bare
 ``python -c pass`` on the same machine.  Builds run on copies in a temporary
 directory; the shipped base is not touched.
+
+``--modalities`` measures instead what force-torque sensing adds (issue 16, target
+<= 2x): the full build of the library's models, and the same build without the
+wrench models (files with a ``wrenches`` field), side by side, wall clock and the
+summed engine seconds of the stored tests (inconclusive tests count their budget).
 """
 
 from __future__ import annotations
@@ -59,6 +65,65 @@ def timed_build(base, models, jobs, budget=None) -> tuple[float, dict]:
     return elapsed, json.loads(proc.stdout)
 
 
+def engine_seconds(base) -> tuple[float, int, int]:
+    """Summed engine seconds of a base's stored tests, their count and the inconclusive ones."""
+    import sqlite3
+
+    conn = sqlite3.connect(f"{Path(base).as_uri()}?mode=ro", uri=True)
+    try:
+        total, count, stuck = 0.0, 0, 0
+        for table in ("identifiability", "distinguishability"):
+            for status, seconds, budget in conn.execute(
+                    f"SELECT status, seconds, budget FROM {table}"):
+                total += max(seconds or 0.0, budget or 0.0) if status == "inconclusive" \
+                    else (seconds or 0.0)
+                count += 1
+                stuck += status == "inconclusive"
+        return total, count, stuck
+    finally:
+        conn.close()
+
+
+def modalities(jobs: int, budget) -> int:
+    """Full build vs the build without wrench models, side by side in this run."""
+    import yaml
+
+    from cas_plugin.base.records import default_model_paths
+
+    work = Path(tempfile.mkdtemp(prefix="cas-bench-ft-"))
+    try:
+        full, pose = [], []
+        for i, src in enumerate(default_model_paths()):
+            shutil.copytree(src, work / f"full{i}")
+            full.append(work / f"full{i}")
+            (work / f"pose{i}").mkdir()
+            pose.append(work / f"pose{i}")
+            for f in sorted(Path(src).glob("*.yaml")):
+                data = yaml.safe_load(f.read_text())
+                if not (isinstance(data, dict) and "wrenches" in data):
+                    shutil.copy(f, work / f"pose{i}" / f.name)
+        load0 = os.getloadavg()[0]
+        t_pose, s_pose = timed_build(work / "pose.sqlite", pose, jobs, budget)
+        t_full, s_full = timed_build(work / "full.sqlite", full, jobs, budget)
+        e_pose, e_full = engine_seconds(work / "pose.sqlite"), engine_seconds(work / "full.sqlite")
+        print(f"cpu count {os.cpu_count()}; load average (1 min) {load0:.2f} before, "
+              f"{os.getloadavg()[0]:.2f} after; --jobs {jobs}, budget {s_full['budget']:g} s")
+        for label, s, (secs, n, stuck) in (("pose only", s_pose, e_pose),
+                                             ("pose + wrench", s_full, e_full)):
+            print(f"{label}: {s['models']} models, {n} tests stored ({stuck} inconclusive), "
+                  f"{secs:.0f} engine seconds")
+        print()
+        line("build without wrench models", t_pose, "s", "(ref)", True)
+        line("full build (with wrench models)", t_full, "s", "(ref)", True)
+        line("ratio full/pose-only, wall clock", t_full / t_pose, "x", "<= 2x",
+             t_full / t_pose <= 2)
+        line("ratio full/pose-only, engine seconds", e_full[0] / e_pose[0], "x", "<= 2x",
+             e_full[0] / e_pose[0] <= 2)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    return 0
+
+
 def per_call(fn, repeat: int) -> float:
     """Median seconds per call over ``repeat`` calls (in 5 batches)."""
     batch = max(1, repeat // 5)
@@ -83,7 +148,12 @@ def main(argv=None) -> int:
     parser.add_argument("--repeat", type=int, default=2000, help="query repetitions")
     parser.add_argument("--budget", type=float, default=None,
                         help="per-test budget of the builds (default: the build's, 30 s)")
+    parser.add_argument("--modalities", action="store_true",
+                        help="measure the build with and without the wrench models instead")
+    parser.add_argument("--jobs", type=int, default=2, help="workers of --modalities builds")
     args = parser.parse_args(argv)
+    if args.modalities:
+        return modalities(args.jobs, args.budget)
 
     from cas_plugin.base.records import default_model_paths
 
