@@ -51,6 +51,7 @@ MAX_SOLVED = 25.0 * POSITION_RANGE  # a solved position farther out makes a badl
 OFF_POINTS = 24  # random off-manifold points at which two residual functions are compared
 PATH_STEP = 1.0  # standard deviation of a path step (position units and radians) ...
 PATH_SUBSTEPS = 5  # ... walked in this many substeps, each solved from the last
+NEWTON_STEPS = 12  # Newton steps of a placement before Levenberg-Marquardt takes over
 PATH_CACHE_SIZE = 1024  # simulated paths (and failures) kept per process, see simulate_path
 _PATHS: OrderedDict = OrderedDict()
 _SHARED: list = []  # [mapping] while worker processes share their paths (share_paths)
@@ -195,8 +196,10 @@ def _continue(cm: CompiledModel, p, prev, plans, rng):
     target = prev + rng.normal(0.0, PATH_STEP, cm.n_sensors)
     cur, plan = prev, None
     limit = 4 * PATH_STEP / PATH_SUBSTEPS
+    solved = list(plans[0][0])
     for j in range(1, PATH_SUBSTEPS + 1):
         s = prev + (target - prev) * (j / PATH_SUBSTEPS)
+        s[solved] = cur[solved]  # the solved sensors start from the last substep's root
         point, plan = _place(cm, p, s, plans, rng, restarts=False)
         if point is None or np.max(np.abs(_wrapped(cm, point - cur))) > limit:
             return None, None
@@ -210,6 +213,31 @@ def _wrapped(cm: CompiledModel, delta):
     for i in cm.angle_index:
         out[i] = (out[i] + np.pi) % (2 * np.pi) - np.pi
     return out
+
+
+def _newton(res, jac, x0, steps: int = NEWTON_STEPS):
+    """A root of ``res`` near ``x0`` (residual below 1e-12) by Newton's method, else None.
+
+    It stops as soon as a step fails to shrink the residual: then the start is not in the
+    root's basin, and the caller's Levenberg-Marquardt search takes over.
+    """
+    x = np.array(x0, dtype=float)
+    r = res(x)
+    size = np.max(np.abs(r)) if np.all(np.isfinite(r)) else np.inf
+    for _ in range(steps):
+        if size < 1e-12:
+            return x
+        try:
+            dx = np.linalg.lstsq(jac(x), -r, rcond=None)[0]
+        except np.linalg.LinAlgError:
+            return None
+        x = x + dx
+        r = res(x)
+        new = np.max(np.abs(r)) if np.all(np.isfinite(r)) else np.inf
+        if not new < size:
+            return None
+        size = new
+    return x if size < 1e-12 else None
 
 
 def _place(cm: CompiledModel, p, s, plans, rng, restarts: bool = True):
@@ -235,15 +263,20 @@ def _place(cm: CompiledModel, p, s, plans, rng, restarts: bool = True):
                 return cm.f_s(p, t[None, :])[0][:, idx]
 
             span = np.array([np.pi if i in cm.angle_index else POSITION_RANGE for i in idx])
+            # Newton from the start first: a path substep starts next to its root, where it
+            # converges in a few steps at a fraction of least_squares' cost per call
+            x = _newton(res, jac, trial[idx])
             for attempt in range(4 if restarts else 1):
+                if x is not None:
+                    break
                 x0 = trial[idx] if attempt == 0 else rng.uniform(-span, span)
                 sol = least_squares(res, x0, jac=jac, method="lm", xtol=1e-15, ftol=1e-15,
                                     gtol=1e-15)
                 if np.max(np.abs(sol.fun)) < 1e-12:
-                    trial[idx] = sol.x
-                    break
-            else:
+                    x = sol.x
+            if x is None:
                 continue
+            trial[idx] = x
             for i in idx:
                 if i in cm.angle_index:
                     trial[i] = np.angle(np.exp(1j * trial[i]))

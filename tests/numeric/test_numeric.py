@@ -89,6 +89,27 @@ def test_path_solves_a_nonlinear_sensor_with_the_root_finder():
     assert np.allclose(np.hypot(path.points[:, 0], path.points[:, 1]), 1.5)
 
 
+def test_newton_placement_converges_near_a_root_and_hands_over_outside_its_basin():
+    from cas_plugin.numeric.simulation import _newton
+
+    res = lambda x: np.array([x[0] ** 2 - 2.0])  # roots +-sqrt(2)
+    jac = lambda x: np.array([[2.0 * x[0]]])
+    assert np.isclose(_newton(res, jac, [1.3])[0], np.sqrt(2), atol=1e-13)
+    assert np.isclose(_newton(res, jac, [-1.3])[0], -np.sqrt(2), atol=1e-13)  # the near root
+    # a singular start (zero derivative): no step, Levenberg-Marquardt takes over
+    assert _newton(res, jac, [0.0]) is None
+    # no real root: the residual stops shrinking and Newton gives up
+    assert _newton(lambda x: np.array([x[0] ** 2 + 1.0]), jac, [0.3]) is None
+
+
+def test_a_walk_follows_the_branch_of_its_start():
+    # two roots y = +-sqrt(r^2 - x^2): a connected path stays on the start's half-circle
+    circle = tiny("circle", ["x**2 + y**2 - r**2"], ["r"])
+    path = simulate_path(circle, {"r": 1.5}, 30, seed=3)
+    sides = np.sign(path.points[:, path.sensors.index(path.solved[0])])
+    assert len(set(sides)) == 1
+
+
 def test_paths_are_deterministic(paper_model):
     model = paper_model("B")
     p_hat = {k: float(v) for k, v in sample_parameters(model, 2).items()}
