@@ -13,7 +13,7 @@ directory; the shipped base is not touched.
 
 ``--modalities`` measures instead what force-torque sensing adds (issue 16, target
 <= 2x): the full build of the library's models, and the same build without the
-wrench models (files with a ``wrenches`` field), side by side, wall clock and the
+wrench models (those measuring a wrench: ``f_x`` among their sensors), side by side, wall clock and the
 summed engine seconds of the stored tests (inconclusive tests count their budget).
 """
 
@@ -84,6 +84,31 @@ def engine_seconds(base) -> tuple[float, int, int]:
         conn.close()
 
 
+def stored_split(base) -> dict:
+    """Engine seconds of a base's stored tests, by origin (library build or task analysis,
+    ``ensure``) and by whether a wrench model takes part: ``{(origin, wrench): (secs, n)}``."""
+    import sqlite3
+
+    conn = sqlite3.connect(f"{Path(base).as_uri()}?mode=ro", uri=True)
+    try:
+        models = {name: (origin, "f_x" in json.loads(sensors)) for name, origin, sensors in
+                  conn.execute("SELECT name, origin, sensors FROM models")}
+        rows = [((r[0],), r[1:]) for r in conn.execute(
+            "SELECT model, status, seconds, budget FROM identifiability")]
+        rows += [((r[0], r[1]), r[2:]) for r in conn.execute(
+            "SELECT model_a, model_b, status, seconds, budget FROM distinguishability")]
+    finally:
+        conn.close()
+    out: dict = {}
+    for names, (status, seconds, budget) in rows:
+        key = ("task" if any(models[n][0] == "ensure" for n in names) else "library",
+               any(models[n][1] for n in names))
+        secs, n = out.get(key, (0.0, 0))
+        secs += max(seconds or 0.0, budget or 0.0) if status == "inconclusive" else (seconds or 0.0)
+        out[key] = (secs, n + 1)
+    return out
+
+
 def modalities(jobs: int, budget) -> int:
     """Full build vs the build without wrench models, side by side in this run."""
     import yaml
@@ -100,7 +125,8 @@ def modalities(jobs: int, budget) -> int:
             pose.append(work / f"pose{i}")
             for f in sorted(Path(src).glob("*.yaml")):
                 data = yaml.safe_load(f.read_text())
-                if not (isinstance(data, dict) and "wrenches" in data):
+                # pose models carry their lines of action too; a wrench model measures one
+                if not (isinstance(data, dict) and "f_x" in (data.get("sensors") or ())):
                     shutil.copy(f, work / f"pose{i}" / f.name)
         load0 = os.getloadavg()[0]
         t_pose, s_pose = timed_build(work / "pose.sqlite", pose, jobs, budget)
@@ -119,6 +145,19 @@ def modalities(jobs: int, budget) -> int:
              t_full / t_pose <= 2)
         line("ratio full/pose-only, engine seconds", e_full[0] / e_pose[0], "x", "<= 2x",
              e_full[0] / e_pose[0] <= 2)
+        # the tasks' pairs are computed by `task analyse` one at a time (hours of wall clock
+        # for both modalities): their share is read from the shipped base's stored seconds
+        from cas_plugin.base.store import shipped_base_path
+
+        split = stored_split(shipped_base_path())
+        print()
+        for (origin, wrench), (secs, n) in sorted(split.items()):
+            print(f"shipped base, {origin} rows {'with' if wrench else 'without'} a wrench "
+                  f"model: {n} tests, {secs:.0f} engine seconds")
+        pose_secs = sum(v[0] for k, v in split.items() if not k[1])
+        all_secs = sum(v[0] for v in split.values())
+        line("shipped base (library and tasks): all/pose-only engine seconds",
+             all_secs / pose_secs, "x", "<= 2x", all_secs / pose_secs <= 2)
     finally:
         shutil.rmtree(work, ignore_errors=True)
     return 0
