@@ -64,6 +64,44 @@ def _points(S) -> tuple:
     return np.broadcast_shapes(*(np.shape(c) for c in S.T))
 
 
+class _Functions:
+    """A model's NumPy functions over its own sensors and all its parameters."""
+
+    def __init__(self, model: ContactModel):
+        psym = [sympy.Symbol(p) for p in model.parameters]
+        ssym = [sympy.Symbol(s) for s in model.sensors]
+        args = psym + ssym
+        eqs = list(model.equations)
+        self.f = _vector_fn(eqs, args)
+        self.fp = _vector_fn([sympy.diff(e, v) for e in eqs for v in psym], args)
+        self.fs = _vector_fn([sympy.diff(e, v) for e in eqs for v in ssym], args)
+        self.h = _vector_fn(model.constraints, psym)
+        self.hp = _vector_fn([sympy.diff(h, v) for h in model.constraints for v in psym], psym)
+        self.q = {q: _vector_fn(c, psym) for q, c in model.quantities}
+        self.qp = {q: _vector_fn([sympy.diff(e, v) for e in c for v in psym], psym)
+                   for q, c in model.quantities}
+        self.q_rows = {q: len(c) for q, c in model.quantities}
+        self.terms = [sympy.Add.make_args(sympy.expand(e)) for e in eqs]
+        self._args, self._eqs, self._ssym = args, eqs, ssym
+        self._scalar = None
+
+    def scalar(self):
+        """``(F, dF/ds)`` as plain-float functions of one point (``math``, not NumPy): a path
+        walk evaluates one point at a time, where NumPy's per-operation overhead dominates.
+        Compiled on first use (only source models of paths need them)."""
+        if self._scalar is None:
+            eqs, args = self._eqs, self._args
+            fs = [sympy.diff(e, v) for e in eqs for v in self._ssym]
+            self._scalar = (sympy.lambdify(args, eqs, modules="math", cse=True),
+                            sympy.lambdify(args, fs, modules="math", cse=True))
+        return self._scalar
+
+
+@lru_cache(maxsize=256)
+def _model_functions(model: ContactModel) -> _Functions:
+    return _Functions(model)
+
+
 class CompiledModel:
     """A model's equations, constraints and derivatives as vectorised NumPy functions.
 
@@ -99,22 +137,14 @@ class CompiledModel:
         self.parameters = tuple(model.parameters)
         self.free = tuple(model.unknowns if free is None else free)
         self.free_index = np.array([self.parameters.index(p) for p in self.free], dtype=int)
-        psym = [sympy.Symbol(p) for p in self.parameters]
-        ssym = [sympy.Symbol(s) for s in self.sensors]
-        fsym = [sympy.Symbol(p) for p in self.free]
-        args = psym + ssym
-        eqs = list(model.equations)
-        self.n_eq, self.n_free, self.n_sensors = len(eqs), len(fsym), len(ssym)
-        self._f = _vector_fn(eqs, args)
-        self._fp = _vector_fn([sympy.diff(e, v) for e in eqs for v in fsym], args)
-        self._fs = _vector_fn([sympy.diff(e, v) for e in eqs for v in ssym], args)
-        self._h = _vector_fn(model.constraints, psym)
-        self._hp = _vector_fn([sympy.diff(h, v) for h in model.constraints for v in fsym], psym)
+        self.n_eq, self.n_free, self.n_sensors = (len(model.equations), len(self.free),
+                                                  len(self.sensors))
         self.quantities = tuple(q for q, _ in model.quantities)
-        self._q = {q: _vector_fn(c, psym) for q, c in model.quantities}
-        self._qp = {q: _vector_fn([sympy.diff(e, v) for e in c for v in fsym], psym)
-                    for q, c in model.quantities}
-        self._terms = [sympy.Add.make_args(sympy.expand(e)) for e in eqs]
+        # the functions are the model's own (its sensors, every parameter), compiled once per
+        # model: a pair's sensor space and fitted set only pick their columns
+        self._fn = _model_functions(model)
+        self._own = [self.sensors.index(s) for s in model.sensors]
+        self._terms = self._fn.terms
 
     # -- evaluation -------------------------------------------------------------------------
     def vector(self, values: Mapping[str, float]) -> np.ndarray:
@@ -130,34 +160,55 @@ class CompiledModel:
         out[self.free_index] = u
         return out
 
+    def _columns(self, S) -> tuple:
+        """The model's own sensor columns of ``S`` and the broadcast shape of its points."""
+        S = np.asarray(S, float)
+        return S[:, self._own].T if S.ndim == 2 else S[self._own], _points(S), len(S)
+
     def f(self, p, S) -> np.ndarray:
         """``F(p, s_i)`` as an ``(N, n_eq)`` array."""
-        S = np.asarray(S, float)
-        return self._f(*p, *S.T, shape=_points(S), dtype=_dtype(p)).T
+        cols, shape, _ = self._columns(S)
+        return self._fn.f(*p, *cols, shape=shape, dtype=_dtype(p)).T
 
     def f_p(self, p, S) -> np.ndarray:
         """``dF/dp_free`` as ``(N, n_eq, n_free)``."""
-        S = np.asarray(S, float)
-        return self._fp(*p, *S.T, shape=_points(S), dtype=_dtype(p)).T.reshape(
-            len(S), self.n_eq, self.n_free)
+        cols, shape, n = self._columns(S)
+        full = self._fn.fp(*p, *cols, shape=shape, dtype=_dtype(p)).T
+        return full.reshape(n, self.n_eq, len(self.parameters))[:, :, self.free_index]
 
     def f_s(self, p, S) -> np.ndarray:
-        """``dF/ds`` as ``(N, n_eq, n_sensors)``."""
-        S = np.asarray(S, float)
-        return self._fs(*p, *S.T, shape=_points(S), dtype=_dtype(p)).T.reshape(
-            len(S), self.n_eq, self.n_sensors)
+        """``dF/ds`` as ``(N, n_eq, n_sensors)`` (zero in the sensors the model does not use)."""
+        cols, shape, n = self._columns(S)
+        own = self._fn.fs(*p, *cols, shape=shape, dtype=_dtype(p)).T
+        out = np.zeros((n, self.n_eq, self.n_sensors), dtype=own.dtype)
+        out[:, :, self._own] = own.reshape(n, self.n_eq, len(self._own))
+        return out
+
+    def f_at(self, p, s) -> np.ndarray:
+        """``F(p, s)`` at one real point ``s`` (the values of :meth:`f`, computed in floats)."""
+        return np.array(self._fn.scalar()[0](*p.tolist(), *s[self._own].tolist()), dtype=float)
+
+    def f_s_at(self, p, s) -> np.ndarray:
+        """``dF/ds`` at one real point ``s`` as ``(n_eq, n_sensors)``."""
+        own = np.array(self._fn.scalar()[1](*p.tolist(), *s[self._own].tolist()),
+                       dtype=float)
+        out = np.zeros((self.n_eq, self.n_sensors))
+        out[:, self._own] = own.reshape(self.n_eq, len(self._own))
+        return out
 
     def h(self, p) -> np.ndarray:
-        return self._h(*p, shape=(), dtype=_dtype(p))
+        return self._fn.h(*p, shape=(), dtype=_dtype(p))
 
     def h_p(self, p) -> np.ndarray:
-        return self._hp(*p, shape=(), dtype=_dtype(p)).reshape(-1, self.n_free)
+        full = self._fn.hp(*p, shape=(), dtype=_dtype(p))
+        return full.reshape(len(self.model.constraints), len(self.parameters))[:, self.free_index]
 
     def quantity(self, name, p) -> np.ndarray:
-        return self._q[name](*p, shape=(), dtype=_dtype(p))
+        return self._fn.q[name](*p, shape=(), dtype=_dtype(p))
 
     def quantity_p(self, name, p) -> np.ndarray:
-        return self._qp[name](*p, shape=(), dtype=_dtype(p)).reshape(-1, self.n_free)
+        full = self._fn.qp[name](*p, shape=(), dtype=_dtype(p))
+        return full.reshape(self._fn.q_rows[name], len(self.parameters))[:, self.free_index]
 
     # -- which sensors to solve for ---------------------------------------------------------
     def _affine_in(self, names: set) -> bool:

@@ -177,11 +177,11 @@ def _regular(cm: CompiledModel, p, s) -> bool:
         return False
     if np.any(np.abs(s[cm.position_index]) > MAX_SOLVED):
         return False
-    J = cm.f_s(p, s[None, :])[0]
+    J = cm.f_s_at(p, s)
     sv = np.linalg.svd(J, compute_uv=False)
     if sv[0] < 1e-8 or sv[-1] < 1e-4 * sv[0]:
         return False
-    return float(np.max(np.abs(cm.f(p, s[None, :])))) <= 1e-10 * (1 + sv[0] * (1 + np.abs(s).max()))
+    return float(np.max(np.abs(cm.f_at(p, s)))) <= 1e-10 * (1 + sv[0] * (1 + np.abs(s).max()))
 
 
 
@@ -247,20 +247,20 @@ def _place(cm: CompiledModel, p, s, plans, rng, restarts: bool = True):
         if affine:
             # F is affine in these positions: one linear solve puts the point on the manifold
             trial[idx] = 0.0
-            A = cm.f_s(p, trial[None, :])[0][:, idx]
+            A = cm.f_s_at(p, trial)[:, idx]
             if np.linalg.cond(A) > 1e6:
                 continue
-            trial[idx] = np.linalg.solve(A, -cm.f(p, trial[None, :])[0])
+            trial[idx] = np.linalg.solve(A, -cm.f_at(p, trial))
         else:
             def res(x):
                 t = trial.copy()
                 t[idx] = x
-                return cm.f(p, t[None, :])[0]
+                return cm.f_at(p, t)
 
             def jac(x):
                 t = trial.copy()
                 t[idx] = x
-                return cm.f_s(p, t[None, :])[0][:, idx]
+                return cm.f_s_at(p, t)[:, idx]
 
             span = np.array([np.pi if i in cm.angle_index else POSITION_RANGE for i in idx])
             # Newton from the start first: a path substep starts next to its root, where it

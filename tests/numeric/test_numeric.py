@@ -60,6 +60,32 @@ def test_compiled_derivatives_match_finite_differences(paper_model):
     assert np.allclose(cm.h_p(p), [[2 * p[0], 2 * p[1], 0, 0, 0]])
 
 
+def test_a_pair_space_and_a_fitted_subset_pick_columns_of_the_model_s_own_functions(paper_model):
+    # model A in a larger, reordered sensor space with p2 held: the same numbers, by column,
+    # and the compiled functions are shared (compiled once per model)
+    model = paper_model("A")
+    own = CompiledModel(model)
+    wide = CompiledModel(model, ("z", "y", "theta", "x"), ("theta",),
+                         [q for q in model.parameters if q != "p2"])
+    assert wide._fn is own._fn
+    rng = np.random.default_rng(2)
+    p = rng.normal(size=5)
+    S = rng.normal(size=(3, 4))
+    S_own = S[:, [2, 3, 1]]  # theta, x, y
+    assert np.allclose(wide.f(p, S), own.f(p, S_own))
+    keep = [i for i, q in enumerate(model.parameters) if q != "p2"]
+    assert np.allclose(wide.f_p(p, S), own.f_p(p, S_own)[:, :, keep])
+    fs = wide.f_s(p, S)
+    assert np.all(fs[:, :, 0] == 0)  # z enters no equation of A
+    assert np.allclose(fs[:, :, [2, 3, 1]], own.f_s(p, S_own))
+    assert np.allclose(wide.h_p(p), own.h_p(p)[:, keep])
+    # the one-point float functions of path walks give the same numbers
+    for s in S:
+        assert np.allclose(wide.f_at(p, s), wide.f(p, s[None, :])[0], rtol=1e-13, atol=1e-13)
+        assert np.allclose(wide.f_s_at(p, s), wide.f_s(p, s[None, :])[0], rtol=1e-13,
+                           atol=1e-13)
+
+
 def test_sampled_parameters_lie_on_the_constraints(paper_model):
     p = sample_parameters(paper_model("C"), seed=5)
     for a, b in (("p1", "p2"), ("p3", "p4"), ("p5", "p6")):
