@@ -50,12 +50,12 @@ from __future__ import annotations
 import json
 import os
 import sqlite3
-import struct
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping
 
+from cas_plugin.base.files import check_header, create_whole
 from cas_plugin.base.integrity import (CHECKSUM_TABLES, KEY_COLUMNS, STATUSES, DamagedRowError, damage_text,
                                        decode_text, describe_key, replace_with_sealed_copy, row_problems, seal_all,
                                        seal_row)
@@ -87,9 +87,6 @@ APPLICATION_ID = 0x43415342  # "CASB": marks the file as a cas-plugin theorem ba
 
 BASE_FILE = "theorem_base.sqlite"
 """File name of the shipped and of the user base."""
-
-_SQLITE_MAGIC = b"SQLite format 3\x00"
-
 
 _SCHEMA = """
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -250,32 +247,6 @@ class Entry:
         return out
 
 
-def _check_header(path: Path) -> None:
-    """Detect a foreign or truncated file from its SQLite header, before SQLite reads it."""
-    size = path.stat().st_size
-    with open(path, "rb") as handle:
-        header = handle.read(100)
-    if size == 0:
-        raise TheoremBaseError("the file is empty (a truncated theorem base?); rebuild it with "
-                               "`cas-plugin library build --rebuild`", path=path)
-    if len(header) < 100 or not header.startswith(_SQLITE_MAGIC):
-        raise TheoremBaseError("not an SQLite file: a foreign or truncated file, not a theorem "
-                               "base; rebuild it with `cas-plugin library build --rebuild`",
-                               path=path)
-    page_size = struct.unpack(">H", header[16:18])[0]
-    page_size = 65536 if page_size == 1 else page_size
-    change_counter, page_count = struct.unpack(">II", header[24:32])
-    valid_for = struct.unpack(">I", header[92:96])[0]
-    if page_size < 512 or size % page_size:
-        raise TheoremBaseError(f"truncated SQLite file ({size} bytes is not a multiple of the "
-                               f"page size {page_size}); rebuild it with "
-                               "`cas-plugin library build --rebuild`", path=path)
-    if valid_for == change_counter and page_count * page_size > size:
-        raise TheoremBaseError(f"truncated SQLite file: the header announces {page_count} pages "
-                               f"of {page_size} bytes but the file has {size} bytes; rebuild it "
-                               "with `cas-plugin library build --rebuild`", path=path)
-
-
 def _initialise(conn: sqlite3.Connection) -> None:
     """Write the schema, the meta rows and the file's stamps in one transaction (nothing when
     another process stamped the file meanwhile)."""
@@ -301,30 +272,6 @@ def _initialise(conn: sqlite3.Connection) -> None:
 def _no_schema(conn: sqlite3.Connection) -> bool:
     """True for an SQLite database without a single table, index or view."""
     return conn.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()[0] == 0
-
-
-def _unlink_with_sidecars(path: Path) -> None:
-    for p in (path, path.with_name(path.name + "-wal"), path.with_name(path.name + "-shm"),
-              path.with_name(path.name + "-journal")):
-        try:
-            p.unlink()
-        except FileNotFoundError:
-            pass
-
-
-def _sweep_stale_creations(path: Path) -> None:
-    """Remove the temporary files of creations whose process is gone (a kill -9)."""
-    prefix = f".{path.name}."
-    for p in path.parent.glob(f"{prefix}*.new"):
-        pid = p.name[len(prefix):-len(".new")]
-        if not pid.isdigit() or int(pid) == os.getpid():
-            continue
-        try:
-            os.kill(int(pid), 0)
-        except ProcessLookupError:
-            _unlink_with_sidecars(p)
-        except OSError:  # alive, of another user
-            pass
 
 
 class Store:
@@ -371,11 +318,11 @@ class Store:
                                    path=self.path)
         try:
             if writable and (not self.path.exists() or self.path.stat().st_size == 0):
-                self._create_file()
+                create_whole(self.path, _initialise)
             if not self.path.exists():
                 raise TheoremBaseError("no theorem base at this path; build it with "
                                        "`cas-plugin library build`", path=self.path)
-            _check_header(self.path)
+            check_header(self.path)
             self.conn = self._connect()
             self.conn.text_factory = decode_text  # damaged UTF-8 reaches the checksum
             self._validate()
@@ -406,37 +353,6 @@ class Store:
             # a WAL file in a read-only directory (an installed package) cannot get its -shm;
             # the shipped base is not written while installed, so read it as immutable
             return sqlite3.connect(f"{uri}?mode=ro&immutable=1", uri=True, isolation_level=None)
-
-    def _create_file(self) -> None:
-        """Create the base whole under a temporary name, then link it into place.
-
-        SQLite writes a database header before the schema, so creating the file in place
-        leaves a moment (forever, after a kill -9) when the path holds an SQLite file of
-        no theorem base.  Built aside and linked, the path holds nothing or a whole base,
-        and a base another process linked meanwhile is kept (the link fails, theirs stays).
-        """
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        _sweep_stale_creations(self.path)
-        tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.new")
-        _unlink_with_sidecars(tmp)
-        try:
-            conn = sqlite3.connect(tmp, isolation_level=None)
-            try:
-                _initialise(conn)
-            finally:
-                conn.close()  # the last connection: SQLite folds the WAL back and removes it
-            if self.path.exists() and self.path.stat().st_size == 0:
-                os.replace(tmp, self.path)  # an empty file holds nothing to keep
-                return
-            try:
-                os.link(tmp, self.path)
-            except FileExistsError:
-                pass
-            except OSError:  # a file system without hard links
-                if not self.path.exists():
-                    os.replace(tmp, self.path)
-        finally:
-            _unlink_with_sidecars(tmp)
 
     def _validate(self) -> None:
         app = self.conn.execute("PRAGMA application_id").fetchone()[0]
