@@ -65,28 +65,10 @@ def timed_build(base, models, jobs, budget=None) -> tuple[float, dict]:
     return elapsed, json.loads(proc.stdout)
 
 
-def engine_seconds(base) -> tuple[float, int, int]:
-    """Summed engine seconds of a base's stored tests, their count and the inconclusive ones."""
-    import sqlite3
-
-    conn = sqlite3.connect(f"{Path(base).as_uri()}?mode=ro", uri=True)
-    try:
-        total, count, stuck = 0.0, 0, 0
-        for table in ("identifiability", "distinguishability"):
-            for status, seconds, budget in conn.execute(
-                    f"SELECT status, seconds, budget FROM {table}"):
-                total += max(seconds or 0.0, budget or 0.0) if status == "inconclusive" \
-                    else (seconds or 0.0)
-                count += 1
-                stuck += status == "inconclusive"
-        return total, count, stuck
-    finally:
-        conn.close()
-
-
 def stored_split(base) -> dict:
-    """Engine seconds of a base's stored tests, by origin (library build or task analysis,
-    ``ensure``) and by whether a wrench model takes part: ``{(origin, wrench): (secs, n)}``."""
+    """Engine seconds of a base's stored tests by origin (library build, or task analysis:
+    ``ensure``) and by whether a wrench model takes part: ``{(origin, wrench): (secs, n,
+    inconclusive)}``; an inconclusive test counts its budget."""
     import sqlite3
 
     conn = sqlite3.connect(f"{Path(base).as_uri()}?mode=ro", uri=True)
@@ -103,10 +85,17 @@ def stored_split(base) -> dict:
     for names, (status, seconds, budget) in rows:
         key = ("task" if any(models[n][0] == "ensure" for n in names) else "library",
                any(models[n][1] for n in names))
-        secs, n = out.get(key, (0.0, 0))
-        secs += max(seconds or 0.0, budget or 0.0) if status == "inconclusive" else (seconds or 0.0)
-        out[key] = (secs, n + 1)
+        stuck = status == "inconclusive"
+        secs, n, k = out.get(key, (0.0, 0, 0))
+        out[key] = (secs + (max(seconds or 0.0, budget or 0.0) if stuck else (seconds or 0.0)),
+                    n + 1, k + stuck)
     return out
+
+
+def engine_seconds(base) -> tuple[float, int, int]:
+    """Summed engine seconds of a base's stored tests, their count and the inconclusive ones."""
+    parts = stored_split(base).values()
+    return tuple(sum(v[i] for v in parts) for i in range(3))
 
 
 def modalities(jobs: int, budget) -> int:
@@ -151,7 +140,7 @@ def modalities(jobs: int, budget) -> int:
 
         split = stored_split(shipped_base_path())
         print()
-        for (origin, wrench), (secs, n) in sorted(split.items()):
+        for (origin, wrench), (secs, n, _) in sorted(split.items()):
             print(f"shipped base, {origin} rows {'with' if wrench else 'without'} a wrench "
                   f"model: {n} tests, {secs:.0f} engine seconds")
         pose_secs = sum(v[0] for k, v in split.items() if not k[1])

@@ -51,6 +51,7 @@ import json
 import os
 import sqlite3
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping
@@ -247,14 +248,25 @@ class Entry:
         return out
 
 
+@contextmanager
+def _immediate(conn: sqlite3.Connection):
+    """One ``BEGIN IMMEDIATE`` transaction: committed at the end, rolled back on any error."""
+    conn.execute("BEGIN IMMEDIATE")
+    try:
+        yield
+        conn.execute("COMMIT")
+    except BaseException:
+        if conn.in_transaction:
+            conn.execute("ROLLBACK")
+        raise
+
+
 def _initialise(conn: sqlite3.Connection) -> None:
     """Write the schema, the meta rows and the file's stamps in one transaction (nothing when
     another process stamped the file meanwhile)."""
     conn.execute("PRAGMA journal_mode = WAL")
-    conn.execute("BEGIN IMMEDIATE")
-    try:
+    with _immediate(conn):
         if conn.execute("PRAGMA application_id").fetchone()[0] == APPLICATION_ID:
-            conn.execute("ROLLBACK")
             return
         for statement in _SCHEMA.split(";"):
             if statement.strip():
@@ -262,11 +274,6 @@ def _initialise(conn: sqlite3.Connection) -> None:
         conn.executemany("INSERT INTO meta VALUES (?, ?)", _meta_rows())
         conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
         conn.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
-        conn.execute("COMMIT")
-    except BaseException:
-        if conn.in_transaction:
-            conn.execute("ROLLBACK")
-        raise
 
 
 def _no_schema(conn: sqlite3.Connection) -> bool:
@@ -391,16 +398,10 @@ class Store:
         """Add the checksums to a writable version-1 base in place, in one transaction (not
         through a copy: a process that has the base open would write to the replaced file)."""
         conn = self.conn
-        conn.execute("BEGIN IMMEDIATE")
-        try:
+        with _immediate(conn):
             if conn.execute("PRAGMA user_version").fetchone()[0] == _UNSEALED_VERSION:
                 seal_all(conn)  # (not when another process upgraded it meanwhile)
                 conn.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
-            conn.execute("COMMIT")
-        except BaseException:
-            if conn.in_transaction:
-                conn.execute("ROLLBACK")
-            raise
 
     def close(self) -> None:
         """Close the connection (checkpointing the WAL into the main file when writable)."""
@@ -621,19 +622,14 @@ class Store:
             raise TheoremBaseError("the theorem base is open read-only", path=self.path)
         conn = self.conn
         try:
-            conn.execute("BEGIN IMMEDIATE")
-            for sql, args in statements:
-                conn.execute(sql, args)
-            for table, key in seal:
-                seal_row(conn, table, key)
-            conn.execute("COMMIT")
-        except BaseException as exc:
-            if conn.in_transaction:
-                conn.execute("ROLLBACK")
-            if isinstance(exc, sqlite3.DatabaseError):
-                raise TheoremBaseError(f"cannot write the theorem base ({exc})",
-                                       path=self.path) from None
-            raise
+            with _immediate(conn):
+                for sql, args in statements:
+                    conn.execute(sql, args)
+                for table, key in seal:
+                    seal_row(conn, table, key)
+        except sqlite3.DatabaseError as exc:
+            raise TheoremBaseError(f"cannot write the theorem base ({exc})",
+                                   path=self.path) from None
 
     def _put(self, table: str, values: dict, before=()) -> None:
         """``INSERT OR REPLACE`` one row (columns by name) and seal it, after ``before``."""

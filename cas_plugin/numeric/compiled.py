@@ -74,7 +74,8 @@ class _Functions:
         eqs = list(model.equations)
         self.f = _vector_fn(eqs, args)
         self.fp = _vector_fn([sympy.diff(e, v) for e in eqs for v in psym], args)
-        self.fs = _vector_fn([sympy.diff(e, v) for e in eqs for v in ssym], args)
+        fs = [sympy.diff(e, v) for e in eqs for v in ssym]
+        self.fs = _vector_fn(fs, args)
         self.h = _vector_fn(model.constraints, psym)
         self.hp = _vector_fn([sympy.diff(h, v) for h in model.constraints for v in psym], psym)
         self.q = {q: _vector_fn(c, psym) for q, c in model.quantities}
@@ -82,7 +83,7 @@ class _Functions:
                    for q, c in model.quantities}
         self.q_rows = {q: len(c) for q, c in model.quantities}
         self.terms = [sympy.Add.make_args(sympy.expand(e)) for e in eqs]
-        self._args, self._eqs, self._ssym = args, eqs, ssym
+        self._scalar_exprs = (args, eqs, fs)
         self._scalar = None
 
     def scalar(self):
@@ -90,10 +91,9 @@ class _Functions:
         walk evaluates one point at a time, where NumPy's per-operation overhead dominates.
         Compiled on first use (only source models of paths need them)."""
         if self._scalar is None:
-            eqs, args = self._eqs, self._args
-            fs = [sympy.diff(e, v) for e in eqs for v in self._ssym]
-            self._scalar = (sympy.lambdify(args, eqs, modules="math", cse=True),
-                            sympy.lambdify(args, fs, modules="math", cse=True))
+            args, *exprs = self._scalar_exprs
+            self._scalar = tuple(sympy.lambdify(args, e, modules="math", cse=True)
+                                 for e in exprs)
         return self._scalar
 
 
@@ -179,10 +179,7 @@ class CompiledModel:
     def f_s(self, p, S) -> np.ndarray:
         """``dF/ds`` as ``(N, n_eq, n_sensors)`` (zero in the sensors the model does not use)."""
         cols, shape, n = self._columns(S)
-        own = self._fn.fs(*p, *cols, shape=shape, dtype=_dtype(p)).T
-        out = np.zeros((n, self.n_eq, self.n_sensors), dtype=own.dtype)
-        out[:, :, self._own] = own.reshape(n, self.n_eq, len(self._own))
-        return out
+        return self._in_space(self._fn.fs(*p, *cols, shape=shape, dtype=_dtype(p)).T, (n,))
 
     def f_at(self, p, s) -> np.ndarray:
         """``F(p, s)`` at one real point ``s`` (the values of :meth:`f`, computed in floats)."""
@@ -192,8 +189,12 @@ class CompiledModel:
         """``dF/ds`` at one real point ``s`` as ``(n_eq, n_sensors)``."""
         own = np.array(self._fn.scalar()[1](*p.tolist(), *s[self._own].tolist()),
                        dtype=float)
-        out = np.zeros((self.n_eq, self.n_sensors))
-        out[:, self._own] = own.reshape(self.n_eq, len(self._own))
+        return self._in_space(own, ())
+
+    def _in_space(self, own, lead: tuple) -> np.ndarray:
+        """``dF/ds`` over the model's own sensors, spread into this sensor space (zeros)."""
+        out = np.zeros(lead + (self.n_eq, self.n_sensors), dtype=own.dtype)
+        out[..., self._own] = own.reshape(lead + (self.n_eq, len(self._own)))
         return out
 
     def h(self, p) -> np.ndarray:
