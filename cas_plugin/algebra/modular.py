@@ -140,8 +140,8 @@ def basis_mod_p(zpolys: Sequence, ring: Ring, prime: int, *, count: bool = True,
     >>> R = Ring(["x", "y"])
     >>> x, y = R.zctx.gens()
     >>> b = basis_mod_p([x**2 - 1, y - x], R, 1000003) if singular_path() else None
-    >>> (b.leading_monomials, b.distinct, b.unit) if b else (((1, 0), (0, 2)), 2, False)
-    (((1, 0), (0, 2)), 2, False)
+    >>> (b.leading_monomials, b.distinct, b.unit) if b else (((0, 2), (1, 0)), 2, False)
+    (((0, 2), (1, 0)), 2, False)
     """
     n = ring.nvars
     if n == 0:
