@@ -11,14 +11,18 @@ trials are decided by a :class:`UnitTest` under time limits.
 
 from __future__ import annotations
 
+import random
 import time
 from itertools import combinations
 
 from cas_plugin.algebra.backends import get_backend, unlucky_primes
+from cas_plugin.algebra.complex_points import certify, numeric_points
 from cas_plugin.algebra.ideal import Ideal, same_variety, unit_within
+from cas_plugin.algebra.polys import Ring, Substitution
 
-__all__ = ["CONTRADICTION_TRIES", "EXHAUSTIVE_LIMIT", "EXHAUSTIVE_SECONDS", "MODULAR_TRIALS_BUDGET",
-           "MODULAR_TRIAL_SECONDS", "TRIAL_FORK_UNKNOWNS", "TRIAL_SECONDS", "UnitTest",
+__all__ = ["CONTRADICTION_TRIES", "EXHAUSTIVE_LIMIT", "EXHAUSTIVE_SECONDS", "MINIMUM_SECONDS",
+           "MODULAR_TRIALS_BUDGET", "MODULAR_TRIAL_SECONDS", "POINT_STARTS", "QUICK_SECONDS",
+           "SLICE_SECONDS", "TRIAL_FORK_UNKNOWNS", "TRIAL_SECONDS", "UnitTest", "certificate_notes",
            "minimal_subset", "shortest_contradiction", "shortest_prefix", "smallest_contradiction",
            "trial_budget", "trial_seconds", "unlucky_notes"]
 
@@ -30,13 +34,34 @@ CONTRADICTION_TRIES = 200  # Gröbner bases tried when searching a smallest cont
 TRIAL_FORK_UNKNOWNS = 10
 MODULAR_TRIAL_SECONDS = 1.0  # per trial and prime on the modular path (see trial_seconds)
 MODULAR_TRIALS_BUDGET = 4.0  # all trials of one direction's search on the modular path
+# of which the search for a minimum below a minimal certificate may take this much: the
+# minimal one is the evidence, the minimum a refinement worth a second, not the budget
+MINIMUM_SECONDS = 1.0
 TRIAL_SECONDS = 1.0
+QUICK_SECONDS = 0.15  # the first, short basis of a time-limited trial
+POINT_STARTS = 8  # Gauss-Newton starts looking for a point of a consistent trial system
+SLICE_SECONDS = 0.3  # the basis of one slice through such a point
 
 
 def unlucky_notes(backend: str, since: int) -> list[str]:
     """Notes naming the primes a third prime outvoted since mark ``since`` (modular backend)."""
     return [f"the random prime {p} gave a different answer than two others (an unlucky prime, "
             "outvoted)" for p in unlucky_primes(backend, since)]
+
+
+def certificate_notes(is_unit: "UnitTest", minimum: bool, minimal: bool, stopped: str) -> list[str]:
+    """What a certificate search could not claim, for the result's notes (none for a minimum).
+
+    ``stopped`` says where the search for a smaller certificate stops (its limits).
+    """
+    if minimum:
+        return []
+    if not minimal:
+        return [f"{is_unit.undecided} trial systems (consistent ones are the hard Gröbner "
+                f"bases) were undecided within {is_unit.seconds or TRIAL_SECONDS:g} s each: their "
+                "equations were kept, so the certificate may not be minimal"]
+    return ["the certificate is minimal (no equation can be dropped) but not proved the "
+            f"smallest: the search for a smaller one stopped ({stopped})"]
 
 
 def trial_seconds(backend, ring) -> float | None:
@@ -199,14 +224,16 @@ class UnitTest:
     """
 
     def __init__(self, ring, backend, slice_=None, *, fork_unknowns: int = TRIAL_FORK_UNKNOWNS,
-                 budget: float | None = None):
-        self.ring, self.backend, self.slice = ring, backend, slice_
+                 budget: float | None = None, seed: int = 0):
+        self.ring, self.backend, self.slice, self.seed = ring, backend, slice_, seed
         # modulo primes Singular's deadline stops a trial; over Q a forked child does
         self.seconds = trial_seconds(backend, ring)
         if self.seconds is None and ring.nvars > fork_unknowns:
             self.seconds = TRIAL_SECONDS
         self.deadline = None if budget is None else time.monotonic() + budget
         self.undecided = 0
+        self.trials = 0
+        self.proved_numerically = 0  # consistent trials proved by a point (see _has_point)
 
     def __call__(self, polys) -> bool | None:
         seconds = self.seconds
@@ -228,9 +255,60 @@ class UnitTest:
                 sliced.append(p)
             if sliced is not None and not Ideal(small, sliced, self.backend).is_unit:
                 return False
+        self.trials += 1
+        if seconds is not None:
+            # most trials are decided by a quick basis (contradictory ones nearly always);
+            # a consistent one that is not may still have a point proving it
+            quick = unit_within(Ideal(self.ring, polys, self.backend), min(QUICK_SECONDS, seconds))
+            if quick is not None:
+                return quick
+            if self._has_point(polys, seconds / 2):
+                self.proved_numerically += 1
+                return False
         answer = unit_within(Ideal(self.ring, polys, self.backend), seconds)
         self.undecided += answer is None
         return answer
+
+    def _has_point(self, polys, seconds) -> bool:
+        """Whether a zero of ``polys`` is proved without their (possibly hours-long) basis.
+
+        Gauss-Newton steps propose a complex zero (:func:`numeric_points`).  Where the
+        equations are independent there, Krawczyk's test proves a solution in a box
+        (:func:`certify`, exact over Q).  Where they are dependent (several contacts), the
+        unknowns outside the Jacobian's maximal minor are fixed at random integers: near a
+        smooth point the zero set is a graph over them, so a generic fibre is nonempty, and
+        the sliced system -- finitely many solutions, a quick basis, decided like any trial
+        (modulo the primes on the modular path) -- has a solution exactly when that fibre
+        does; a solution of it is one of ``polys``.  A contradictory or unlucky slice proves
+        nothing and the full basis decides.
+        """
+        if sum(not p.is_zero() for p in polys) > self.ring.nvars:
+            return False  # overdetermined: seldom independent, and contradictory ones are quick
+        deadline = time.monotonic() + seconds
+        seed = self.seed * 7919 + self.trials
+        for start, point in enumerate(numeric_points(self.ring, polys, seed, POINT_STARTS)):
+            if point.rank == point.equations:
+                if certify(self.ring, polys, point) is not None:
+                    return True
+            elif self._slice_consistent(polys, point, seed + start, deadline):
+                return True
+            if time.monotonic() > deadline:
+                break
+        return False
+
+    def _slice_consistent(self, polys, point, seed, deadline) -> bool:
+        """Whether ``polys`` with the unknowns ``point`` leaves bound fixed at random integers
+        have a solution (decided by their basis before ``deadline``)."""
+        rng = random.Random(seed)
+        names = self.ring.names
+        free = Ring.get([names[j] for j in point.free])
+        sub = Substitution(self.ring, {names[j]: rng.choice((-3, -2, -1, 1, 2, 3, 4, 5))
+                                       for j in range(len(names)) if j not in point.free}, free)
+        sliced = [sub(self.ring.ctx.from_dict(dict(zip(z.monoms(), z.coeffs())))) for z in polys]
+        if any(p.is_constant() and not p.is_zero() for p in sliced):
+            return False
+        seconds = min(SLICE_SECONDS, deadline - time.monotonic())
+        return seconds > 0 and unit_within(Ideal(free, sliced, self.backend), seconds) is False
 
 
 def shortest_contradiction(is_unit, base, eqs, lo: int = 0) -> tuple[int, int]:
@@ -263,9 +341,9 @@ def shortest_contradiction(is_unit, base, eqs, lo: int = 0) -> tuple[int, int]:
 
 
 def smallest_contradiction(is_unit, polys, labels, *, try_limit: int = CONTRADICTION_TRIES,
-                           visit_limit: int | None = None,
-                           connected_only: bool = True) -> tuple[list[str], bool]:
-    """A contradictory subset of ``polys`` (all of them are), and whether it is a minimum.
+                           visit_limit: int | None = None, connected_only: bool = True,
+                           seconds: float | None = None) -> tuple[list[str], bool, bool]:
+    """A contradictory subset of ``polys`` (all of them are), whether it is a minimum, and minimal.
 
     A deletion filter gives an irredundant subset; an exhaustive search over smaller
     subsets then proves it a minimum or finds one.  The search skips, without a basis,
@@ -274,7 +352,9 @@ def smallest_contradiction(is_unit, polys, labels, *, try_limit: int = CONTRADIC
     contradiction, found earlier).  It stops, without the minimum claim, before a Gröbner
     basis beyond ``try_limit`` or a subset beyond ``visit_limit`` (tried or skipped: data-level
     systems have many rows, one per observable function and equation).  Undecided trials
-    keep their equation and forgo the minimum claim.
+    keep their equation and forgo both claims; a subset from a deletion filter whose trials
+    were all decided is minimal (no equation can be dropped) even when the search for a
+    smaller one stops.
 
     Parameters
     ----------
@@ -285,11 +365,13 @@ def smallest_contradiction(is_unit, polys, labels, *, try_limit: int = CONTRADIC
         Default :data:`CONTRADICTION_TRIES`.
     visit_limit : int, optional
     connected_only : bool
+    seconds : float, optional
+        Time the search below the minimal subset may take (the deletion filter has none).
 
     Returns
     -------
     tuple
-        ``(labels of the subset, whether it is a minimum)``.
+        ``(labels of the subset, whether it is a minimum, whether it is minimal)``.
 
     Examples
     --------
@@ -298,7 +380,7 @@ def smallest_contradiction(is_unit, polys, labels, *, try_limit: int = CONTRADIC
     >>> x, y = R.gen("x"), R.gen("y")
     >>> smallest_contradiction(UnitTest(R, "flint"), [x - 1, y, x - 2, y - 1],
     ...                        ["a", "b", "c", "d"])
-    (['a', 'c'], True)
+    (['a', 'c'], True, True)
     """
     consistent: list[frozenset] = []
     keep = list(range(len(polys)))
@@ -310,30 +392,31 @@ def smallest_contradiction(is_unit, polys, labels, *, try_limit: int = CONTRADIC
         elif answer is False:
             consistent.append(frozenset(trial))
     if len(keep) == 1:  # nothing smaller can be contradictory
-        return [labels[k] for k in keep], True
+        return [labels[k] for k in keep], True, True
     if is_unit.undecided:
-        return [labels[k] for k in keep], False
+        return [labels[k] for k in keep], False, False
     supports = [frozenset(i for i, e in enumerate(p.degrees()) if e) for p in polys]
     visited = tried = 0
+    deadline = None if seconds is None else time.monotonic() + seconds
     for size in range(1, len(keep)):
         for combo in combinations(range(len(polys)), size):
             visited += 1
             if visit_limit is not None and visited > visit_limit:
-                return [labels[k] for k in keep], False
+                return [labels[k] for k in keep], False, True
             chosen = frozenset(combo)
             if any(chosen <= known for known in consistent) or (
                     connected_only and not _connected(combo, supports)):
                 continue
-            if tried >= try_limit:
-                return [labels[k] for k in keep], False
+            if tried >= try_limit or (deadline is not None and time.monotonic() > deadline):
+                return [labels[k] for k in keep], False, True
             tried += 1
             answer = is_unit([polys[k] for k in combo])
             if answer:
-                return [labels[k] for k in combo], True
+                return [labels[k] for k in combo], True, True
             if answer is None:
-                return [labels[k] for k in keep], False
+                return [labels[k] for k in keep], False, True
             consistent.append(chosen)
-    return [labels[k] for k in keep], True
+    return [labels[k] for k in keep], True, True
 
 
 def _connected(combo, supports) -> bool:

@@ -19,7 +19,8 @@ from cas_plugin.algebra.ideal import Ideal
 from cas_plugin.algebra.polys import Ring, evaluate, to_fmpz_primitive
 from cas_plugin.algebra.sampling import Sampler
 from cas_plugin.engine.branch import NotSmoothError
-from cas_plugin.engine.certificates import (TRIAL_FORK_UNKNOWNS, UnitTest, shortest_contradiction,
+from cas_plugin.engine.certificates import (TRIAL_FORK_UNKNOWNS, UnitTest, certificate_notes,
+                                            shortest_contradiction,
                                             smallest_contradiction, unlucky_notes)
 from cas_plugin.engine.observation import (METHOD, NONDEG, Observation, data_probability, nondegeneracy,
                                            observation_system)
@@ -115,15 +116,11 @@ def _direction(pair, src, dst, name, seed, backend, light, hint=None) -> DataDir
         is_unit = UnitTest(U, backend, fork_unknowns=TRIAL_FORK_UNKNOWNS - 4,
                            budget=CERTIFICATE_SECONDS)
         n, _ = shortest_contradiction(is_unit, base, eqs)
-        cert, minimum = smallest_contradiction(is_unit, base + eqs[:n], base_labels + labels[:n],
-                                               try_limit=TRY_LIMIT, visit_limit=VISIT_LIMIT,
-                                               connected_only=False)
-        if not minimum:
-            notes_cert = ["the certificate is proved contradictory but may not be minimal: the "
-                          f"search for a smaller one stopped (at most {VISIT_LIMIT} subsets and "
-                          f"{CERTIFICATE_SECONDS:g} s of trials)"]
-        else:
-            notes_cert = []
+        cert, minimum, minimal = smallest_contradiction(
+            is_unit, base + eqs[:n], base_labels + labels[:n], try_limit=TRY_LIMIT,
+            visit_limit=VISIT_LIMIT, connected_only=False)
+        notes_cert = certificate_notes(is_unit, minimum, minimal, f"at most {VISIT_LIMIT} "
+                                       f"subsets and {CERTIFICATE_SECONDS:g} s of trials")
         beta = len(dst.constraints)
         return DataDirection(name, DirectionVerdict.CONTRADICTION, None, -1, n + beta,
                              labels[:n] + base_labels, cert, minimum, None, False, "",

@@ -26,7 +26,8 @@ from cas_plugin.algebra.ideal import Ideal
 from cas_plugin.algebra.polys import PointValue, Ring, Substitution, evaluate, poly_text, to_fmpz_primitive
 from cas_plugin.algebra.sampling import SAMPLE_SET_SIZE, Sampler
 from cas_plugin.engine.bounds import distinguishability_bounds
-from cas_plugin.engine.certificates import (TRIAL_SECONDS, UnitTest, shortest_contradiction,
+from cas_plugin.engine.certificates import (CONTRADICTION_TRIES, MINIMUM_SECONDS, TRIAL_SECONDS, UnitTest,
+                                            certificate_notes, shortest_contradiction,
                                             smallest_contradiction, trial_budget, unlucky_notes)
 from cas_plugin.engine.data_distinction import data_distinguishability
 from cas_plugin.engine.pairs import (Pair, Side, common_sensors, given_label, parse_given,
@@ -361,12 +362,14 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
                                     [], [], False, None, False, assignment, notes), None)
 
         def certify():
-            cert, minimum = smallest_contradiction(is_unit, base + eqs[:n],
-                                                   base_labels + labels[:n])
-            if is_unit.undecided and not minimum:
-                notes.append(f"{is_unit.undecided} trial systems (consistent ones are the hard "
-                             f"Gröbner bases) were undecided within {is_unit.seconds or TRIAL_SECONDS:g} s each: "
-                             "their equations were kept, so the certificate may not be minimal")
+            budget = trial_budget(backend, unknown)
+            seconds = MINIMUM_SECONDS if budget else None
+            cert, minimum, minimal = smallest_contradiction(is_unit, base + eqs[:n],
+                                                            base_labels + labels[:n],
+                                                            seconds=seconds)
+            notes.extend(certificate_notes(is_unit, minimum, minimal, f"at most "
+                                           f"{CONTRADICTION_TRIES} bases" + (
+                                               f" and {seconds:g} s" if seconds else "")))
             return DirectionResult(name, strength, DirectionVerdict.CONTRADICTION, order, nu,
                                    prefix, cert, minimum, None, False, assignment, notes)
 

@@ -16,10 +16,24 @@ from typing import Mapping, Sequence
 import flint
 
 from cas_plugin.algebra.ideal import Ideal
+from cas_plugin.algebra.modular import basis_mod_p
 from cas_plugin.algebra.polys import Ring, to_fmpz_primitive
 
 __all__ = ["affine_maps_through", "affine_text", "find_affine_maps", "find_signed_maps", "parse_affine", "prove_fit",
            "prove_map", "rational_points"]
+
+
+def _consistent(ideal: Ideal) -> bool:
+    """Whether a partial map is consistent: over Q, or modulo one prime on the modular path.
+
+    The search only filters candidates: every complete map it returns is proved exactly
+    (:func:`prove_map`) before it counts, so one prime (no second prime, no solution count)
+    suffices here; an unlucky prime could only hide a map, with the usual small probability.
+    """
+    if ideal.modular:
+        return not basis_mod_p(ideal.zgenerators, ideal.ring, ideal.backend.primes[0],
+                               count=False).unit
+    return not ideal.is_unit
 
 
 def _candidates(target: str, source_names: Sequence[str], preferred: str | None):
@@ -84,7 +98,7 @@ def find_signed_maps(ideal: Ideal, targets: Sequence[str], source_values: Mappin
             tried.add(key)
             calls += 1
             nxt = Ideal(ring, list(current.zbasis) + [fixes(t, v)], current.backend)
-            if not nxt.is_unit:
+            if _consistent(nxt):
                 chosen[t] = text(sign, src)
                 search(i + 1, nxt, chosen)
                 del chosen[t]

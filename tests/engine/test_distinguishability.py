@@ -63,8 +63,8 @@ def test_minimum_certificate_matches_brute_force(texts):
     R = Ring(["x", "y", "z"])
     polys = _parse(texts, R)
     labels = [f"e{i}" for i in range(len(polys))]
-    cert, minimum = smallest_contradiction(UnitTest(R, "flint"), polys, labels)
-    assert minimum
+    cert, minimum, minimal = smallest_contradiction(UnitTest(R, "flint"), polys, labels)
+    assert minimum and minimal
     chosen = [polys[labels.index(c)] for c in cert]
     assert Ideal(R, chosen).is_unit
     assert len(cert) == _brute_force_minimum(polys, R)

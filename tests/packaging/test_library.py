@@ -95,8 +95,8 @@ def _without(monkeypatch, *missing):
                         lambda name, *a, **k: None if name in missing else real(name, *a, **k))
 
 
-def test_crosscheck_without_numpy_names_the_extra(monkeypatch, capsys):
-    _without(monkeypatch, "numpy")
+def test_crosscheck_without_scipy_names_the_extra(monkeypatch, capsys):
+    _without(monkeypatch, "scipy")
     assert cli.main(["crosscheck", "paper-A"]) == 2
     err = capsys.readouterr().err
     assert 'pip install "cas-plugin[numeric]"' in err and "Traceback" not in err

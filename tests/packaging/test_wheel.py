@@ -156,13 +156,14 @@ def test_installed_wheel_writes_the_same_reports(wheel_install, outside, tmp_pat
 
 
 def test_installed_wheel_names_a_missing_extra(wheel_install, outside, tmp_path):
-    """The fresh venv has no numpy: ``crosscheck`` exits 2 with the install line."""
+    """The fresh venv has NumPy (a core dependency) but no SciPy: ``crosscheck`` exits 2
+    with the install line."""
     exe, _, _ = wheel_install
     env = _clean_env(tmp_path / "user.sqlite")
     proc = subprocess.run([str(exe), "crosscheck", "paper-A"], cwd=outside, env=env,
                           capture_output=True, text=True, timeout=300)
-    if proc.returncode == 0:  # pragma: no cover - numpy came in through some other route
-        pytest.skip("numpy is importable in the fresh environment")
+    if proc.returncode == 0:  # pragma: no cover - scipy came in through some other route
+        pytest.skip("scipy is importable in the fresh environment")
     assert proc.returncode == 2, proc.stderr
     assert 'pip install "cas-plugin[numeric]"' in proc.stderr
     assert "Traceback" not in proc.stderr

@@ -1,0 +1,77 @@
+"""Proofs of consistency by certified complex points, and the trials they decide."""
+
+import pytest
+
+from cas_plugin.algebra.complex_points import numeric_points, prove_consistent
+from cas_plugin.algebra.ideal import Ideal
+from cas_plugin.algebra.polys import Ring
+from cas_plugin.engine.certificates import UnitTest, smallest_contradiction
+
+pytest.importorskip("numpy")  # NumPy is a core dependency; this guards a broken install only
+
+
+def test_the_proof_box_holds_the_known_solution():
+    # x^2 = 2, x*y = 1, z free: the box must contain (+-sqrt 2, +-1/sqrt 2) at the fixed z
+    R = Ring(["x", "y", "z"])
+    x, y, z = R.gen("x"), R.gen("y"), R.gen("z")
+    proof = prove_consistent(R, [x**2 - 2, x * y - 1 + 0 * z])
+    assert proof is not None and set(proof.centre) == {"x", "y"} and set(proof.fixed) == {"z"}
+    cx, cy = proof.centre["x"], proof.centre["y"]
+    root = 2 ** 0.5 if cx.real > 0 else -(2 ** 0.5)
+    assert abs(cx - root) < proof.radius * 2 + 1e-12
+    assert abs(cy - 1 / root) < proof.radius * 2 + 1e-12
+
+
+def test_no_proof_for_contradictory_systems():
+    R = Ring(["x", "y"])
+    x, y = R.gen("x"), R.gen("y")
+    assert prove_consistent(R, [x**2 + y**2 - 1, x**2 + y**2 - 2]) is None
+    assert prove_consistent(R, [x * y - 1, x]) is None
+    assert list(numeric_points(R, [R.one() + 0 * x])) == []
+
+
+def test_krawczyk_refuses_a_point_off_the_zero_set():
+    # the test is rigorous: moved 1e-3 off the solution, no box of radius <= 1e-6 contracts
+    from cas_plugin.algebra.complex_points import _krawczyk
+
+    R = Ring(["x", "y"])
+    x, y = R.gen("x"), R.gen("y")
+    polys = [x**2 - 2 + 0 * y]
+    import numpy as np
+
+    near = np.array([2 ** 0.5 + 0j, 0.5 + 0j])
+    assert _krawczyk(R, polys, [0], {1: 0.5 + 0j}, near) is not None
+    assert _krawczyk(R, polys, [0], {1: 0.5 + 0j}, near + 1e-3) is None
+
+
+def test_dependent_equations_are_proved_consistent_through_a_slice():
+    # a face on a plane: three vertex equations of rank two on the solution set, in 13
+    # unknowns (more than the fork limit, so trials are time-limited); the deletion filter
+    # must decide every consistent trial without a full basis
+    names = [f"u{i}" for i in range(13)]
+    R = Ring(names)
+    u = [R.gen(n) for n in names]
+    plane = lambda p: u[0] * p[0] + u[1] * p[1] + u[2] * p[2] - u[3]
+    f1, f2 = plane((u[4], u[5], u[6])), plane((u[7], u[8], u[9]))
+    # the third equation lies in the ideal of the first two: the Jacobian drops rank on
+    # the whole solution set, so Krawczyk's test cannot apply and the slice must decide
+    f3 = u[12] * f1 + f2
+    unit_normal = u[0] ** 2 + u[1] ** 2 + u[2] ** 2 - 1
+    rows = [f1, f2, f3, unit_normal, u[10] * u[11] - 1, u[12] ** 2 - u[10]]
+    contradiction = rows + [u[3] - 1, u[3] - 2]
+    is_unit = UnitTest(R, "flint", budget=20.0)
+    assert is_unit.seconds is not None
+    labels = [f"e{i}" for i in range(len(contradiction))]
+    cert, minimum, minimal = smallest_contradiction(is_unit, contradiction, labels)
+    assert minimal and is_unit.undecided == 0
+    assert set(cert) == {"e6", "e7"} and minimum
+    # the point proofs (without the full basis) agree with the bases: a point is found and
+    # proved exactly for the consistent trials, never for the contradictory ones
+    for k in range(len(contradiction)):
+        trial = [p for i, p in enumerate(contradiction) if i != k]
+        consistent = k in (6, 7)
+        assert Ideal(R, trial).is_unit is not consistent
+        assert is_unit._has_point(trial, 5.0) is consistent
+    # dependent equations: no Krawczyk proof, the slice decides
+    trial = contradiction[:7]
+    assert prove_consistent(R, trial) is None and is_unit._has_point(trial, 5.0)
