@@ -17,8 +17,8 @@ import sympy
 
 from cas_plugin.algebra.ideal import Ideal
 from cas_plugin.algebra.polys import Ring, Substitution, to_fmpz_primitive
-from cas_plugin.engine.certificates import (UnitTest, _connected, shortest_contradiction,
-                                            smallest_contradiction)
+from cas_plugin.engine.certificates import (UnitTest, _connected, certificate_notes,
+                                            shortest_contradiction, smallest_contradiction)
 from cas_plugin.engine.witness import find_signed_maps
 from cas_plugin.model.expressions import parse_expression
 
@@ -153,3 +153,15 @@ def test_no_inverse_shortcut_where_the_inverse_does_not_hold(a, b, witness, back
     assert forward.verdict is DirectionVerdict.WITNESS and forward.witness == witness
     assert back.verdict.value == backward
     assert not any("inverse" in n for n in back.notes)
+
+
+def test_certificate_notes_tell_minimal_from_minimum():
+    R = Ring(["x"])
+    is_unit = UnitTest(R, "flint")
+    assert certificate_notes(is_unit, True, True, "limits") == []
+    (minimal,) = certificate_notes(is_unit, False, True, "at most 200 bases")
+    assert "is minimal (no equation can be dropped)" in minimal and "at most 200 bases" in minimal
+    assert "may not be minimal" not in minimal
+    is_unit.undecided = 2
+    (kept,) = certificate_notes(is_unit, False, False, "limits")
+    assert kept.startswith("2 trial systems") and "may not be minimal" in kept
