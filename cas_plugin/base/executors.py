@@ -248,8 +248,13 @@ class ProcessExecutor:
                         if not child.ready:
                             child.ready = True
                         else:
-                            key, child.task = child.task[0], None
-                            yield key, json.loads(line)
+                            (key, deadline, begun), child.task = child.task, None
+                            now = time.monotonic()
+                            # a result read after its deadline is over budget, as if the
+                            # kill below had come first (which of the two wins is a race)
+                            yield key, (over_budget(budget, now - begun)
+                                        if deadline is not None and now > deadline
+                                        else json.loads(line))
                 now = time.monotonic()
                 for child in list(children):
                     if child.task and child.task[1] is not None and now >= child.task[1]:
