@@ -2,8 +2,9 @@
 
 Nothing here uses Taylor coefficients or Gröbner bases.  A model is simulated as
 a robot would see it -- a path of sensor points ``s_i`` on the contact manifold
-``F(p_hat, s) = 0`` -- and then fitted with :func:`scipy.optimize.least_squares`
-from many random starts:
+``F(p_hat, s) = 0`` -- and then fitted by MINPACK's Levenberg-Marquardt
+(:func:`scipy.optimize.leastsq`; :func:`scipy.optimize.least_squares` where there are
+fewer residuals than unknowns) from many random starts:
 
 * identifiability: fit ``p`` to the model's own path; the zero-residual
   solutions form one cluster (global), several (local) or a continuum
@@ -24,6 +25,8 @@ cross-check compares with the symbolic verdicts.
 Modules, each importing only those listed before it:
 
 * :mod:`~cas_plugin.numeric.records` -- record bases: run settings, a pair of models;
+* :mod:`~cas_plugin.numeric.monomials` -- equations as sensor coefficients times parameter
+  monomials (a fit's residuals and Jacobians as matrix products);
 * :mod:`~cas_plugin.numeric.compiled` -- a model as vectorised NumPy functions;
 * :mod:`~cas_plugin.numeric.wrench_data` -- wrench readings of pushing contacts (``lambda_i > 0``);
 * :mod:`~cas_plugin.numeric.simulation` -- parameter points, sensor points and paths;

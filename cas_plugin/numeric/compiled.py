@@ -17,9 +17,11 @@ import sympy
 
 from cas_plugin.errors import ModelError
 from cas_plugin.model.contact_model import ContactModel
+from cas_plugin.numeric.monomials import MonomialForm
 
 __all__ = [
     "CompiledModel",
+    "PointsForm",
     "compile_model",
 ]
 
@@ -52,6 +54,68 @@ def _vector_fn(exprs: Sequence[sympy.Expr], args: Sequence[sympy.Symbol]):
     return call
 
 
+class PointsForm:
+    """``F``, ``H`` and their parameter derivatives at fixed sensor points (a fit's path).
+
+    The sensor coefficients of the :class:`~cas_plugin.numeric.monomials.MonomialForm` are
+    evaluated once; each parameter vector then costs matrix products, and its monomials are
+    kept for the derivative the solver asks for next at the same point.
+
+    Examples
+    --------
+    >>> from cas_plugin.model.contact_model import model_from_mapping
+    >>> m = model_from_mapping({"name": "l", "sensors": ["x"], "parameters": ["a"],
+    ...                         "equations": ["a**2*x - 1"]})
+    >>> at = CompiledModel(m).at_points(np.array([[0.5], [1.0]]))
+    >>> at.f(np.array([2.0])).tolist(), at.f_p(np.array([2.0])).tolist()
+    ([[1.0], [3.0]], [[[2.0]], [[4.0]]])
+    """
+
+    def __init__(self, cm: "CompiledModel", S):
+        self.cm, self.S, self.n = cm, S, len(S)
+        self._form = cm._fn.form
+        self._key = None
+        if self._form is not None:
+            self._C = self._form.at(cm._columns(S)[0], self.n)
+
+    def _monomials(self, p):
+        """``(m(p), dm/dp_free or None)``, recomputed only when ``p`` changes."""
+        key = (p.dtype.char, p.tobytes())
+        if key != self._key:
+            self._key, self._m, self._D = key, self._form.values(p), None
+        return self._m
+
+    def _derivatives(self, p):
+        m = self._monomials(p)
+        if self._D is None:
+            self._D = self._form.derivatives(p, m, self.cm.free_index)
+        return self._D
+
+    def f(self, p) -> np.ndarray:
+        """``F(p, s_i)`` as ``(N, n_eq)``."""
+        if self._form is None:  # pragma: no cover -- the parser keeps p polynomial
+            return self.cm.f(p, self.S)
+        return (self._C @ self._monomials(p)).reshape(self.n, self.cm.n_eq)
+
+    def f_p(self, p) -> np.ndarray:
+        """``dF/dp_free`` as ``(N, n_eq, n_free)``."""
+        if self._form is None:  # pragma: no cover
+            return self.cm.f_p(p, self.S)
+        return (self._C @ self._derivatives(p)).reshape(self.n, self.cm.n_eq, self.cm.n_free)
+
+    def h(self, p) -> np.ndarray:
+        """``H(p)``."""
+        if self._form is None:  # pragma: no cover
+            return self.cm.h(p)
+        return self._form.h_matrix @ self._monomials(p)
+
+    def h_p(self, p) -> np.ndarray:
+        """``dH/dp_free``."""
+        if self._form is None:  # pragma: no cover
+            return self.cm.h_p(p)
+        return self._form.h_matrix @ self._derivatives(p)
+
+
 def _dtype(p):
     """``complex`` for a complex parameter vector (the complex fit), else ``float``."""
     return complex if np.iscomplexobj(p) else float
@@ -73,7 +137,6 @@ class _Functions:
         args = psym + ssym
         eqs = list(model.equations)
         self.f = _vector_fn(eqs, args)
-        self.fp = _vector_fn([sympy.diff(e, v) for e in eqs for v in psym], args)
         fs = [sympy.diff(e, v) for e in eqs for v in ssym]
         self.fs = _vector_fn(fs, args)
         self.h = _vector_fn(model.constraints, psym)
@@ -85,6 +148,10 @@ class _Functions:
         self.terms = [sympy.Add.make_args(sympy.expand(e)) for e in eqs]
         self._scalar_exprs = (args, eqs, fs)
         self._scalar = None
+        # F = C(s) m(p): the parameter derivatives come from it (no lambdified dF/dp)
+        self.form = MonomialForm.build(self.terms, model.constraints, psym, ssym, _vector_fn)
+        if self.form is None:  # pragma: no cover -- the parser keeps p polynomial
+            self.fp = _vector_fn([sympy.diff(e, v) for e in eqs for v in psym], args)
 
     def scalar(self):
         """``(F, dF/ds)`` as plain-float functions of one point (``math``, not NumPy): a path
@@ -172,9 +239,16 @@ class CompiledModel:
 
     def f_p(self, p, S) -> np.ndarray:
         """``dF/dp_free`` as ``(N, n_eq, n_free)``."""
+        if self._fn.form is not None:
+            return self.at_points(S).f_p(p)
         cols, shape, n = self._columns(S)
         full = self._fn.fp(*p, *cols, shape=shape, dtype=_dtype(p)).T
         return full.reshape(n, self.n_eq, len(self.parameters))[:, :, self.free_index]
+
+    def at_points(self, S) -> "PointsForm":
+        """``F`` and ``dF/dp_free`` at the fixed sensor points ``S`` (a fit's path): the sensor
+        coefficients are evaluated once, each parameter vector then costs a matrix product."""
+        return PointsForm(self, S)
 
     def f_s(self, p, S) -> np.ndarray:
         """``dF/ds`` as ``(N, n_eq, n_sensors)`` (zero in the sensors the model does not use)."""

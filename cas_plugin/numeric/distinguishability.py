@@ -26,14 +26,16 @@ from cas_plugin.model.contact_model import ContactModel
 from cas_plugin.numeric.compiled import CompiledModel, compile_model
 from cas_plugin.numeric.fitting import (DEFAULT_STARTS, RESIDUAL_TOL, ResidualFit, check_sizes, cluster,
                                         length_note, multistart, path_length_for, path_weights, random_starts,
-                                        relation)
+                                        refine, relation)
 from cas_plugin.numeric.records import ModelPair, RunSettings
 from cas_plugin.numeric.simulation import (DEFAULT_PATH_LENGTH, off_manifold_points,
                                            parameter_values, sample_parameters, simulate_path)
 from cas_plugin.numeric.wrench_data import wrench_sensing
 
 __all__ = [
+    "CONTINUATIONS",
     "ESCAPE",
+    "ESCAPE_WATCH",
     "FIT_EXACT",
     "FIT_NONE",
     "NumericDirection",
@@ -44,6 +46,8 @@ __all__ = [
 FIT_EXACT = 1e-8  # relative sensor-space distance below which a model fits a path exactly
 FIT_NONE = 1e-5  # ... and above which it cannot fit (between: ambiguous)
 ESCAPE = 1e6  # fitted parameters this many times the source's scale have escaped to infinity
+ESCAPE_WATCH = 1e3  # an ambiguous fit with parameters this large is continued ...
+CONTINUATIONS = 3  # ... up to this many times (a run to infinity passes ESCAPE within them)
 
 
 @dataclass(frozen=True)
@@ -215,14 +219,16 @@ def _direction_fit(name, src, dst, gmap, sensors, angles, seed, length, starts, 
     if chosen is None:
         chosen = fitting[0] if fitting else min(runs, key=lambda r: r[1])[0]
     x = chosen
-    q = cd.with_free(zero, x)
+    scale = max(1.0, float(np.max(np.abs(p))))
+    q, dist, vdist, verdict = _assess(cd, zero, x, path, fresh, scale)
+    for _ in range(CONTINUATIONS if not fitting else 0):
+        # a limit at infinity that the solver stopped short of (its distance falls like
+        # 1/|q|, through the ambiguous band): continued, it runs away; a near fit stays put
+        if verdict != "ambiguous" or float(np.max(np.abs(q))) <= ESCAPE_WATCH * scale:
+            break
+        x = refine(fit, fit.jac, x)
+        q, dist, vdist, verdict = _assess(cd, zero, x, path, fresh, scale)
     rel = relation(f_src, cd.f(q, S_off)) if fitting else None
-    dist, deg1 = _distance(cd, q, path.points, path.scale)
-    vdist, deg2 = _distance(cd, q, fresh.points, fresh.scale)
-    # parameters escaping to infinity (a vertex sent far along a line) make the relative
-    # residual vanish in the limit without any finite contact fitting: not a fit
-    escaped = float(np.max(np.abs(q))) > ESCAPE * max(1.0, float(np.max(np.abs(p))))
-    verdict = _fit_verdict(dist, vdist, deg1 or deg2 or escaped)
     if verdict == "degenerate":
         notes.append(f"the fitted {dst.name} equation has a vanishing sensor gradient on the "
                      "path, or parameters escaping to infinity: it holds only in a limit "
@@ -243,6 +249,17 @@ def _direction_fit(name, src, dst, gmap, sensors, angles, seed, length, starts, 
         converged=sum(1 for _, r in runs if r < RESIDUAL_TOL),
         fitted=dict(zip(cd.parameters, map(float, q))), source_parameters=values,
         complex_fit=found_complex, notes=notes)
+
+
+def _assess(cd, zero, x, path, fresh, scale):
+    """``(q, distance, validation distance, verdict)`` of the fitted free parameters ``x``."""
+    q = cd.with_free(zero, x)
+    dist, deg1 = _distance(cd, q, path.points, path.scale)
+    vdist, deg2 = _distance(cd, q, fresh.points, fresh.scale)
+    # parameters escaping to infinity (a vertex sent far along a line) make the relative
+    # residual vanish in the limit without any finite contact fitting: not a fit
+    escaped = float(np.max(np.abs(q))) > ESCAPE * scale
+    return q, dist, vdist, _fit_verdict(dist, vdist, deg1 or deg2 or escaped)
 
 
 def _same_function(cd, zero, fitting, S_off, f_src, permute):

@@ -9,10 +9,11 @@ at the same sensor points (same function, permuted, scaled, or unrelated).
 
 from __future__ import annotations
 
+import warnings
 from typing import Sequence
 
 import numpy as np
-from scipy.optimize import least_squares
+from scipy.optimize import least_squares, leastsq
 
 from cas_plugin.errors import ModelError
 from cas_plugin.numeric.compiled import CompiledModel
@@ -33,6 +34,7 @@ __all__ = [
     "path_length_for",
     "path_weights",
     "random_starts",
+    "refine",
     "relation",
 ]
 
@@ -52,15 +54,43 @@ def multistart(res, jac, x0s):
             out.append((x0, float(np.sqrt(np.mean(res(x0) ** 2)))))
             continue
         n_rows = len(res(x0))
-        method = "lm" if n_rows >= len(x0) else "trf"
         try:
-            sol = least_squares(res, x0, jac=jac, method=method, xtol=1e-15, ftol=1e-15,
-                                gtol=1e-15, max_nfev=200 * (len(x0) + 1))
-        except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+            if n_rows >= len(x0):
+                x = _lmder(res, jac, x0, 200 * (len(x0) + 1))
+            else:
+                x = least_squares(res, x0, jac=jac, method="trf", xtol=1e-15, ftol=1e-15,
+                                  gtol=1e-15, max_nfev=200 * (len(x0) + 1)).x
+        except (ValueError, TypeError, np.linalg.LinAlgError, FloatingPointError):
             continue
-        if np.all(np.isfinite(sol.x)):
-            out.append((sol.x, float(np.sqrt(np.mean(sol.fun ** 2)))))
+        if np.all(np.isfinite(x)):
+            out.append((x, float(np.sqrt(np.mean(res(x) ** 2)))))
     return out
+
+
+def refine(res, jac, x):
+    """One more least-squares run from ``x`` (a fresh trust region and evaluation budget).
+
+    Examples
+    --------
+    >>> res = lambda u: np.array([u[0] - 2.0, 0.0])
+    >>> jac = lambda u: np.array([[1.0], [0.0]])
+    >>> refine(res, jac, np.array([5.0])).tolist()
+    [2.0]
+    """
+    return _lmder(res, jac, x, 200 * (len(x) + 1))
+
+
+def _lmder(res, jac, x0, max_nfev):
+    """MINPACK's Levenberg-Marquardt (``lmder``) from ``x0``, called as
+    ``least_squares(method="lm")`` calls it (scaling by the Jacobian's columns, ``diag=None``)
+    but through :func:`scipy.optimize.leastsq`, without the per-evaluation wrappers that were a
+    third of a fit's time.  MINPACK's "tolerance too small" exits are its normal end at
+    these tolerances, not failures (``least_squares`` does not warn of them either)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        x, _ = leastsq(res, np.array(x0, dtype=float), Dfun=jac, ftol=1e-15, xtol=1e-15,
+                       gtol=1e-15, maxfev=max_nfev, factor=100, diag=None)
+    return np.atleast_1d(x)
 
 
 def cluster(points: Sequence[np.ndarray]) -> list[np.ndarray]:
@@ -104,17 +134,19 @@ class ResidualFit:
         self.w = weights  # (N,) one weight per point
         self.hw = np.sqrt(len(S))
         self.target = np.zeros((len(S), cm.n_eq)) if target is None else target
+        # the points stay fixed while the parameters move: their sensor coefficients once
+        self._at = cm.at_points(S)
 
     def __call__(self, u):
         p = self.cm.with_free(self.base, u)
-        return np.concatenate([((self.cm.f(p, self.S) - self.target) * self.w[:, None]).ravel(),
-                               self.hw * self.cm.h(p)])
+        return np.concatenate([((self._at.f(p) - self.target) * self.w[:, None]).ravel(),
+                               self.hw * self._at.h(p)])
 
     def jac(self, u):
         p = self.cm.with_free(self.base, u)
         n = self.cm.n_free
-        return np.vstack([(self.cm.f_p(p, self.S) * self.w[:, None, None]).reshape(-1, n),
-                          self.hw * self.cm.h_p(p)])
+        return np.vstack([(self._at.f_p(p) * self.w[:, None, None]).reshape(-1, n),
+                          self.hw * self._at.h_p(p)])
 
 
 def path_weights(cm: CompiledModel, p, S) -> np.ndarray:

@@ -60,6 +60,28 @@ def test_compiled_derivatives_match_finite_differences(paper_model):
     assert np.allclose(cm.h_p(p), [[2 * p[0], 2 * p[1], 0, 0, 0]])
 
 
+def test_fixed_points_form_gives_the_lambdified_values_and_derivatives():
+    # a spatial catalogue model (rotations: many monomials in the parameters), at a point with
+    # a parameter exactly zero (the derivative needs no division) and at a complex point
+    from cas_plugin.numeric.targets import library_targets
+
+    (model,), _ = library_targets(["3d-face-face-env2t-obj3t"], pairs=False)
+    cm = CompiledModel(model)
+    rng = np.random.default_rng(3)
+    S = rng.normal(size=(6, cm.n_sensors))
+    at = cm.at_points(S)
+    for p in (np.where(np.arange(len(cm.parameters)) == 1, 0.0, rng.normal(size=len(cm.parameters))),
+              rng.normal(size=len(cm.parameters)) + 1j * rng.normal(size=len(cm.parameters))):
+        scale = 1 + np.abs(cm.f(p, S)).max()
+        assert np.allclose(at.f(p), cm.f(p, S), rtol=0, atol=1e-12 * scale)
+        h = 1e-6
+        for j in range(cm.n_free):
+            e = np.zeros(len(p))
+            e[cm.free_index[j]] = h
+            fd = (cm.f(p + e, S) - cm.f(p - e, S)) / (2 * h)
+            assert np.allclose(at.f_p(p)[:, :, j], fd, rtol=1e-6, atol=1e-6 * scale)
+
+
 def test_a_pair_space_and_a_fitted_subset_pick_columns_of_the_model_s_own_functions(paper_model):
     # model A in a larger, reordered sensor space with p2 held: the same numbers, by column,
     # and the compiled functions are shared (compiled once per model)
@@ -345,3 +367,18 @@ def test_fit_evidence_round_trips_and_is_deterministic(paper_model):
     b = fit_evidence(paper_model("A"), paper_model("B"), path_length=6, starts=3, seed=1)
     assert strip_seconds(a.to_dict()) == strip_seconds(b.to_dict())
     assert NumericDistinguishability.from_json(a.to_json()) == a
+
+
+def test_a_fit_running_to_infinity_is_continued_until_it_has_escaped():
+    # an edge-edge path fitted by a vertex on an edge of known angle: only the vertex sent to
+    # infinity along the edge approaches it (distance ~ 1/|q|), and the solver may stop
+    # anywhere on that run -- also inside the ambiguous band; continued, it escapes
+    from cas_plugin.numeric.distinguishability import ESCAPE
+    from cas_plugin.numeric.targets import library_targets
+
+    _, [(a, b, _)] = library_targets(["2d-edge-edge-env1t-objk",
+                                      "2d-edge-vertex-env0t-obj0t-known-angle"])
+    d = fit_evidence(a, b).directions["a_to_b"]
+    assert d.verdict == "degenerate" and d.converged == 0
+    scale = max(1.0, max(abs(v) for v in d.source_parameters.values()))
+    assert max(abs(v) for v in d.fitted.values()) > ESCAPE * scale
