@@ -368,15 +368,24 @@ def hard_system():
     return ring, polys
 
 
-def raw_singular(polys, ring, primes):
-    """The bare backend call: slimgb modulo each prime in a running Singular, text prepared."""
+def raw_singular(polys, ring, primes, side_by_side=False):
+    """The bare backend call: slimgb modulo each prime in a running Singular, text prepared;
+    ``side_by_side``: one running Singular per prime, written to at once, then read."""
     from cas_plugin.algebra.modular import _ideal_text
     from cas_plugin.algebra.singular import session
 
     names = [f"v{i + 1}" for i in range(ring.nvars)]
     scripts = [f"ring R_ = {p}, ({','.join(names)}), dp; ideal i_ = {_ideal_text(polys, p, names)};"
                f"\nideal g_ = slimgb(i_); print(size(g_));" for p in primes]
-    return lambda: [session().run(sc) for sc in scripts]
+    if not side_by_side:
+        return lambda: [session().run(sc) for sc in scripts]
+
+    def both():
+        for k, sc in enumerate(scripts):
+            session(k).send(sc)
+        return [session(k).receive(None) for k in range(len(scripts))]
+
+    return both
 
 
 def capped(code: str, cap: float = Q_CAP) -> float | None:
@@ -422,19 +431,24 @@ def scale_costs():
     """Modular decisions beside Q (Singular and our flint path) and the bare modular call."""
     from cas_plugin.algebra.backends import get_backend
     from cas_plugin.algebra.ideal import Ideal
+    from cas_plugin.algebra.singular import side_by_side
 
     print("scale (issue 15): our time (auto = modular where Singular is) beside the same over Q")
     ring, polys = hard_system()
     backend = get_backend("modular")
     t_ours, dim = best(lambda: Ideal(ring, polys, "modular").dimension, repeat=5)
     t_raw, _ = best(raw_singular(polys, ring, backend.primes[:2]), repeat=5)
+    t_two, _ = best(raw_singular(polys, ring, backend.primes[:2], side_by_side=True), repeat=5)
+    # like for like: ours runs the two primes side by side where it may use two cores
+    t_like = t_two if side_by_side() else t_raw
     q_code = ("from engine import hard_system\nfrom cas_plugin.algebra.backends import "
               "SingularBackend\nr, p = hard_system()\nSingularBackend(timeout=None).groebner_z(p, r)")
     t_q = capped(q_code)
     print(f"  hard fixture ({len(polys)} equations, {ring.nvars} unknowns, dimension {dim}): ours "
           f"{t_ours:.3f} s (target <= 0.5 s), raw Singular slimgb modulo the same two primes "
-          f"{t_raw:.3f} s, overhead {t_ours / t_raw:.2f}x (target <= 2), Singular std over Q "
-          f"{_q_text(t_q)}")
+          f"{t_raw:.3f} s one after the other, {t_two:.3f} s side by side, overhead "
+          f"{t_ours / t_like:.2f}x (target <= 2; against the raw call run as ours runs), "
+          f"Singular std over Q {_q_text(t_q)}")
     cases = [("3d-edge-edge-env2t-obj2t (12 unknowns, restored)",
               f"load_model({str(CATALOGUE / '3d-edge-edge-env2t-obj2t.yaml')!r})"),
              ("3d-face-face-env2t-obj3t (14 unknowns, restored)",

@@ -272,10 +272,11 @@ class ModularBackend(Backend):
                 f"{self.primes[2]} referees a disagreement); unlucky-prime term <= "
                 f"{modular.unlucky_prime_bound():.1e}")
 
-    def agreed(self, compute):
-        """``compute(prime)`` for the first two primes; a disagreement goes to the third."""
+    def agreed(self, compute, both=None):
+        """``compute(prime)`` for the first two primes (``both(primes)`` computes the two at
+        once where given); a disagreement goes to the third."""
         self.calls += 1
-        first, second = (compute(p) for p in self.primes[:2])
+        first, second = both(self.primes[:2]) if both else (compute(p) for p in self.primes[:2])
         if _facts(first) == _facts(second):
             return first
         third = _facts(compute(self.primes[2]))
@@ -291,7 +292,9 @@ class ModularBackend(Backend):
     def decide(self, zpolys, ring, timeout: float | None = None,
                probes=()) -> "modular.ModularBasis":
         return self.agreed(lambda p: modular.basis_mod_p(zpolys, ring, p, probes=probes,
-                                                         timeout=timeout))
+                                                         timeout=timeout),
+                           lambda ps: modular.bases_mod_p(zpolys, ring, ps, probes=probes,
+                                                          timeout=timeout))
 
     def count_values(self, zpolys, ring, zfunction, timeout: float | None = None) -> int:
         return self.agreed(lambda p: modular.values_mod_p(zpolys, ring, zfunction, p, timeout))

@@ -17,18 +17,20 @@ Primes have :data:`PRIME_BITS` bits and are drawn at random from a seed
 from __future__ import annotations
 
 import random
+from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Sequence
 
 import flint
 
 from cas_plugin.algebra.polys import Ring
-from cas_plugin.algebra.singular import format_mod_p, session
+from cas_plugin.algebra.singular import format_mod_p, run_all, session
 
 __all__ = [
     "ModularBasis",
     "PRIMES_OF_30_BITS",
     "PRIME_BITS",
+    "bases_mod_p",
     "basis_mod_p",
     "random_primes",
     "unlucky_prime_bound",
@@ -101,8 +103,29 @@ def _names(n: int) -> list[str]:
     return [f"v{i + 1}" for i in range(n)]
 
 
+# Singular text of the polynomials recently sent: the subset searches send the same
+# polynomial objects (one system's equations) hundreds of times, and formatting them was a
+# tenth of a verdict's time.  Keyed by identity (flint polynomials are not hashable); the entry
+# holds the polynomial, so its id is not reused while the entry lives.
+_TEXTS: "OrderedDict[tuple, tuple]" = OrderedDict()
+_TEXTS_SIZE = 4096
+
+
+def _text(zpoly, prime: int, names) -> str:
+    key = (id(zpoly), prime, tuple(names))
+    hit = _TEXTS.get(key)
+    if hit is not None and hit[0] is zpoly:
+        _TEXTS.move_to_end(key)
+        return hit[1]
+    text = format_mod_p(zpoly, prime, names)
+    _TEXTS[key] = (zpoly, text)
+    if len(_TEXTS) > _TEXTS_SIZE:
+        _TEXTS.popitem(last=False)
+    return text
+
+
 def _ideal_text(zpolys, prime, names) -> str:
-    texts = [format_mod_p(p, prime, names) for p in zpolys]
+    texts = [_text(p, prime, names) for p in zpolys]
     return ",\n".join(t for t in texts if t != "0") or "0"
 
 
@@ -143,21 +166,47 @@ def basis_mod_p(zpolys: Sequence, ring: Ring, prime: int, *, count: bool = True,
     >>> (b.leading_monomials, b.distinct, b.unit) if b else (((0, 2), (1, 0)), 2, False)
     (((0, 2), (1, 0)), 2, False)
     """
+    return bases_mod_p(zpolys, ring, [prime], count=count, probes=probes, timeout=timeout)[0]
+
+
+def bases_mod_p(zpolys: Sequence, ring: Ring, primes: Sequence[int], *, count: bool = True,
+                probes: Sequence = (), timeout: float | None = None) -> list[ModularBasis]:
+    """:func:`basis_mod_p` modulo each of ``primes``, side by side where two cores are ours
+    (:func:`~cas_plugin.algebra.singular.run_all`; each prime has ``timeout`` seconds).
+
+    Examples
+    --------
+    >>> from cas_plugin.algebra.singular import singular_path
+    >>> R = Ring(["x"])
+    >>> x, = R.zctx.gens()
+    >>> bs = bases_mod_p([x**2 - 1], R, [1000003, 1000033]) if singular_path() else None
+    >>> [b.distinct for b in bs] if bs else [2, 2]
+    [2, 2]
+    """
     n = ring.nvars
     if n == 0:
-        unit = any(int(c) % prime for p in zpolys for c in p.coeffs())
-        return ModularBasis(prime, ((),) if unit else (), 1 if not unit else None)
+        out = []
+        for prime in primes:
+            unit = any(int(c) % prime for p in zpolys for c in p.coeffs())
+            out.append(ModularBasis(prime, ((),) if unit else (), 1 if not unit else None))
+        return out
     names = _names(n)
-    script = (f"ring R_ = {prime}, ({','.join(names)}), dp; option(redSB);\n"
-              f"ideal i_ = {_ideal_text(zpolys, prime, names)};\n"
-              "ideal g_ = slimgb(i_); int k_; ideal m_ = simplify(g_, 34);\n"
-              'for (k_ = 1; k_ <= size(m_); k_++) { print("@L" + string(leadexp(m_[k_]))); }\n')
-    if count:
-        script += _COUNT
-    if probes:
-        script += (f"ideal q_ = {_ideal_text(probes, prime, names)};\n"
-                   'print("@C" + string(size(reduce(q_, g_))));\n')
-    out = session().run(script, timeout)
+    scripts = []
+    for prime in primes:
+        script = (f"ring R_ = {prime}, ({','.join(names)}), dp; option(redSB);\n"
+                  f"ideal i_ = {_ideal_text(zpolys, prime, names)};\n"
+                  "ideal g_ = slimgb(i_); int k_; ideal m_ = simplify(g_, 34);\n"
+                  'for (k_ = 1; k_ <= size(m_); k_++) { print("@L" + string(leadexp(m_[k_]))); }\n')
+        if count:
+            script += _COUNT
+        if probes:
+            script += (f"ideal q_ = {_ideal_text(probes, prime, names)};\n"
+                       'print("@C" + string(size(reduce(q_, g_))));\n')
+        scripts.append(script)
+    return [_parsed(out, prime) for out, prime in zip(run_all(scripts, timeout), primes)]
+
+
+def _parsed(out: str, prime: int) -> ModularBasis:
     lms, distinct, outside = [], None, None
     for line in out.splitlines():
         if line.startswith("@L"):

@@ -19,8 +19,8 @@ import time
 
 from cas_plugin.errors import BudgetExceededError, ComputationError
 
-__all__ = ["INSTALL_HINT", "SingularSession", "die_with_parent", "format_mod_p", "session",
-           "singular_path"]
+__all__ = ["INSTALL_HINT", "SingularSession", "die_with_parent", "format_mod_p", "run_all",
+           "session", "side_by_side", "singular_path"]
 
 INSTALL_HINT = "apt-get install --no-install-recommends singular"
 _END = "@@cas_plugin_end@@"
@@ -94,17 +94,24 @@ class SingularSession:
         BudgetExceededError
             The script did not finish within ``timeout`` seconds (the process is killed).
         """
+        self.send(script)
+        return self.receive(None if timeout is None else time.monotonic() + timeout, timeout)
+
+    def send(self, script: str) -> None:
+        """Start ``script`` (its output is read by :meth:`receive`)."""
         if self.proc is None or self.proc.poll() is not None:
             self._start()
-        proc = self.proc
         try:
-            proc.stdin.write((script + f'\nprint("{_END}");\n').encode())
-            proc.stdin.flush()
+            self.proc.stdin.write((script + f'\nprint("{_END}");\n').encode())
+            self.proc.stdin.flush()
         except OSError as exc:
             self.close()
             raise ComputationError("Singular stopped unexpectedly", backend="singular",
                                    detail=str(exc)) from None
-        deadline = None if timeout is None else time.monotonic() + timeout
+
+    def receive(self, deadline: float | None, timeout: float | None = None) -> str:
+        """The output of the script sent last, read until ``deadline`` (``time.monotonic``)."""
+        proc = self.proc
         chunks, tail = [], b""
         marker = (_END + "\n").encode()
         with selectors.DefaultSelector() as waiting:
@@ -133,13 +140,13 @@ class SingularSession:
 _SESSIONS: dict[tuple[int, int], SingularSession] = {}
 
 
-def session() -> SingularSession:
-    """The Singular session of this thread of this process.
+def session(slot: int = 0) -> SingularSession:
+    """The Singular session of this thread of this process (``slot``: a second one beside it).
 
     A forked child gets its own (the parent's pipes are not its to use), and so does every
     thread (a Dask worker runs tasks in threads; one pipe cannot carry two conversations).
     """
-    key = (os.getpid(), threading.get_ident())
+    key = (os.getpid(), threading.get_ident(), slot)
     s = _SESSIONS.get(key)
     if s is None:
         for other in [k for k in _SESSIONS if k[0] != key[0]]:
@@ -166,3 +173,59 @@ def format_mod_p(zpoly, prime: int, names) -> str:
         factors += [names[i] if e == 1 else f"{names[i]}^{e}" for i, e in enumerate(monom) if e]
         parts.append("*".join(factors))
     return "+".join(parts) or "0"
+
+
+def _usable_cpus() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover -- not Linux
+        return os.cpu_count() or 1
+
+
+# scripts side by side in two processes where this process may use two cores; the parallel
+# builds and cross-checks turn it off in their workers (their workers already fill the cores):
+# $CAS_PLUGIN_SIDE_BY_SIDE=0 for the build's worker processes, side_by_side(False) in forks
+_SIDE_BY_SIDE = [_usable_cpus() >= 2 and os.environ.get("CAS_PLUGIN_SIDE_BY_SIDE", "1") != "0"]
+
+
+def side_by_side(enabled: bool | None = None) -> bool:
+    """Whether :func:`run_all` runs its scripts side by side; ``enabled`` sets it.
+
+    >>> before = side_by_side()
+    >>> side_by_side(False), side_by_side(before) == before
+    (False, True)
+    """
+    if enabled is not None:
+        _SIDE_BY_SIDE[0] = bool(enabled)
+    return _SIDE_BY_SIDE[0]
+
+
+def run_all(scripts, timeout: float | None = None) -> list[str]:
+    """The outputs of ``scripts``, each within ``timeout`` seconds.
+
+    Side by side (:func:`side_by_side`): script ``k`` goes to session ``k`` and all are read
+    against one deadline, so each has the same ``timeout`` of its own core as when they run one
+    after the other -- which they do otherwise.  If one fails, the sessions not yet read are
+    ended (their pending output must not answer the next script).
+
+    Examples
+    --------
+    >>> run_all(["print(1 + 1);", "print(2 + 2);"]) if singular_path() else ["2\\n", "4\\n"]
+    ['2\\n', '4\\n']
+    """
+    scripts = list(scripts)
+    if not side_by_side() or len(scripts) < 2:
+        return [session().run(script, timeout) for script in scripts]
+    sessions = [session(k) for k in range(len(scripts))]
+    deadline = None if timeout is None else time.monotonic() + timeout
+    outs: list[str] = []
+    try:
+        for s, script in zip(sessions, scripts):
+            s.send(script)
+        for s in sessions:
+            outs.append(s.receive(deadline, timeout))
+    except BaseException:
+        for s in sessions[len(outs):]:
+            s.close()
+        raise
+    return outs

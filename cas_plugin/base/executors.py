@@ -65,8 +65,10 @@ def compute_outcome(model_a, model_b=None, given: str = "", budget: float | None
     """
     if budget is None:
         return compute_here(model_a, model_b, given)
+    from cas_plugin.algebra.singular import side_by_side
+
     specs = [model_record(m).payload() for m in (model_a, model_b) if m is not None]
-    child = _Child()
+    child = _Child(side_by_side())  # the one computation running: as it would run here
     try:
         return child.run({"models": specs, "given": given}, budget)
     finally:
@@ -76,8 +78,10 @@ def compute_outcome(model_a, model_b=None, given: str = "", budget: float | None
 class _Child:
     """One worker process speaking JSON lines; killed when a test overruns its budget."""
 
-    def __init__(self):
-        env = dict(os.environ, PYTHONHASHSEED="0")
+    def __init__(self, side_by_side: bool = False):
+        # a worker among others keeps to one core: its two primes one after the other
+        env = dict(os.environ, PYTHONHASHSEED="0",
+                   CAS_PLUGIN_SIDE_BY_SIDE="1" if side_by_side else "0")
         if _ROOT is not None:
             env["PYTHONPATH"] = os.pathsep.join(
                 [str(_ROOT)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))

@@ -324,9 +324,11 @@ _WORKER: dict = {}  # in a worker process: its targets, settings and own theorem
 
 
 def _worker_init(tasks, settings, use_base, base_path, paths) -> None:
+    from cas_plugin.algebra.singular import side_by_side
     from cas_plugin.numeric.simulation import share_paths
 
     share_paths(paths)
+    side_by_side(False)  # the workers fill the cores: one Singular process each
     _WORKER.update(tasks=tasks, settings=settings,
                    base=open_base(base_path) if use_base else None)
 

@@ -125,6 +125,29 @@ def test_a_deadline_kills_the_session_and_the_next_script_starts_a_new_one(hard_
     assert unit_within(Ideal(ring, polys, EVERY), 0.01) is None
 
 
+def test_two_primes_side_by_side_give_the_bases_one_after_the_other_gives(hard_system):
+    from cas_plugin.algebra.modular import bases_mod_p
+    from cas_plugin.algebra.singular import side_by_side
+
+    ring, polys = hard_system
+    primes = random_primes(3)[:2]
+    before = side_by_side()
+    try:
+        side_by_side(True)
+        both = bases_mod_p(polys, ring, primes, probes=polys[:1])
+        assert session(1).proc is not None  # the second prime ran in the second session
+        side_by_side(False)
+        assert both == [basis_mod_p(polys, ring, p, probes=polys[:1]) for p in primes]
+        # a deadline ends both sessions: no pending output answers the next script
+        side_by_side(True)
+        with pytest.raises(BudgetExceededError):
+            bases_mod_p(polys, ring, primes, timeout=0.01)
+        assert session(0).proc is None and session(1).proc is None
+        assert bases_mod_p(polys, ring, primes) == [basis_mod_p(polys, ring, p) for p in primes]
+    finally:
+        side_by_side(before)
+
+
 def test_singular_errors_are_computation_errors():
     with pytest.raises(ComputationError, match="Singular reported an error") as info:
         SingularSession().run("ring r = 7, (x), dp; ideal i = x +;")
