@@ -15,7 +15,7 @@ in balls.  When no proof is found the caller's Gröbner basis decides as before.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Sequence
 
@@ -60,6 +60,8 @@ class NumericPoint:
     free: tuple
     rank: int
     equations: int
+    # the floating-point system it was found with, for :func:`certify` (not part of the point)
+    system: object = field(default=None, repr=False, compare=False)
 
 
 def numeric_points(ring, polys: Sequence, seed: int = 0, starts: int = _STARTS):
@@ -90,7 +92,8 @@ def numeric_points(ring, polys: Sequence, seed: int = 0, starts: int = _STARTS):
         x = _newton(system, rng.normal(size=ring.nvars) + 1j * rng.normal(size=ring.nvars))
         if x is not None:
             free = _pivot_columns(system(x)[1])
-            yield NumericPoint(tuple(complex(v) for v in x), tuple(free), len(free), len(terms))
+            yield NumericPoint(tuple(complex(v) for v in x), tuple(free), len(free), len(terms),
+                               system)
 
 
 def prove_consistent(ring, polys: Sequence, seed: int = 0) -> ConsistencyProof | None:
@@ -191,11 +194,15 @@ def _newton(system, x):
 
 
 def certify(ring, polys, point: NumericPoint) -> ConsistencyProof | None:
-    """Krawczyk's test near ``point`` (equations independent there), the others fixed."""
+    """Krawczyk's test near ``point`` (equations independent there), the others fixed.
+
+    ``point`` comes from :func:`numeric_points` of the same ``polys``.
+    """
     import numpy as np
 
-    terms = [_terms(p) for p in polys if not p.is_zero()]
-    system = _Numeric(terms, ring.nvars)
+    system = point.system  # the same polynomials' system, built by numeric_points
+    if system is None:
+        system = _Numeric([_terms(p) for p in polys if not p.is_zero()], ring.nvars)
     x = np.array(point.values)
     chosen = list(point.free)
     grid = 2.0 ** 40

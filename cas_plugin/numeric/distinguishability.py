@@ -9,6 +9,12 @@ its equations) fit the same paths but have different coefficients, so a fit
 with the *same function* as the source is searched too (Definition 3).  The
 coefficient test also works over the complex numbers; when no real parameters
 fit, a complex fit can be searched (``complex_starts``).
+
+A target that approaches the path only as its parameters go to infinity (a vertex sent
+far along an edge) has a distance falling like ``1/|q|``; the solver may stop anywhere on
+that run, also where the distance is ambiguous.  Such a fit, with parameters over
+``ESCAPE_WATCH`` times the source's scale, is continued (``CONTINUATIONS`` fresh runs): a
+run to infinity passes ``ESCAPE`` and is called degenerate, a near fit stays where it is.
 """
 
 from __future__ import annotations
