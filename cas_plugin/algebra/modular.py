@@ -115,7 +115,10 @@ def _text(zpoly, prime: int, names) -> str:
     key = (id(zpoly), prime, tuple(names))
     hit = _TEXTS.get(key)
     if hit is not None and hit[0] is zpoly:
-        _TEXTS.move_to_end(key)
+        try:
+            _TEXTS.move_to_end(key)
+        except KeyError:  # evicted meanwhile by another thread (a Dask worker's)
+            pass
         return hit[1]
     text = format_mod_p(zpoly, prime, names)
     _TEXTS[key] = (zpoly, text)

@@ -79,7 +79,7 @@ class PointsForm:
             self._C = self._form.at(cm._columns(S)[0], self.n)
 
     def _monomials(self, p):
-        """``(m(p), dm/dp_free or None)``, recomputed only when ``p`` changes."""
+        """``m(p)``, recomputed only when ``p`` changes (then ``dm/dp`` is forgotten too)."""
         key = (p.dtype.char, p.tobytes())
         if key != self._key:
             self._key, self._m, self._D = key, self._form.values(p), None
@@ -246,8 +246,9 @@ class CompiledModel:
         return full.reshape(n, self.n_eq, len(self.parameters))[:, :, self.free_index]
 
     def at_points(self, S) -> "PointsForm":
-        """``F`` and ``dF/dp_free`` at the fixed sensor points ``S`` (a fit's path): the sensor
-        coefficients are evaluated once, each parameter vector then costs a matrix product."""
+        """``F``, ``H`` and their derivatives in the free parameters at the fixed sensor points
+        ``S`` (a fit's path): the sensor coefficients are evaluated once, each parameter vector
+        then costs a matrix product."""
         return PointsForm(self, S)
 
     def f_s(self, p, S) -> np.ndarray:

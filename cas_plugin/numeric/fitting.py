@@ -62,8 +62,9 @@ def multistart(res, jac, x0s):
                                   gtol=1e-15, max_nfev=200 * (len(x0) + 1)).x
         except (ValueError, TypeError, np.linalg.LinAlgError, FloatingPointError):
             continue
-        if np.all(np.isfinite(x)):
-            out.append((x, float(np.sqrt(np.mean(res(x) ** 2)))))
+        rms = float(np.sqrt(np.mean(res(x) ** 2))) if np.all(np.isfinite(x)) else np.nan
+        if np.isfinite(rms):  # (least_squares refused a start whose residuals are not finite)
+            out.append((x, rms))
     return out
 
 

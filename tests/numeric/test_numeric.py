@@ -382,3 +382,16 @@ def test_a_fit_running_to_infinity_is_continued_until_it_has_escaped():
     assert d.verdict == "degenerate" and d.converged == 0
     scale = max(1.0, max(abs(v) for v in d.source_parameters.values()))
     assert max(abs(v) for v in d.fitted.values()) > ESCAPE * scale
+
+
+def test_multistart_drops_starts_whose_residuals_are_not_finite():
+    from cas_plugin.numeric.fitting import multistart
+
+    def res(u):  # finite only for u > 0
+        return np.array([np.sqrt(u[0]) - 1.0, 0.0]) if u[0] > 0 else np.array([np.nan, 0.0])
+
+    def jac(u):
+        return np.array([[0.5 / np.sqrt(u[0]) if u[0] > 0 else np.nan], [0.0]])
+
+    runs = multistart(res, jac, np.array([[-4.0], [4.0]]))
+    assert len(runs) == 1 and abs(runs[0][0][0] - 1.0) < 1e-9 and runs[0][1] < 1e-12
