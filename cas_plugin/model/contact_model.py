@@ -297,12 +297,31 @@ def model_from_mapping(data, path=None) -> ContactModel:
                         description=data.get("description", ""), path=path)
 
 
+def _angles_outside_trig(expr, angle_symbols) -> set:
+    """The angle symbols that occur in ``expr`` other than as ``sin(a)`` or ``cos(a)``.
+
+    One walk over the expression graph, each shared subexpression once (a definition used in
+    many places is one object), where an ``xreplace`` per angle rebuilt the whole tree.
+    """
+    found, seen, stack = set(), set(), [expr]
+    while stack:
+        e = stack.pop()
+        if id(e) in seen:
+            continue
+        seen.add(id(e))
+        if e.is_Symbol:
+            if e in angle_symbols:
+                found.add(e)
+        elif not (isinstance(e, (sympy.sin, sympy.cos)) and e.args[0] in angle_symbols):
+            stack.extend(e.args)
+    return found
+
+
 def _check_angles_only_in_trig(expr, angles, symbols, path, field_):
     """An angle sensor may enter only through sin/cos (else it is not an angle)."""
+    outside = _angles_outside_trig(expr, {symbols[a] for a in angles})
     for a in angles:
-        sym = symbols[a]
-        hidden = expr.xreplace({sympy.sin(sym): sympy.Dummy(), sympy.cos(sympy.Symbol(a)): sympy.Dummy()})
-        if hidden.has(sym):
+        if symbols[a] in outside:
             _fail(f"angle {a!r} appears outside sin/cos in {expr}", path, field_, a,
                   hint=f"an angle enters only as sin({a}) or cos({a}); if it enters polynomially, "
                        "list it as a position sensor instead")

@@ -200,3 +200,18 @@ def test_an_equation_void_on_the_circle_is_refused_and_one_that_is_not_is_kept()
         model_from_mapping(model("(cos(theta)**2 + sin(theta)**2 - 1)*(p1 - x)"))
     kept = model_from_mapping(model("cos(theta)**2 + sin(theta)**2 - 1 + p1 - x"))
     assert len(kept.equations) == 1
+
+
+@pytest.mark.parametrize("equation", ["t*x - p", "t - p", "cos(t) + t**2 - p"])
+def test_an_angle_outside_sin_and_cos_is_refused(equation):
+    with pytest.raises(ModelError, match="appears outside sin/cos") as info:
+        model_from_mapping({"name": "m", "sensors": ["t", "u", "x"], "angles": ["t", "u"],
+                            "parameters": ["p"], "equations": ["cos(u) + " + equation]})
+    assert info.value.field == "equations[0]" and info.value.value == "t"
+
+
+def test_angles_inside_sin_and_cos_are_accepted_also_through_shared_definitions():
+    m = model_from_mapping({"name": "m", "sensors": ["t", "x"], "angles": ["t"],
+                            "parameters": ["p"], "definitions": {"r": "p*cos(t) + x*sin(t)"},
+                            "equations": ["r*r + r - sin(t)**2*x"]})
+    assert m.angles == ("t",)
