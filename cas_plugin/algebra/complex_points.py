@@ -79,10 +79,8 @@ def numeric_points(ring, polys: Sequence, seed: int = 0, starts: int = _STARTS):
     >>> pt.rank, pt.equations, len(pt.free)
     (1, 2, 1)
     """
-    try:
-        import numpy as np
-    except ImportError:  # the numeric proposal needs NumPy; without it the basis decides
-        return
+    import numpy as np
+
     terms = [_terms(p) for p in polys if not p.is_zero()]
     if not terms or any(len(c) == 1 and not E.any() for E, c in terms):
         return  # nothing to solve, or a nonzero constant

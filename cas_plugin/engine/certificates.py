@@ -248,7 +248,7 @@ class UnitTest:
             sub, small = self.slice
             sliced = []
             for z in polys:
-                p = sub(self.ring.ctx.from_dict(dict(zip(z.monoms(), z.coeffs()))))
+                p = sub(self._rational(z))
                 if p.is_constant() and not p.is_zero():
                     sliced = None  # a nonzero constant: the slice says nothing
                     break
@@ -268,6 +268,10 @@ class UnitTest:
         answer = unit_within(Ideal(self.ring, polys, self.backend), seconds)
         self.undecided += answer is None
         return answer
+
+    def _rational(self, z):
+        """An integer polynomial of the ring as a rational one (what substitutions take)."""
+        return self.ring.ctx.from_dict(dict(zip(z.monoms(), z.coeffs())))
 
     def _has_point(self, polys, seconds) -> bool:
         """Whether a zero of ``polys`` is proved without their (possibly hours-long) basis.
@@ -304,7 +308,7 @@ class UnitTest:
         free = Ring.get([names[j] for j in point.free])
         sub = Substitution(self.ring, {names[j]: rng.choice((-3, -2, -1, 1, 2, 3, 4, 5))
                                        for j in range(len(names)) if j not in point.free}, free)
-        sliced = [sub(self.ring.ctx.from_dict(dict(zip(z.monoms(), z.coeffs())))) for z in polys]
+        sliced = [sub(self._rational(z)) for z in polys]
         if any(p.is_constant() and not p.is_zero() for p in sliced):
             return False
         seconds = min(SLICE_SECONDS, deadline - time.monotonic())

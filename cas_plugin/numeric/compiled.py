@@ -75,8 +75,7 @@ class PointsForm:
         self.cm, self.S, self.n = cm, S, len(S)
         self._form = cm._fn.form
         self._key = None
-        if self._form is not None:
-            self._C = self._form.at(cm._columns(S)[0], self.n)
+        self._C = self._form.at(cm._columns(S)[0], self.n)
 
     def _monomials(self, p):
         """``m(p)``, recomputed only when ``p`` changes (then ``dm/dp`` is forgotten too)."""
@@ -93,26 +92,18 @@ class PointsForm:
 
     def f(self, p) -> np.ndarray:
         """``F(p, s_i)`` as ``(N, n_eq)``."""
-        if self._form is None:  # pragma: no cover -- the parser keeps p polynomial
-            return self.cm.f(p, self.S)
         return (self._C @ self._monomials(p)).reshape(self.n, self.cm.n_eq)
 
     def f_p(self, p) -> np.ndarray:
         """``dF/dp_free`` as ``(N, n_eq, n_free)``."""
-        if self._form is None:  # pragma: no cover
-            return self.cm.f_p(p, self.S)
         return (self._C @ self._derivatives(p)).reshape(self.n, self.cm.n_eq, self.cm.n_free)
 
     def h(self, p) -> np.ndarray:
         """``H(p)``."""
-        if self._form is None:  # pragma: no cover
-            return self.cm.h(p)
         return self._form.h_matrix @ self._monomials(p)
 
     def h_p(self, p) -> np.ndarray:
         """``dH/dp_free``."""
-        if self._form is None:  # pragma: no cover
-            return self.cm.h_p(p)
         return self._form.h_matrix @ self._derivatives(p)
 
 
@@ -151,7 +142,8 @@ class _Functions:
         # F = C(s) m(p): the parameter derivatives come from it (no lambdified dF/dp)
         self.form = MonomialForm.build(self.terms, model.constraints, psym, ssym, _vector_fn)
         if self.form is None:  # pragma: no cover -- the parser keeps p polynomial
-            self.fp = _vector_fn([sympy.diff(e, v) for e in eqs for v in psym], args)
+            raise ModelError("an equation or constraint is not polynomial in the parameters",
+                             path=model.path, field="equations")
 
     def scalar(self):
         """``(F, dF/ds)`` as plain-float functions of one point (``math``, not NumPy): a path
@@ -239,11 +231,7 @@ class CompiledModel:
 
     def f_p(self, p, S) -> np.ndarray:
         """``dF/dp_free`` as ``(N, n_eq, n_free)``."""
-        if self._fn.form is not None:
-            return self.at_points(S).f_p(p)
-        cols, shape, n = self._columns(S)
-        full = self._fn.fp(*p, *cols, shape=shape, dtype=_dtype(p)).T
-        return full.reshape(n, self.n_eq, len(self.parameters))[:, :, self.free_index]
+        return self.at_points(S).f_p(p)
 
     def at_points(self, S) -> "PointsForm":
         """``F``, ``H`` and their derivatives in the free parameters at the fixed sensor points
