@@ -24,7 +24,7 @@ import flint
 __all__ = ["ConsistencyProof", "NumericPoint", "certify", "numeric_points", "prove_consistent"]
 
 _PREC = 128  # bits of the ball arithmetic of the Krawczyk test
-_NEWTON_STEPS = 40
+_NEWTON_STEPS = 60
 _STARTS = 3  # random starts of prove_consistent
 
 
@@ -177,17 +177,33 @@ class _Numeric:
 
 
 def _newton(system, x):
-    """Minimum-norm Gauss-Newton steps from ``x``: a point of the zero set, or None."""
+    """Damped minimum-norm Gauss-Newton steps from ``x``: a point of the zero set, or None.
+
+    Each step is halved until the residual falls (Armijo).  Full steps from a random start
+    overshoot on the high-degree systems of several contacts: on ten hard trial systems of
+    22-28 unknowns, 16 starts converged 3-16 times with damping and 0-13 times without.
+    """
     import numpy as np
 
+    f, J = system(x)
+    norm = np.linalg.norm(f)
     for _ in range(_NEWTON_STEPS):
-        f, J = system(x)
-        norm = np.abs(f).max()
-        if not np.isfinite(norm) or norm > 1e12:
+        if not np.isfinite(norm):
             return None
-        if norm < 1e-13 * max(1.0, np.abs(x).max()):
+        if np.abs(f).max() < 1e-13 * max(1.0, np.abs(x).max()):
             return x
-        x = x - np.linalg.lstsq(J, f, rcond=None)[0]
+        dx = np.linalg.lstsq(J, f, rcond=None)[0]
+        t = 1.0
+        while True:
+            y = x - t * dx
+            g, K = system(y)
+            now = np.linalg.norm(g)
+            if np.isfinite(now) and now < (1 - t / 4) * norm:
+                break
+            t /= 2
+            if t < 1e-4:
+                return None  # no descent: a local minimum of the residual, not a zero
+        x, f, J, norm = y, g, K, now
     return None
 
 

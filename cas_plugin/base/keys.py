@@ -26,7 +26,7 @@ __all__ = [
     "reverse_given",
 ]
 
-ENGINE_VERSION = 7
+ENGINE_VERSION = 8
 """Integer version of the engine's results; bump it when a change alters any result."""
 
 # Computation settings of every stored result (also recorded in the meta table).

@@ -20,11 +20,11 @@ from cas_plugin.algebra.complex_points import certify, numeric_points
 from cas_plugin.algebra.ideal import Ideal, same_variety, unit_within
 from cas_plugin.algebra.polys import Ring, Substitution
 
-__all__ = ["CONTRADICTION_TRIES", "EXHAUSTIVE_LIMIT", "EXHAUSTIVE_SECONDS", "MINIMUM_SECONDS",
-           "MODULAR_TRIALS_BUDGET", "MODULAR_TRIAL_SECONDS", "POINT_STARTS", "QUICK_SECONDS",
-           "SLICE_SECONDS", "TRIAL_FORK_UNKNOWNS", "TRIAL_SECONDS", "UnitTest", "certificate_notes",
-           "minimal_subset", "shortest_contradiction", "shortest_prefix", "smallest_contradiction",
-           "trial_budget", "trial_seconds", "unlucky_notes"]
+__all__ = ["CONTRADICTION_TRIES", "DELETION_BUDGET", "EXHAUSTIVE_LIMIT", "EXHAUSTIVE_SECONDS",
+           "MINIMUM_SECONDS", "MODULAR_TRIALS_BUDGET", "MODULAR_TRIAL_SECONDS", "POINT_STARTS",
+           "QUICK_SECONDS", "SLICE_SECONDS", "TRIAL_FORK_UNKNOWNS", "TRIAL_SECONDS", "UnitTest",
+           "certificate_notes", "minimal_subset", "shortest_contradiction", "shortest_prefix",
+           "smallest_contradiction", "trial_budget", "trial_seconds", "unlucky_notes"]
 
 EXHAUSTIVE_LIMIT = 600  # subsets tried when searching a minimum certificate of a solution set
 EXHAUSTIVE_SECONDS = 5.0  # and the time they may take (a 12-unknown data-level search: 99 s)
@@ -33,9 +33,12 @@ CONTRADICTION_TRIES = 200  # Gröbner bases tried when searching a smallest cont
 # TRIAL_SECONDS each: a consistent one can need a Gröbner basis that takes hours
 TRIAL_FORK_UNKNOWNS = 10
 MODULAR_TRIAL_SECONDS = 1.0  # per trial and prime on the modular path (see trial_seconds)
-MODULAR_TRIALS_BUDGET = 4.0  # all trials of one direction's search on the modular path
-# of which the search for a minimum below a minimal certificate may take this much: the
-# minimal one is the evidence, the minimum a refinement worth a second, not the budget
+MODULAR_TRIALS_BUDGET = 4.0  # all trials of one direction's prefix search, modular path
+# and of its deletion filter: every equation of a minimal certificate costs a trial proved
+# consistent, a point and a slice of 0.2-0.4 s in 22 unknowns
+DELETION_BUDGET = 12.0
+# and after it the search for a minimum below the minimal certificate: the minimal one is
+# the evidence, the minimum a refinement worth a second, not the budget
 MINIMUM_SECONDS = 1.0
 TRIAL_SECONDS = 1.0
 QUICK_SECONDS = 0.15  # the first, short basis of a time-limited trial
@@ -57,7 +60,7 @@ def certificate_notes(is_unit: "UnitTest", minimum: bool, minimal: bool, stopped
     if minimum:
         return []
     if not minimal:
-        return [f"{is_unit.undecided} trial systems (consistent ones are the hard Gröbner "
+        return [f"{is_unit.kept} trial systems (consistent ones are the hard Gröbner "
                 f"bases) were undecided within {is_unit.seconds or TRIAL_SECONDS:g} s each: their "
                 "equations were kept, so the certificate may not be minimal"]
     return ["the certificate is minimal (no equation can be dropped) but not proved the "
@@ -73,15 +76,15 @@ def trial_seconds(backend, ring) -> float | None:
     return MODULAR_TRIAL_SECONDS if get_backend(backend).uses_primes(ring) else None
 
 
-def trial_budget(backend, ring) -> float | None:
-    """Seconds all trials of one search may take: :data:`MODULAR_TRIALS_BUDGET` modulo primes.
+def trial_budget(backend, ring, total: float = MODULAR_TRIALS_BUDGET) -> float | None:
+    """Seconds all trials of one search may take: ``total`` modulo primes, else no limit.
 
     The consistent trials of a uniform-strength system of 16 or more unknowns are
     positive-dimensional bases that take minutes even modulo a prime; each is undecided at
-    :func:`trial_seconds`, and without a total a certificate search of 20 equations would
-    spend 20 s learning only that it cannot claim a minimum.
+    :func:`trial_seconds` unless a point proves it, and without a total a search of 20
+    equations could spend 20 s learning only that it cannot claim a minimum.
     """
-    return MODULAR_TRIALS_BUDGET if trial_seconds(backend, ring) is not None else None
+    return total if trial_seconds(backend, ring) is not None else None
 
 
 def shortest_prefix(ring, eqs, hs, full: Ideal, backend, seed) -> tuple[int, int]:
@@ -232,10 +235,16 @@ class UnitTest:
             self.seconds = TRIAL_SECONDS
         self.deadline = None if budget is None else time.monotonic() + budget
         self.undecided = 0
+        self.kept = 0  # equations the last certificate search kept, their deletion undecided
         self.trials = 0
         self.proved_numerically = 0  # consistent trials proved by a point (see _has_point)
 
-    def __call__(self, polys) -> bool | None:
+    def __call__(self, polys, quick: bool = False) -> bool | None:
+        """True (contradictory), False (consistent) or None; ``quick``: the short basis only.
+
+        A time-limited trial gets the short basis, then a point search, then the full basis;
+        a ``quick`` one stops after the short basis (the first pass of a deletion filter).
+        """
         seconds = self.seconds
         if self.deadline is not None:
             left = self.deadline - time.monotonic()
@@ -259,15 +268,24 @@ class UnitTest:
         if seconds is not None:
             # most trials are decided by a quick basis (contradictory ones nearly always);
             # a consistent one that is not may still have a point proving it
-            quick = unit_within(Ideal(self.ring, polys, self.backend), min(QUICK_SECONDS, seconds))
-            if quick is not None:
-                return quick
+            answer = unit_within(Ideal(self.ring, polys, self.backend), min(QUICK_SECONDS, seconds))
+            if answer is not None or quick:
+                self.undecided += answer is None
+                return answer
             if self._has_point(polys, seconds / 2):
                 self.proved_numerically += 1
                 return False
         answer = unit_within(Ideal(self.ring, polys, self.backend), seconds)
         self.undecided += answer is None
         return answer
+
+    def renew(self, budget: float | None) -> None:
+        """Give the next search its own ``budget`` (seconds; None: no total).
+
+        A certificate search after a prefix search: what the prefix search spent is not
+        taken from the certificate, whose minimality is the claim a result makes.
+        """
+        self.deadline = None if budget is None else time.monotonic() + budget
 
     def _rational(self, z):
         """An integer polynomial of the ring as a rational one (what substitutions take)."""
@@ -355,10 +373,12 @@ def smallest_contradiction(is_unit, polys, labels, *, try_limit: int = CONTRADIC
     polynomials fall into several variable-disjoint groups (one group would be a smaller
     contradiction, found earlier).  It stops, without the minimum claim, before a Gröbner
     basis beyond ``try_limit`` or a subset beyond ``visit_limit`` (tried or skipped: data-level
-    systems have many rows, one per observable function and equation).  Undecided trials
-    keep their equation and forgo both claims; a subset from a deletion filter whose trials
-    were all decided is minimal (no equation can be dropped) even when the search for a
-    smaller one stops.
+    systems have many rows, one per observable function and equation).  The deletion filter
+    first tries short bases only (``is_unit(polys, quick=True)``); a deletion left undecided
+    is tried again with a whole trial, from the smaller set the other deletions leave, as
+    long as that set shrinks; one still undecided keeps its equation and forgoes both claims (their
+    number is ``is_unit.kept``).  A subset whose deletions were all decided is minimal (no
+    equation can be dropped) even when the search for a smaller one stops.
 
     Parameters
     ----------
@@ -388,16 +408,28 @@ def smallest_contradiction(is_unit, polys, labels, *, try_limit: int = CONTRADIC
     """
     consistent: list[frozenset] = []
     keep = list(range(len(polys)))
-    for i in reversed(range(len(polys))):
-        trial = [k for k in keep if k != i]
-        answer = is_unit([polys[k] for k in trial])
-        if answer:
-            keep = trial
-        elif answer is False:
-            consistent.append(frozenset(trial))
+    pending, quick = list(reversed(range(len(polys)))), True
+    while pending:
+        # a first pass with short bases only drops what is quickly contradictory; the
+        # deletions it leaves undecided get whole trials, tried again as long as the others
+        # shrink ``keep``: a consistent trial of 20 equations in 22 unknowns, undecided at
+        # 1 s, becomes one of 12 equations, decided in milliseconds
+        before, undecided = len(keep), []
+        for i in pending:
+            trial = [k for k in keep if k != i]
+            answer = is_unit([polys[k] for k in trial], quick=quick)
+            if answer:
+                keep = trial
+            elif answer is False:
+                consistent.append(frozenset(trial))
+            else:
+                undecided.append(i)
+        pending = undecided if quick or len(keep) < before else []
+        quick = False
+        is_unit.kept = len(undecided)
     if len(keep) == 1:  # nothing smaller can be contradictory
         return [labels[k] for k in keep], True, True
-    if is_unit.undecided:
+    if is_unit.kept:
         return [labels[k] for k in keep], False, False
     supports = [frozenset(i for i, e in enumerate(p.degrees()) if e) for p in polys]
     visited = tried = 0

@@ -32,7 +32,7 @@ from cas_plugin.engine.witness import affine_maps_through, find_signed_maps, pro
 __all__ = ["CERTIFICATE_SECONDS", "compare_distinguishability", "data_distinguishability"]
 
 AFFINE_SAMPLES_EXTRA = 2  # points beyond the number of source parameters + 1
-CERTIFICATE_SECONDS = 3.0  # total time of the nu and certificate trials of one direction
+CERTIFICATE_SECONDS = 3.0  # time of the nu trials of one direction, and of its certificate's
 VISIT_LIMIT = 4000  # subsets visited (tried or skipped) by the minimum-certificate search
 TRY_LIMIT = 201  # Gröbner bases among them
 
@@ -111,11 +111,13 @@ def _direction(pair, src, dst, name, seed, backend, light, hint=None) -> DataDir
         if light:
             return DataDirection(name, DirectionVerdict.CONTRADICTION, None, -1, None, [], [],
                                  False, None, False, "")
-        # the trials share CERTIFICATE_SECONDS; data-level rings carry the Rabinowitsch
-        # variable, so a trial is forked earlier than the coefficient test's
+        # the prefix search and the certificate have CERTIFICATE_SECONDS each; data-level
+        # rings carry the Rabinowitsch variable, so a trial is forked earlier than the
+        # coefficient test's
         is_unit = UnitTest(U, backend, fork_unknowns=TRIAL_FORK_UNKNOWNS - 4,
                            budget=CERTIFICATE_SECONDS)
         n, _ = shortest_contradiction(is_unit, base, eqs)
+        is_unit.renew(CERTIFICATE_SECONDS)
         cert, minimum, minimal = smallest_contradiction(
             is_unit, base + eqs[:n], base_labels + labels[:n], try_limit=TRY_LIMIT,
             visit_limit=VISIT_LIMIT, connected_only=False)

@@ -1,13 +1,12 @@
 """Proofs of consistency by certified complex points, and the trials they decide."""
 
-import pytest
+import numpy as np
 
-from cas_plugin.algebra.complex_points import numeric_points, prove_consistent
+from cas_plugin.algebra.complex_points import (_newton, _Numeric, _terms, numeric_points,
+                                              prove_consistent)
 from cas_plugin.algebra.ideal import Ideal
 from cas_plugin.algebra.polys import Ring
 from cas_plugin.engine.certificates import UnitTest, smallest_contradiction
-
-pytest.importorskip("numpy")  # NumPy is a core dependency; this guards a broken install only
 
 
 def test_the_proof_box_holds_the_known_solution():
@@ -20,6 +19,15 @@ def test_the_proof_box_holds_the_known_solution():
     root = 2 ** 0.5 if cx.real > 0 else -(2 ** 0.5)
     assert abs(cx - root) < proof.radius * 2 + 1e-12
     assert abs(cy - 1 / root) < proof.radius * 2 + 1e-12
+
+
+def test_damped_steps_reach_a_zero_where_a_full_step_overshoots():
+    # x^10 = 1 from x = 1/2: the full Newton step lands at x = 51.7, where |f| ~ 1e17 (a
+    # start given up); halving the step until the residual falls reaches the root x = 1
+    R = Ring(["x"])
+    system = _Numeric([_terms(R.gen("x") ** 10 - 1)], 1)
+    x = _newton(system, np.array([0.5 + 0j]))
+    assert x is not None and abs(x[0] - 1) < 1e-12
 
 
 def test_no_proof_for_contradictory_systems():

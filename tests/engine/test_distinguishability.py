@@ -70,6 +70,38 @@ def test_minimum_certificate_matches_brute_force(texts):
     assert len(cert) == _brute_force_minimum(polys, R)
 
 
+class _LargeConsistentUndecided(UnitTest):
+    """Trials that are consistent and have at least ``large`` equations come back undecided,
+    as the consistent trials of many unknowns do at their time limit."""
+
+    def __init__(self, ring, large):
+        super().__init__(ring, "flint")
+        self.large = large
+
+    def __call__(self, polys, quick=False):
+        if len(polys) >= self.large and not Ideal(self.ring, polys).is_unit:
+            self.undecided += 1
+            return None
+        return super().__call__(polys, quick)
+
+
+@pytest.mark.parametrize("large, minimal", [(5, True), (1, False)])
+def test_undecided_deletions_are_tried_again_from_the_smaller_set(large, minimal):
+    R = Ring(["x", "y", "z", "w"])
+    # the contradiction {x - 1, x - 2} comes last, so the deletion filter tries to drop its
+    # equations first, from five others: consistent trials of five equations, undecided
+    polys = _parse(["y", "z", "y + z", "w", "x - 1", "x - 2"], R)
+    labels = [f"e{i}" for i in range(len(polys))]
+    is_unit = _LargeConsistentUndecided(R, large)
+    cert, minimum, claimed = smallest_contradiction(is_unit, polys, labels)
+    assert cert == ["e4", "e5"]
+    # tried again from {x - 1, x - 2}, each deletion is a decided trial of one equation;
+    # when every consistent trial is undecided, both are tried once more (the set shrank)
+    # and stay kept without a claim
+    assert is_unit.undecided == (2 if minimal else 4)
+    assert (claimed, minimum, is_unit.kept) == ((True, True, 0) if minimal else (False, False, 2))
+
+
 def test_connected_groups_by_shared_variables():
     supports = [frozenset({0}), frozenset({1}), frozenset({0, 1}), frozenset({2})]
     assert _connected((0, 2, 1), supports)
@@ -162,6 +194,6 @@ def test_certificate_notes_tell_minimal_from_minimum():
     (minimal,) = certificate_notes(is_unit, False, True, "at most 200 bases")
     assert "is minimal (no equation can be dropped)" in minimal and "at most 200 bases" in minimal
     assert "may not be minimal" not in minimal
-    is_unit.undecided = 2
+    is_unit.kept = 2
     (kept,) = certificate_notes(is_unit, False, False, "limits")
     assert kept.startswith("2 trial systems") and "may not be minimal" in kept
