@@ -368,24 +368,24 @@ def hard_system():
     return ring, polys
 
 
-def raw_singular(polys, ring, primes, side_by_side=False):
+def raw_singular(polys, ring, primes, together=False):
     """The bare backend call: slimgb modulo each prime in a running Singular, text prepared;
-    ``side_by_side``: one running Singular per prime, written to at once, then read."""
+    ``together``: one running Singular per prime, side by side (``run_all``)."""
     from cas_plugin.algebra.modular import _ideal_text
-    from cas_plugin.algebra.singular import session
+    from cas_plugin.algebra.singular import run_all, side_by_side
 
     names = [f"v{i + 1}" for i in range(ring.nvars)]
     scripts = [f"ring R_ = {p}, ({','.join(names)}), dp; ideal i_ = {_ideal_text(polys, p, names)};"
                f"\nideal g_ = slimgb(i_); print(size(g_));" for p in primes]
-    if not side_by_side:
-        return lambda: [session().run(sc) for sc in scripts]
 
-    def both():
-        for k, sc in enumerate(scripts):
-            session(k).send(sc)
-        return [session(k).receive(None) for k in range(len(scripts))]
+    def call():
+        before = side_by_side(together)
+        try:
+            return run_all(scripts)
+        finally:
+            side_by_side(before)
 
-    return both
+    return call
 
 
 def capped(code: str, cap: float = Q_CAP) -> float | None:
@@ -438,7 +438,7 @@ def scale_costs():
     backend = get_backend("modular")
     t_ours, dim = best(lambda: Ideal(ring, polys, "modular").dimension, repeat=5)
     t_raw, _ = best(raw_singular(polys, ring, backend.primes[:2]), repeat=5)
-    t_two, _ = best(raw_singular(polys, ring, backend.primes[:2], side_by_side=True), repeat=5)
+    t_two, _ = best(raw_singular(polys, ring, backend.primes[:2], together=True), repeat=5)
     # like for like: ours runs the two primes side by side where it may use two cores
     t_like = t_two if side_by_side() else t_raw
     q_code = ("from engine import hard_system\nfrom cas_plugin.algebra.backends import "
