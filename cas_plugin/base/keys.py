@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 from typing import Mapping
 
 __all__ = [
@@ -23,10 +24,11 @@ __all__ = [
     "canonical_given",
     "model_hash",
     "normalize_result_json",
+    "rename_models",
     "reverse_given",
 ]
 
-ENGINE_VERSION = 8
+ENGINE_VERSION = 9
 """Integer version of the engine's results; bump it when a change alters any result."""
 
 # Computation settings of every stored result (also recorded in the meta table).
@@ -121,3 +123,32 @@ def normalize_result_json(text: str) -> tuple[str, float | None]:
     data = json.loads(text)
     seconds = data.pop("seconds", None)
     return json.dumps(data, sort_keys=True, separators=(",", ":"), ensure_ascii=False), seconds
+
+
+def rename_models(data, names: dict):
+    """Result data (plain JSON data) with each model name of ``names`` replaced by its value
+    wherever it stands as a whole name: ``paper-C`` is not a part of ``paper-Cprime``, nor
+    ``task.a`` of ``task.a.b``; a full stop after a name is punctuation.
+
+    Rows are keyed by content (:func:`model_hash`), so one computed under some names is
+    read under others (a remedy's twin of another task's state), whose notes must name them.
+
+    >>> rename_models({"notes": ["paths of a-ft fit a-ftx", "a-ft.b", "not a-ft."]}, {"a-ft": "z"})
+    {'notes': ['paths of z fit a-ftx', 'a-ft.b', 'not z.']}
+    """
+    names = {old: new for old, new in names.items() if old and new and old != new}
+    if not names:
+        return data
+    pattern = re.compile(r"(?<![A-Za-z0-9_.\-])(" + "|".join(
+        re.escape(n) for n in sorted(names, key=len, reverse=True)) + r")(?![A-Za-z0-9_\-]|\.\w)")
+
+    def walk(x):
+        if isinstance(x, str):
+            return pattern.sub(lambda m: names[m.group(1)], x)
+        if isinstance(x, list):
+            return [walk(v) for v in x]
+        if isinstance(x, dict):
+            return {k: walk(v) for k, v in x.items()}
+        return x
+
+    return walk(data)

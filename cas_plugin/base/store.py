@@ -61,7 +61,7 @@ from cas_plugin.base.integrity import (CHECKSUM_TABLES, KEY_COLUMNS, STATUSES, D
                                        decode_text, describe_key, replace_with_sealed_copy, row_problems, seal_all,
                                        seal_row)
 from cas_plugin.base.keys import (BACKEND, ENGINE_VERSION, MAX_ORDER, SEED, SETTINGS, normalize_result_json,
-                                  reverse_given)
+                                  rename_models, reverse_given)
 from cas_plugin.engine.results import DistinguishabilityResult, IdentifiabilityResult
 from cas_plugin.errors import TheoremBaseError
 from cas_plugin.paths import library_dir
@@ -226,17 +226,24 @@ class Entry:
     engine_version: int
     result_json: str | None
 
-    def result(self):
-        """The decoded result (``None`` unless ``status == "ok"``), with the stored seconds."""
+    def data(self) -> dict | None:
+        """The stored result as plain data under this entry's names, with the stored seconds
+        (``None`` unless ``status == "ok"``); see :func:`~cas_plugin.base.keys.rename_models`."""
         if self.status != "ok" or self.result_json is None:
             return None
         data = json.loads(self.result_json)
-        data["seconds"] = self.seconds or 0.0
-        if self.kind == "identifiability":
-            data["model"] = self.a
-            return IdentifiabilityResult.from_dict(data)
-        data["model_a"], data["model_b"] = self.a, self.b
-        return DistinguishabilityResult.from_dict(data)
+        keys = ("model",) if self.kind == "identifiability" else ("model_a", "model_b")
+        data = rename_models(data, {data.get(k): n for k, n in zip(keys, (self.a, self.b))})
+        data.update(zip(keys, (self.a, self.b)), seconds=self.seconds or 0.0)
+        return data
+
+    def result(self):
+        """The decoded result (``None`` unless ``status == "ok"``), with the stored seconds."""
+        data = self.data()
+        if data is None:
+            return None
+        kind = IdentifiabilityResult if self.kind == "identifiability" else DistinguishabilityResult
+        return kind.from_dict(data)
 
     def to_dict(self) -> dict:
         """Plain mapping (the result JSON decoded), for ``--json`` output."""

@@ -243,7 +243,8 @@ class UnitTest:
         """True (contradictory), False (consistent) or None; ``quick``: the short basis only.
 
         A time-limited trial gets the short basis, then a point search, then the full basis;
-        a ``quick`` one stops after the short basis (the first pass of a deletion filter).
+        a ``quick`` one stops after the short basis (the bisection of a prefix search, the
+        first pass of a deletion filter).
         """
         seconds = self.seconds
         if self.deadline is not None:
@@ -341,6 +342,12 @@ def shortest_contradiction(is_unit, base, eqs, lo: int = 0) -> tuple[int, int]:
     shortest prefix exactly when ``consistent == n - 1`` (or ``n == 0``).  An undecided
     trial counts as consistent for the search, not for the proof.
 
+    The bisection tries short bases only (``is_unit(..., quick=True)``).  Its undecided trials
+    are the short prefixes, consistent with solution sets of high dimension, whose bases are
+    the slowest; a whole trial (point proof, full basis) is spent only on the prefix just
+    short of the one found, which is what proves it the shortest.  Should that prefix be
+    contradictory after all, the bisection goes on below it.
+
     Examples
     --------
     >>> from cas_plugin.algebra.polys import Ring
@@ -350,16 +357,24 @@ def shortest_contradiction(is_unit, base, eqs, lo: int = 0) -> tuple[int, int]:
     (2, 1)
     """
     hi, consistent = len(eqs), lo - 1
-    while lo < hi:
-        mid = (lo + hi) // 2
-        answer = is_unit(base + eqs[:mid])
-        if answer:
-            hi = mid
-        else:
-            if answer is False:
-                consistent = max(consistent, mid)
-            lo = mid + 1
-    return lo, consistent
+    while True:
+        while lo < hi:
+            mid = (lo + hi) // 2
+            answer = is_unit(base + eqs[:mid], quick=True)
+            if answer:
+                hi = mid
+            else:
+                if answer is False:
+                    consistent = max(consistent, mid)
+                lo = mid + 1
+        if hi == 0 or consistent >= hi - 1:
+            return hi, consistent
+        answer = is_unit(base + eqs[:hi - 1])
+        if answer is None:
+            return hi, consistent  # an upper bound, as the caller's note says
+        if answer is False:
+            return hi, hi - 1
+        hi, lo = hi - 1, consistent + 1
 
 
 def smallest_contradiction(is_unit, polys, labels, *, try_limit: int = CONTRADICTION_TRIES,

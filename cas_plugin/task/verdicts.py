@@ -9,7 +9,6 @@ stores the result in the user base, so a second analysis needs no engine call.
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -156,11 +155,5 @@ class VerdictSource:
 
 
 def _row_data(row) -> dict:
-    """A stored result as plain data (the stored JSON plus names and seconds)."""
-    data = json.loads(row.result_json)
-    data["seconds"] = row.seconds or 0.0
-    if row.kind == "identifiability":
-        data["model"] = row.a
-    else:
-        data["model_a"], data["model_b"] = row.a, row.b
-    return data
+    """A stored result as plain data (the stored JSON under the row's names, and seconds)."""
+    return row.data()

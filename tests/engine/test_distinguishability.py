@@ -43,6 +43,54 @@ def test_shortest_prefix_reports_what_is_proved():
     assert n == 3 and consistent >= 1
 
 
+class _ShortPrefixesHard(UnitTest):
+    """Quick trials of consistent systems with fewer than ``hard`` equations come back
+    undecided, as the short prefixes of a uniform-strength system do at their short basis;
+    ``whole`` counts the trials that are not quick."""
+
+    def __init__(self, ring, hard):
+        super().__init__(ring, "flint")
+        self.hard, self.whole = hard, []
+
+    def __call__(self, polys, quick=False):
+        if not quick:
+            self.whole.append(len(polys))
+        elif len(polys) < self.hard and not Ideal(self.ring, polys).is_unit:
+            self.undecided += 1
+            return None
+        return super().__call__(polys, quick)
+
+
+@pytest.mark.parametrize("hard, whole", [(4, []), (7, [6])])
+def test_prefix_search_spends_a_whole_trial_only_next_to_the_shortest(hard, whole):
+    R = Ring(["x", "y", "z", "w"])
+    # the first six equations leave only x = y = z = w = 0; the seventh contradicts them
+    eqs = _parse(["x - y", "y - z", "z - w", "x + w", "y + 2*w", "z - 3*w", "x - 1"], R)
+    test = _ShortPrefixesHard(R, hard)
+    assert shortest_contradiction(test, [], eqs) == (7, 6)
+    # the bisection's undecided short prefix (three equations) costs no whole trial; when the
+    # prefix of six is quick-undecided too, one whole trial proves seven the shortest
+    assert test.whole == whole
+
+
+def test_prefix_search_goes_on_below_a_whole_trial_that_contradicts():
+    R = Ring(["x", "y"])
+    x, y = R.gen("x"), R.gen("y")
+    eqs = [to_fmpz_primitive(p, R) for p in (x - 1, x - 2, y, x + y, y - 1)]
+
+    class QuickBlind(UnitTest):
+        """Short bases decide nothing: every quick trial is undecided."""
+
+        def __call__(self, polys, quick=False):
+            if quick:
+                self.undecided += 1
+                return None
+            return super().__call__(polys)
+
+    # the bisection alone ends at the whole system; the whole trials walk down to two
+    assert shortest_contradiction(QuickBlind(R, "flint"), [], eqs) == (2, 1)
+
+
 def _brute_force_minimum(polys, ring):
     for size in range(1, len(polys) + 1):
         for combo in combinations(range(len(polys)), size):

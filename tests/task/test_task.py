@@ -646,3 +646,20 @@ def test_a_wrist_force_torque_sensor_is_a_verified_remedy_for_nested_states(ship
     remedied = [f for f in nested if any(m.change == {"sensors": ["wrench"]} for m in f.remedies)]
     # exactly the pairs the wrench models tell apart (see the test above)
     assert len(remedied) == 22
+
+
+def test_a_result_stored_under_other_names_names_the_models_asked_for(tmp_path):
+    # rows are keyed by content: a remedy's twin and the state of another task with the same
+    # equations share one row, computed under the names of whichever came first
+    spec = {"sensors": ["x", "y"], "parameters": ["a", "b"], "equations": ["a*x + b*y - 1"]}
+    first = [model_from_mapping({**spec, "name": n}) for n in ("first-a", "first-b")]
+    again = [model_from_mapping({**spec, "name": n}) for n in ("task.twin-a", "task.twin-b")]
+    source = VerdictSource(open_base(tmp_path / "user.sqlite"), budget=None)
+    stored = source.distinguishability(*first)
+    assert stored.computed and "first-a" in json.dumps(stored.data)
+    for _ in range(2):  # found by content, then by the names it indexed
+        out = source.distinguishability(*again)
+        text = json.dumps(out.data)
+        assert not out.computed and out.data["verdict"] == stored.data["verdict"]
+        assert "first-a" not in text and "first-b" not in text
+        assert "task.twin-a" in text and "task.twin-b" in text
