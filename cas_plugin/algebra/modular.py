@@ -32,6 +32,7 @@ __all__ = [
     "PRIME_BITS",
     "bases_mod_p",
     "basis_mod_p",
+    "consistent_choices_mod_p",
     "random_primes",
     "unlucky_prime_bound",
     "values_mod_p",
@@ -239,3 +240,74 @@ def values_mod_p(zpolys: Sequence, ring: Ring, zfunction, prime: int,
               'print("@V" + string(deg(u_ / gcd(u_, diff(u_, t_)))));\n')
     out = session().run(script, timeout)
     return int(next(ln for ln in out.splitlines() if ln.startswith("@V"))[2:])
+
+
+# a depth-first search over one candidate polynomial per level: g_[k] is the standard basis of
+# the ideal with the choices of levels 1..k-1, extended by each candidate in turn (std(G, f)
+# with G a standard basis adds one polynomial, far cheaper than a basis from scratch)
+_CHOICES = """
+int cn_ = size(cc_); int ccalls_ = 0; int cfound_ = 0; int cd_ = 1; ideal ch_;
+list cg_; cg_[1] = std(i_); intvec cat_ = 0:cn_;
+if (deg(cg_[1][1]) == 0) { cd_ = 0; }
+while (cd_ >= 1) {
+  cat_[cd_] = cat_[cd_] + 1;
+  if (cat_[cd_] > size(cc_[cd_])) { cat_[cd_] = 0; cd_ = cd_ - 1; continue; }
+  if (ccalls_ >= cbudget_) { break; }
+  ccalls_ = ccalls_ + 1;
+  ch_ = std(cg_[cd_], cc_[cd_][cat_[cd_]]);
+  if (deg(ch_[1]) != 0) {
+    if (cd_ == cn_) { print("@M" + string(cat_)); cfound_ = cfound_ + 1; if (cfound_ >= climit_) { break; } }
+    else { cg_[cd_ + 1] = ch_; cd_ = cd_ + 1; }
+  }
+}
+print("@N" + string(ccalls_));
+kill cn_, ccalls_, cfound_, cd_, cat_, climit_, cbudget_;
+"""
+
+
+def consistent_choices_mod_p(zpolys: Sequence, ring: Ring, prime: int, choices: Sequence[Sequence],
+                             *, limit: int, budget: int,
+                             timeout: float | None = None) -> tuple[list[tuple[int, ...]], int]:
+    """The first ``limit`` ways to add one polynomial of each level of ``choices`` to ``zpolys``
+    consistently modulo ``prime``, in depth-first order, within ``budget`` tests.
+
+    A level's candidates are tried in their order, each added to the ideal of the choices
+    above it; a consistent one (1 not in the ideal) opens the next level.  The whole search
+    is one Singular script: the signed-map searches test thousands of partial maps, and a
+    script per test cost a round trip and a basis from scratch each.
+
+    Returns
+    -------
+    tuple
+        ``(choices found, as candidate indices per level; tests made)``.
+
+    Examples
+    --------
+    >>> from cas_plugin.algebra.singular import singular_path
+    >>> R = Ring(["x", "y"])
+    >>> x, y = R.zctx.gens()
+    >>> choices = [[x - 1, x - 2, x + 1], [y - 1, y + 1]]  # y = x = +-1: two of six choices
+    >>> out = (consistent_choices_mod_p([x**2 - 1, y - x], R, 1000003, choices, limit=4, budget=99)
+    ...        if singular_path() else ([(0, 0), (2, 1)], 7))
+    >>> out
+    ([(0, 0), (2, 1)], 7)
+    """
+    if not choices:
+        return [()], 0
+    if ring.nvars == 0 or any(not level for level in choices):
+        raise ValueError("choices need unknowns and at least one candidate per level")
+    names = _names(ring.nvars)
+    # every candidate keeps its place (a zero one is the zero polynomial, not dropped)
+    levels = "".join(f"cc_[{k + 1}] = list({','.join(_text(p, prime, names) for p in level)});\n"
+                     for k, level in enumerate(choices))
+    script = (f"ring R_ = {prime}, ({','.join(names)}), dp; option(redSB);\n"
+              f"ideal i_ = {_ideal_text(zpolys, prime, names)};\n"
+              f"list cc_;\n{levels}int climit_ = {int(limit)}; int cbudget_ = {int(budget)};\n"
+              + _CHOICES)
+    found, calls = [], 0
+    for line in session().run(script, timeout).splitlines():
+        if line.startswith("@M"):
+            found.append(tuple(int(k) - 1 for k in line[2:].split(",")))
+        elif line.startswith("@N"):
+            calls = int(line[2:])
+    return found, calls

@@ -17,6 +17,7 @@ non-degenerate at ``s0`` (:func:`nondegeneracy`).  Both data-level verdicts,
 from __future__ import annotations
 
 import math
+from itertools import combinations
 from typing import Sequence
 
 import flint
@@ -28,7 +29,7 @@ from cas_plugin.engine.manifold import observe
 from cas_plugin.engine.real_branch import RealBranch
 from cas_plugin.engine.solutions import fraction_text
 
-__all__ = ["METHOD", "METHOD_IDEAL", "METHOD_REAL", "NONDEG", "Observation", "data_probability",
+__all__ = ["EXPANSION_SIZE", "METHOD", "METHOD_IDEAL", "METHOD_REAL", "NONDEG", "Observation", "data_probability",
            "free_directions", "monomial_text", "nondegeneracy", "observation_system"]
 
 METHOD = ("observable space of the branch of the contact manifold through s0: exact power "
@@ -172,9 +173,17 @@ def _row_to_z(row, ring) -> list:
     return [ring.zctx.from_dict({m: int((c * den).p) for m, c in poly.terms()}) for poly in row]
 
 
+# up to this size the determinant is expanded by minors (n 2^(n-1) products, no division);
+# Bareiss's exact divisions of polynomials with 1,000-bit coefficients took 2.4-3.9 s for the
+# 6 x 6 matrices of wrench models, the expansion 0.16-0.18 s
+EXPANSION_SIZE = 7
+
+
 def _determinant(M, ring):
-    """Bareiss fraction-free determinant of a square matrix of integer polynomials."""
+    """Determinant of a square matrix of integer polynomials, by minors or by Bareiss."""
     n = len(M)
+    if n <= EXPANSION_SIZE:
+        return _expanded(M, ring)
     a = [list(r) for r in M]
     prev = ring.zctx.from_dict({(0,) * ring.nvars: 1})
     sign = 1
@@ -190,6 +199,24 @@ def _determinant(M, ring):
                 a[i][j] = (a[i][j] * a[k][k] - a[i][k] * a[k][j]) // prev
         prev = a[k][k]
     return a[n - 1][n - 1] * sign
+
+
+def _expanded(M, ring):
+    """Laplace expansion along the columns, each minor of the leading columns computed once."""
+    n = len(M)
+    minors = {(r,): M[r][0] for r in range(n)}  # rows -> minor of the first len(rows) columns
+    for k in range(1, n):
+        wider = {}
+        for rows in combinations(range(n), k + 1):
+            total = ring.zctx.from_dict({})
+            for pos, r in enumerate(rows):
+                minor = minors[rows[:pos] + rows[pos + 1:]]
+                if minor.is_zero() or M[r][k].is_zero():
+                    continue
+                total = total - M[r][k] * minor if (k - pos) % 2 else total + M[r][k] * minor
+            wider[rows] = total
+        minors = wider
+    return minors[tuple(range(n))]
 
 
 def monomial_text(ring: Ring, exps) -> str:

@@ -16,7 +16,7 @@ from typing import Mapping, Sequence
 import flint
 
 from cas_plugin.algebra.ideal import Ideal
-from cas_plugin.algebra.modular import basis_mod_p
+from cas_plugin.algebra.modular import basis_mod_p, consistent_choices_mod_p
 from cas_plugin.algebra.polys import Ring, to_fmpz_primitive
 
 __all__ = ["affine_maps_through", "affine_text", "find_affine_maps", "find_signed_maps", "parse_affine", "prove_fit",
@@ -109,8 +109,32 @@ def find_signed_maps(ideal: Ideal, targets: Sequence[str], source_values: Mappin
         return found
     if ideal.dimension == 0 and set(targets) == set(ring.names):
         return _finite_maps(ideal, targets, sources, preferred, value, text, limit, budget)
+    if ideal.modular:
+        return _maps_mod_p(ideal, targets, sources, preferred, value, text, fixes, limit, budget)
     search(0, ideal, {})
     return found
+
+
+def _maps_mod_p(ideal: Ideal, targets, sources, preferred, value, text, fixes, limit, budget):
+    """The general search modulo the first prime, as one Singular script.
+
+    The same maps in the same order within the same ``budget`` of tests as the search over
+    partial maps, whose thousands of tests each cost a round trip and a basis from scratch.
+    """
+    levels = []
+    for t in targets:
+        level, seen = [], set()
+        for sign, src in _candidates(t, sources, preferred.get(t)):
+            v = value(sign, src)
+            key = (int(v.p), int(v.q))
+            if key not in seen:
+                seen.add(key)
+                level.append((fixes(t, v), text(sign, src)))
+        levels.append(level)
+    chosen, _ = consistent_choices_mod_p(ideal.zgenerators, ideal.ring, ideal.backend.primes[0],
+                                         [[f for f, _ in level] for level in levels],
+                                         limit=limit, budget=budget)
+    return [{t: levels[i][k][1] for i, (t, k) in enumerate(zip(targets, ks))} for ks in chosen]
 
 
 def _finite_maps(ideal: Ideal, targets, sources, preferred, value, text, limit, budget):

@@ -17,8 +17,8 @@ import pytest
 
 from cas_plugin.algebra.backends import ModularBackend, get_backend, resolve_backend_name
 from cas_plugin.algebra.ideal import Ideal, same_variety, unit_within
-from cas_plugin.algebra.modular import (PRIME_BITS, basis_mod_p, random_primes,
-                                        unlucky_prime_bound, values_mod_p)
+from cas_plugin.algebra.modular import (PRIME_BITS, basis_mod_p, consistent_choices_mod_p,
+                                        random_primes, unlucky_prime_bound, values_mod_p)
 from cas_plugin.algebra.polys import Ring
 from cas_plugin.algebra.singular import SingularSession, session
 from cas_plugin.errors import BudgetExceededError, ComputationError
@@ -99,6 +99,48 @@ def test_modular_and_exact_agree_on_facts_of_small_systems():
             assert not mod.contains_z(exact.zgenerators[0] + 1)
     sub, full = Ideal(R, systems[1][:2], EVERY), Ideal(R, systems[1], EVERY)
     assert same_variety(sub, full) == same_variety(Ideal(R, systems[1][:2]), Ideal(R, systems[1]))
+
+
+
+def _choices_one_basis_per_test(polys, ring, prime, choices, limit, budget):
+    """The reference: the depth-first search with a basis from scratch per test."""
+    found, calls = [], 0
+
+    def search(level, chosen):
+        nonlocal calls
+        for k, f in enumerate(choices[level]):
+            if calls >= budget or len(found) >= limit:
+                return
+            calls += 1
+            if not basis_mod_p(polys + [choices[i][j] for i, j in enumerate(chosen)] + [f],
+                               ring, prime, count=False).unit:
+                if level + 1 == len(choices):
+                    found.append(tuple(chosen + [k]))
+                else:
+                    search(level + 1, chosen + [k])
+
+    search(0, [])
+    return found, calls
+
+
+def test_consistent_choices_are_the_search_with_one_basis_per_test():
+    R = Ring(["x", "y", "z"])
+    x, y, z = R.zctx.gens()
+    prime = random_primes(3)[0]
+    # a curve (x^2 + y^2 = 25, z = x + y); by hand, the points with all three among the values
+    # are (3, 4, 7), (-3, 4, 1), (4, 3, 7), (4, -3, 1), (+-5, 0, +-5), (0, +-5, +-5)
+    polys = [x**2 + y**2 - 25, z - x - y]
+    values = [3, -3, 4, -4, 5, -5, 0, 1, 7]
+    choices = [[v - c for c in values] for v in (x, y, z)]
+    every = _choices_one_basis_per_test(polys, R, prime, choices, 100, 10**4)
+    assert every[0] == [(0, 2, 8), (1, 2, 7), (2, 0, 8), (2, 1, 7), (4, 6, 4), (5, 6, 5),
+                        (6, 4, 4), (6, 5, 5)]
+    for limit, budget in ((100, 10**4), (3, 10**4), (100, 40), (100, 0), (1, 1)):
+        assert consistent_choices_mod_p(polys, R, prime, choices, limit=limit, budget=budget) == \
+            _choices_one_basis_per_test(polys, R, prime, choices, limit, budget)
+    # an inconsistent system has no choices; no levels is the one empty choice
+    assert consistent_choices_mod_p([x - 1, x - 2], R, prime, choices, limit=5, budget=99) == ([], 0)
+    assert consistent_choices_mod_p(polys, R, prime, [], limit=5, budget=99) == ([()], 0)
 
 
 def test_the_hard_fixture_is_decided_consistent_modulo_primes(hard_system):

@@ -260,3 +260,32 @@ def test_state_and_pair_decisions_follow_the_data_level():
     assert verdict.value == "indistinguishable"  # data level: no estimator can tell F from 2F
     assert evidence["coefficient_verdict"] == "distinguishable"
     assert reason
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 6, 8])
+def test_the_nondegeneracy_determinant_is_the_determinant(n):
+    """Expansion by minors (n <= EXPANSION_SIZE) and Bareiss (larger) against SymPy's det."""
+    import random
+
+    import sympy
+    from sympy.polys.matrices import DomainMatrix
+
+    from cas_plugin.engine.observation import EXPANSION_SIZE, _determinant
+
+    R = Ring(["x", "y"])
+    rng = random.Random(n)
+    x, y = sympy.symbols("x y")
+    entries = [[rng.choice((0, 1, -2, 3)) + rng.choice((0, 1, -1, 2)) * x
+                + rng.choice((0, 1, -3)) * x * y for _ in range(n)] for _ in range(n)]
+    if n > 1:
+        entries[0][0] = 0  # a zero pivot: Bareiss swaps rows, the expansion skips it
+    names = (x, y)
+    M = [[R.zctx.from_dict({m: int(c) for m, c in sympy.Poly(e, *names).terms()})
+          for e in row] for row in entries]
+    # SymPy's own determinant over ZZ[x, y] (a Poly of its expression form takes minutes)
+    matrix = DomainMatrix.from_Matrix(sympy.Matrix(entries))
+    expected = sympy.Poly(matrix.domain.to_sympy(matrix.det()), *names)
+    got = _determinant(M, R)
+    assert got == R.zctx.from_dict({m: int(c) for m, c in expected.terms()})
+    assert not got.is_zero()
+    assert (n <= EXPANSION_SIZE) == (n < 8)

@@ -8,6 +8,7 @@ witness search on finite solution sets.  Budgeted bases are in ``test_ideal.py``
 
 from __future__ import annotations
 
+import shutil
 from fractions import Fraction
 from itertools import combinations
 
@@ -15,6 +16,7 @@ import flint
 import pytest
 import sympy
 
+from cas_plugin.algebra.backends import ModularBackend
 from cas_plugin.algebra.ideal import Ideal
 from cas_plugin.algebra.polys import Ring, Substitution, to_fmpz_primitive
 from cas_plugin.engine.certificates import (UnitTest, _connected, certificate_notes,
@@ -181,6 +183,31 @@ def test_signed_maps_on_a_finite_solution_set():
     ideal = Ideal(R, [q1 - flint.fmpq(2, 3), q2 - flint.fmpq(1, 2)])
     assert find_signed_maps(ideal, ["q1", "q2"],
                             {"p1": Fraction(2, 3), "p2": Fraction(5, 7)}) == []
+
+
+
+@pytest.mark.skipif(shutil.which("Singular") is None, reason="Singular not on PATH (CI installs it)")
+def test_signed_maps_on_a_family_are_the_same_modulo_a_prime_and_over_q():
+    # q1^2 + q2^2 = 1, q3 = q1 q2 (a curve) at p = (3/5, 4/5, 12/25): by hand, q1 = +-p1 or
+    # +-p2 with q2 the other (either sign) and q3 = +-p3 to match, then (0, +-1, 0), (+-1, 0, 0)
+    R = Ring(["q1", "q2", "q3"])
+    q1, q2, q3 = R.gen("q1"), R.gen("q2"), R.gen("q3")
+    polys = [q1 ** 2 + q2 ** 2 - 1, q3 - q1 * q2]
+    point = {"p1": Fraction(3, 5), "p2": Fraction(4, 5), "p3": Fraction(12, 25)}
+    expected = [("p1", "p2", "p3"), ("p1", "-p2", "-p3"), ("-p1", "p2", "-p3"),
+                ("-p1", "-p2", "p3"), ("p2", "p1", "p3"), ("p2", "-p1", "-p3"),
+                ("-p2", "p1", "-p3"), ("-p2", "-p1", "p3"), ("0", "1", "0"), ("0", "-1", "0"),
+                ("1", "0", "0"), ("-1", "0", "0")]
+    exact = Ideal(R, polys)
+    modular = Ideal(R, polys, ModularBackend(min_unknowns=0))
+    assert modular.modular and not exact.modular and exact.dimension == 1
+    # 30 tests reach the second map: q1 = p1 is test 1, q2 = p2 test 4, q3 = p3 test 9, ...,
+    # q3 = -p3 under q2 = -p2 test 20, then q2's last five and q1 = -p1, q2 = p1 (29, 30)
+    for limit, budget, found in ((20, 4000, 12), (5, 4000, 5), (20, 30, 2)):
+        maps = [find_signed_maps(ideal, ["q1", "q2", "q3"], point, limit=limit, budget=budget)
+                for ideal in (exact, modular)]
+        assert maps[0] == maps[1]
+        assert [tuple(m[t] for t in ("q1", "q2", "q3")) for m in maps[0]] == expected[:found]
 
 
 # ---------------------------------------------------------------- the other direction's witness
