@@ -16,24 +16,11 @@ from typing import Mapping, Sequence
 import flint
 
 from cas_plugin.algebra.ideal import Ideal
-from cas_plugin.algebra.modular import basis_mod_p, consistent_choices_mod_p
+from cas_plugin.algebra.modular import consistent_choices_mod_p
 from cas_plugin.algebra.polys import Ring, to_fmpz_primitive
 
 __all__ = ["affine_maps_through", "affine_text", "find_affine_maps", "find_signed_maps", "parse_affine", "prove_fit",
            "prove_map", "rational_points"]
-
-
-def _consistent(ideal: Ideal) -> bool:
-    """Whether a partial map is consistent: over Q, or modulo one prime on the modular path.
-
-    The search only filters candidates: every complete map it returns is proved exactly
-    (:func:`prove_map`) before it counts, so one prime (no second prime, no solution count)
-    suffices here; an unlucky prime could only hide a map, with the usual small probability.
-    """
-    if ideal.modular:
-        return not basis_mod_p(ideal.zgenerators, ideal.ring, ideal.backend.primes[0],
-                               count=False).unit
-    return not ideal.is_unit
 
 
 def _candidates(target: str, source_names: Sequence[str], preferred: str | None):
@@ -54,7 +41,9 @@ def find_signed_maps(ideal: Ideal, targets: Sequence[str], source_values: Mappin
 
     ``ideal`` lives in a ring containing the ``targets``; ``source_values`` are the
     rational values of the source parameters at the point.  Returns up to ``limit``
-    complete maps, as text (``"-p3"``).
+    complete maps, as text (``"-p3"``), found depth first within ``budget`` tests of partial
+    maps; modulo primes the whole search is one Singular script
+    (:func:`~cas_plugin.algebra.modular.consistent_choices_mod_p`).
     """
     ring = ideal.ring
     preferred = dict(preferred or {})
@@ -81,6 +70,17 @@ def find_signed_maps(ideal: Ideal, targets: Sequence[str], source_values: Mappin
             return "0"
         return (src if sign > 0 else f"-{src}")
 
+    def level(t):
+        # one candidate per value: two sources (or +-1 and a source) may share one
+        out, seen = [], set()
+        for sign, src in _candidates(t, sources, preferred.get(t)):
+            v = value(sign, src)
+            key = (int(v.p), int(v.q))  # hashing an fmpq goes through Fraction, slowly
+            if key not in seen:
+                seen.add(key)
+                out.append((fixes(t, v), text(sign, src)))
+        return out
+
     def search(i, current: Ideal, chosen: dict):
         nonlocal calls
         if len(found) >= limit or calls > budget:
@@ -89,17 +89,11 @@ def find_signed_maps(ideal: Ideal, targets: Sequence[str], source_values: Mappin
             found.append(dict(chosen))
             return
         t = targets[i]
-        tried = set()
-        for sign, src in _candidates(t, sources, preferred.get(t)):
-            v = value(sign, src)
-            key = (int(v.p), int(v.q))
-            if key in tried:
-                continue
-            tried.add(key)
+        for fix, label in levels[i]:
             calls += 1
-            nxt = Ideal(ring, list(current.zbasis) + [fixes(t, v)], current.backend)
-            if _consistent(nxt):
-                chosen[t] = text(sign, src)
+            nxt = Ideal(ring, list(current.zbasis) + [fix], current.backend)
+            if not nxt.is_unit:
+                chosen[t] = label
                 search(i + 1, nxt, chosen)
                 del chosen[t]
                 if len(found) >= limit:
@@ -109,30 +103,24 @@ def find_signed_maps(ideal: Ideal, targets: Sequence[str], source_values: Mappin
         return found
     if ideal.dimension == 0 and set(targets) == set(ring.names):
         return _finite_maps(ideal, targets, sources, preferred, value, text, limit, budget)
+    levels = [level(t) for t in targets]
     if ideal.modular:
-        return _maps_mod_p(ideal, targets, sources, preferred, value, text, fixes, limit, budget)
+        return _maps_mod_p(ideal, targets, levels, limit, budget)
     search(0, ideal, {})
     return found
 
 
-def _maps_mod_p(ideal: Ideal, targets, sources, preferred, value, text, fixes, limit, budget):
+def _maps_mod_p(ideal: Ideal, targets, levels, limit, budget):
     """The general search modulo the first prime, as one Singular script.
 
     The same maps in the same order within the same ``budget`` of tests as the search over
     partial maps, whose thousands of tests each cost a round trip and a basis from scratch.
+    The search only filters candidates: every complete map it returns is proved exactly
+    (:func:`prove_map`) before it counts, so one prime (no second prime, no solution count)
+    suffices here; an unlucky prime could only hide a map, with the usual small probability.
     """
-    levels = []
-    for t in targets:
-        level, seen = [], set()
-        for sign, src in _candidates(t, sources, preferred.get(t)):
-            v = value(sign, src)
-            key = (int(v.p), int(v.q))
-            if key not in seen:
-                seen.add(key)
-                level.append((fixes(t, v), text(sign, src)))
-        levels.append(level)
     chosen, _ = consistent_choices_mod_p(ideal.zgenerators, ideal.ring, ideal.backend.primes[0],
-                                         [[f for f, _ in level] for level in levels],
+                                         [[fix for fix, _ in level] for level in levels],
                                          limit=limit, budget=budget)
     return [{t: levels[i][k][1] for i, (t, k) in enumerate(zip(targets, ks))} for ks in chosen]
 
