@@ -256,7 +256,9 @@ while (cd_ >= 1) {
   ccalls_ = ccalls_ + 1;
   ch_ = std(cg_[cd_], cc_[cd_][cat_[cd_]]);
   if (deg(ch_[1]) != 0) {
-    if (cd_ == cn_) { print("@M" + string(cat_)); cfound_ = cfound_ + 1; if (cfound_ >= climit_) { break; } }
+    if (cd_ == cn_) {
+      print("@M" + string(cat_)); cfound_ = cfound_ + 1; if (cfound_ >= climit_) { break; }
+    }
     else { cg_[cd_ + 1] = ch_; cd_ = cd_ + 1; }
   }
 }

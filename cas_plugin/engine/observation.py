@@ -29,8 +29,9 @@ from cas_plugin.engine.manifold import observe
 from cas_plugin.engine.real_branch import RealBranch
 from cas_plugin.engine.solutions import fraction_text
 
-__all__ = ["EXPANSION_SIZE", "METHOD", "METHOD_IDEAL", "METHOD_REAL", "NONDEG", "Observation", "data_probability",
-           "free_directions", "monomial_text", "nondegeneracy", "observation_system"]
+__all__ = ["EXPANSION_SIZE", "METHOD", "METHOD_IDEAL", "METHOD_REAL", "NONDEG", "Observation",
+           "data_probability", "free_directions", "monomial_text", "nondegeneracy",
+           "observation_system"]
 
 METHOD = ("observable space of the branch of the contact manifold through s0: exact power "
           "series of the sensor monomials along random lines of its chart (implicit function "

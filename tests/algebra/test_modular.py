@@ -139,7 +139,8 @@ def test_consistent_choices_are_the_search_with_one_basis_per_test():
         assert consistent_choices_mod_p(polys, R, prime, choices, limit=limit, budget=budget) == \
             _choices_one_basis_per_test(polys, R, prime, choices, limit, budget)
     # an inconsistent system has no choices; no levels is the one empty choice
-    assert consistent_choices_mod_p([x - 1, x - 2], R, prime, choices, limit=5, budget=99) == ([], 0)
+    assert consistent_choices_mod_p([x - 1, x - 2], R, prime, choices, limit=5,
+                                    budget=99) == ([], 0)
     assert consistent_choices_mod_p(polys, R, prime, [], limit=5, budget=99) == ([()], 0)
 
 

@@ -186,7 +186,8 @@ def test_signed_maps_on_a_finite_solution_set():
 
 
 
-@pytest.mark.skipif(shutil.which("Singular") is None, reason="Singular not on PATH (CI installs it)")
+@pytest.mark.skipif(shutil.which("Singular") is None,
+                    reason="Singular not on PATH (CI installs it)")
 def test_signed_maps_on_a_family_are_the_same_modulo_a_prime_and_over_q():
     # q1^2 + q2^2 = 1, q3 = q1 q2 (a curve) at p = (3/5, 4/5, 12/25): by hand, q1 = +-p1 or
     # +-p2 with q2 the other (either sign) and q3 = +-p3 to match, then (0, +-1, 0), (+-1, 0, 0)
