@@ -127,7 +127,7 @@ class VerdictSource:
         if self._indexed(model):
             row = self.base.entry(model.name)
             if row is not None and row.status == "ok":
-                return Outcome("ok", _row_data(row))
+                return Outcome("ok", row.data())
         return self._ensure(model, lambda: self.base.ensure_identifiability(
             model, budget=self.budget))
 
@@ -136,7 +136,7 @@ class VerdictSource:
         if self._indexed(model_a) and self._indexed(model_b):
             row = self.base.entry(model_a.name, model_b.name, given)
             if row is not None and row.status == "ok":
-                return Outcome("ok", _row_data(row))
+                return Outcome("ok", row.data())
         return self._ensure(model_a, lambda: self.base.ensure_distinguishability(
             model_a, model_b, given=given, budget=self.budget), model_b)
 
@@ -152,8 +152,3 @@ class VerdictSource:
             if m is not None:
                 self._indexed_ok.pop(id(m), None)
         return Outcome("ok", result.to_dict(), None, self.engine_calls > before)
-
-
-def _row_data(row) -> dict:
-    """A stored result as plain data (the stored JSON under the row's names, and seconds)."""
-    return row.data()
