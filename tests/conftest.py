@@ -97,6 +97,20 @@ def cli():
 
 
 HARD_SYSTEM = DATA_DIR / "hard" / "consistent_12_unknowns.json"
+CROSSING_TRIALS = DATA_DIR / "hard" / "crossing_edges_trials.json"
+
+
+def _parsed_system(names, texts):
+    """``(ring, integer polynomials)`` of polynomial texts, with the whitelist parser."""
+    import sympy
+
+    from cas_plugin.algebra.polys import Ring, to_fmpz_primitive
+    from cas_plugin.model.expressions import parse_expression
+
+    ring = Ring(names)
+    symbols = {n: sympy.Symbol(n) for n in ring.names}
+    return ring, [to_fmpz_primitive(ring.from_sympy(parse_expression(
+        t.replace("^", "**"), symbols, rational=True)), ring) for t in texts]
 
 
 @pytest.fixture(scope="session")
@@ -106,16 +120,17 @@ def hard_system():
 
     Returns ``(ring, integer polynomials)``, parsed with the whitelist parser.
     """
-    import sympy
-
-    from cas_plugin.algebra.polys import Ring, to_fmpz_primitive
-    from cas_plugin.model.expressions import parse_expression
-
     data = json.loads(HARD_SYSTEM.read_text())
-    ring = Ring(data["names"])
-    symbols = {n: sympy.Symbol(n) for n in ring.names}
-    return ring, [to_fmpz_primitive(ring.from_sympy(parse_expression(
-        t.replace("^", "**"), symbols, rational=True)), ring) for t in data["polys"]]
+    return _parsed_system(data["names"], data["polys"])
+
+
+@pytest.fixture(scope="session")
+def crossing_trials():
+    """Two 14-equation trial systems in 22 unknowns (seven rotations) of a crossing-edge
+    certificate search: ``{"consistent": (ring, polys), "contradictory": (ring, polys)}``."""
+    data = json.loads(CROSSING_TRIALS.read_text())
+    return {key: _parsed_system(data["names"], data[key])
+            for key in ("consistent", "contradictory")}
 
 
 class _FakePrinter:

@@ -26,6 +26,11 @@ __all__ = ["ConsistencyProof", "NumericPoint", "certify", "numeric_points", "pro
 _PREC = 128  # bits of the ball arithmetic of the Krawczyk test
 _NEWTON_STEPS = 60
 _STARTS = 3  # random starts of prove_consistent
+# evaluations of the system a real-angle start may take: in a first look, and otherwise.  On
+# two slow catalogue pairs the 198 starts that converged took 5-97 (90% at most 26-51); the
+# 183 that failed up to 714, 90% of them more than 17-25
+_LOOK_EVALUATIONS = 40
+_ANGLE_EVALUATIONS = 120
 
 
 @dataclass(frozen=True)
@@ -64,11 +69,14 @@ class NumericPoint:
     system: object = field(default=None, repr=False, compare=False)
 
 
-def numeric_points(ring, polys: Sequence, seed: int = 0, starts: int = _STARTS):
+def numeric_points(ring, polys: Sequence, seed: int = 0, starts: int = _STARTS,
+                   real_only: bool = False):
     """Numerical complex zeros of ``polys`` by Gauss-Newton steps from random starts.
 
-    Yields a :class:`NumericPoint` for each of ``starts`` random complex starts that
-    converges (none for a contradictory system, and none proves anything by itself).
+    Yields a :class:`NumericPoint` for each of ``starts`` random starts that converges (none
+    for a contradictory system, and none proves anything by itself).  Where the system holds
+    rotations (``c^2 + s^2 - 1``), two of three starts are real angles (:func:`_angle_newton`);
+    with ``real_only`` all are, and a system without rotations gets none (a cheap first look).
 
     Examples
     --------
@@ -86,8 +94,16 @@ def numeric_points(ring, polys: Sequence, seed: int = 0, starts: int = _STARTS):
         return  # nothing to solve, or a nonzero constant
     system = _Numeric(terms, ring.nvars)
     rng = np.random.default_rng(seed)
-    for _ in range(starts):
-        x = _newton(system, rng.normal(size=ring.nvars) + 1j * rng.normal(size=ring.nvars))
+    circles = _circles(terms)
+    if real_only and not circles:
+        return
+    for start in range(starts):
+        if circles and (real_only or start % 3 != 2):
+            x = _angle_newton(system, circles, rng.uniform(0, 2 * np.pi, len(circles)),
+                              rng.normal(size=ring.nvars - 2 * len(circles)),
+                              _LOOK_EVALUATIONS if real_only else _ANGLE_EVALUATIONS)
+        else:
+            x = _newton(system, rng.normal(size=ring.nvars) + 1j * rng.normal(size=ring.nvars))
         if x is not None:
             free = _pivot_columns(system(x)[1])
             yield NumericPoint(tuple(complex(v) for v in x), tuple(free), len(free), len(terms),
@@ -183,28 +199,84 @@ def _newton(system, x):
     overshoot on the high-degree systems of several contacts: on ten hard trial systems of
     22-28 unknowns, 16 starts converged 3-16 times with damping and 0-13 times without.
     """
+    return _descend(lambda y: (*system(y), y), x)
+
+
+def _angle_newton(system, circles, angles, rest, evaluations: int | None = None):
+    """:func:`_newton` over real angles ``(c, s) = (cos t, sin t)`` of the ``circles``.
+
+    A rotation's cosine and sine satisfy ``c^2 + s^2 = 1``; over C that curve has asymptotes
+    ``c = +-i s``, and Gauss-Newton from complex starts slides out along them: on seven
+    consistent 14-equation trial systems of crossing edges (rotations only, solution sets of
+    dimension 1-2) every one of 24 complex starts ended at coordinates of several hundred,
+    the residual stalled near 1e-2.  Real angles cannot leave the circles, and a system with
+    real solutions (geometry often has them) converged there from 21-34 of 40 starts in about
+    5 ms each (a failed start about 7 ms, a failed complex one 40 ms).  The other unknowns,
+    ``rest``, stay real too.  A start is given up after ``evaluations`` of the system: on
+    larger systems (face-face prefixes) a failed start took up to 714 of 0.4 ms each.
+    """
     import numpy as np
 
-    f, J = system(x)
-    norm = np.linalg.norm(f)
+    cos, sin = (np.array(side) for side in zip(*circles))
+    others = np.setdiff1d(np.arange(system.n), np.concatenate([cos, sin]))
+    k = len(circles)
+
+    def evaluate(u):
+        x = np.zeros(system.n, dtype=complex)
+        x[cos], x[sin], x[others] = np.cos(u[:k]), np.sin(u[:k]), u[k:]
+        f, J = system(x)
+        # d/dt of (cos t, sin t) is (-sin t, cos t): the chain rule on the two columns
+        Ju = np.hstack([J[:, sin] * x[cos] - J[:, cos] * x[sin], J[:, others]])
+        return f.real, Ju.real, x
+
+    return _descend(evaluate, np.concatenate([angles, rest]), evaluations)
+
+
+def _descend(evaluate, u, evaluations: int | None = None):
+    """Damped minimum-norm Gauss-Newton in the coordinates ``u``; the point ``x`` or None.
+
+    ``evaluate(u)`` gives the residual, its Jacobian in ``u`` and the point ``x`` they are at;
+    past ``evaluations`` of it (halved steps included) the start is given up.
+    """
+    import numpy as np
+
+    f, J, x = evaluate(u)
+    norm, spent = np.linalg.norm(f), 1
     for _ in range(_NEWTON_STEPS):
         if not np.isfinite(norm):
             return None
         if np.abs(f).max() < 1e-13 * max(1.0, np.abs(x).max()):
             return x
-        dx = np.linalg.lstsq(J, f, rcond=None)[0]
+        du = np.linalg.lstsq(J, f, rcond=None)[0]
         t = 1.0
         while True:
-            y = x - t * dx
-            g, K = system(y)
+            if evaluations is not None and spent >= evaluations:
+                return None
+            v = u - t * du
+            g, K, y = evaluate(v)
+            spent += 1
             now = np.linalg.norm(g)
             if np.isfinite(now) and now < (1 - t / 4) * norm:
                 break
             t /= 2
             if t < 1e-4:
                 return None  # no descent: a local minimum of the residual, not a zero
-        x, f, J, norm = y, g, K, now
+        u, f, J, x, norm = v, g, K, y, now
     return None
+
+
+def _circles(terms) -> list[tuple[int, int]]:
+    """Disjoint pairs ``(c, s)`` of unknowns whose ``c^2 + s^2 - 1`` is in the system."""
+    circles, used = [], set()
+    for E, c in terms:
+        # _terms lists the monomials in degrevlex order: two squares, then the constant
+        if len(c) != 3 or (E.sum(axis=1) != [2, 2, 0]).any() or (E[:2].max(axis=1) != 2).any():
+            continue
+        pair = tuple(int(e.argmax()) for e in E[:2])
+        if c[0] == c[1] == -c[2] and pair[0] != pair[1] and not used & set(pair):
+            circles.append(pair)
+            used |= set(pair)
+    return circles
 
 
 def certify(ring, polys, point: NumericPoint) -> ConsistencyProof | None:

@@ -21,10 +21,11 @@ from cas_plugin.algebra.ideal import Ideal, same_variety, unit_within
 from cas_plugin.algebra.polys import Ring, Substitution
 
 __all__ = ["CONTRADICTION_TRIES", "DELETION_BUDGET", "EXHAUSTIVE_LIMIT", "EXHAUSTIVE_SECONDS",
-           "MINIMUM_SECONDS", "MODULAR_TRIALS_BUDGET", "MODULAR_TRIAL_SECONDS", "POINT_STARTS",
-           "QUICK_SECONDS", "SLICE_SECONDS", "TRIAL_FORK_UNKNOWNS", "TRIAL_SECONDS", "UnitTest",
-           "certificate_notes", "minimal_subset", "shortest_contradiction", "shortest_prefix",
-           "smallest_contradiction", "trial_budget", "trial_seconds", "unlucky_notes"]
+           "LONG_TRIAL_SECONDS", "LOOK_STARTS", "MINIMUM_SECONDS", "MODULAR_TRIALS_BUDGET",
+           "MODULAR_TRIAL_SECONDS", "POINT_STARTS", "QUICK_SECONDS", "SLICE_SECONDS",
+           "TRIAL_FORK_UNKNOWNS", "TRIAL_SECONDS", "UnitTest", "certificate_notes",
+           "minimal_subset", "shortest_contradiction", "shortest_prefix", "smallest_contradiction",
+           "trial_budget", "trial_seconds", "unlucky_notes"]
 
 EXHAUSTIVE_LIMIT = 600  # subsets tried when searching a minimum certificate of a solution set
 EXHAUSTIVE_SECONDS = 5.0  # and the time they may take (a 12-unknown data-level search: 99 s)
@@ -35,14 +36,18 @@ TRIAL_FORK_UNKNOWNS = 10
 MODULAR_TRIAL_SECONDS = 1.0  # per trial and prime on the modular path (see trial_seconds)
 MODULAR_TRIALS_BUDGET = 4.0  # all trials of one direction's prefix search, modular path
 # and of its deletion filter: every equation of a minimal certificate costs a trial proved
-# consistent, a point and a slice of 0.2-0.4 s in 22 unknowns
-DELETION_BUDGET = 12.0
+# consistent, a point and a slice of 0.2-1.5 s in 22 unknowns.  A crossing-edge pair's
+# 14-equation certificate took 6-8 s alone; with two rows at once (library build --jobs 2)
+# four such pairs ran out of 12 s and kept an undecided equation ("may not be minimal")
+DELETION_BUDGET = 20.0
 # and after it the search for a minimum below the minimal certificate: the minimal one is
 # the evidence, the minimum a refinement worth a second, not the budget
 MINIMUM_SECONDS = 1.0
 TRIAL_SECONDS = 1.0
+LONG_TRIAL_SECONDS = 5.0  # a deletion still undecided after whole trials (smallest_contradiction)
 QUICK_SECONDS = 0.15  # the first, short basis of a time-limited trial
 POINT_STARTS = 8  # Gauss-Newton starts looking for a point of a consistent trial system
+LOOK_STARTS = 2  # real-angle starts of the first look, before any basis (see UnitTest)
 SLICE_SECONDS = 0.3  # the basis of one slice through such a point
 
 
@@ -238,15 +243,18 @@ class UnitTest:
         self.kept = 0  # equations the last certificate search kept, their deletion undecided
         self.trials = 0
         self.proved_numerically = 0  # consistent trials proved by a point (see _has_point)
+        self._short_undecided: set[tuple] = set()  # trials whose short basis was undecided
 
-    def __call__(self, polys, quick: bool = False) -> bool | None:
+    def __call__(self, polys, quick: bool = False, look: bool | None = None,
+                 limit: float | None = None) -> bool | None:
         """True (contradictory), False (consistent) or None; ``quick``: the short basis only.
 
-        A time-limited trial gets the short basis, then a point search, then the full basis;
+        A time-limited trial gets a first look for a point from real angles (``look``; by
+        default unless ``quick``), the short basis, then a point search, then the full basis;
         a ``quick`` one stops after the short basis (the bisection of a prefix search, the
-        first pass of a deletion filter).
+        first pass of a deletion filter).  ``limit`` replaces its time limit (seconds).
         """
-        seconds = self.seconds
+        seconds = self.seconds if self.seconds is None or limit is None else limit
         if self.deadline is not None:
             left = self.deadline - time.monotonic()
             if left <= 0:
@@ -263,16 +271,34 @@ class UnitTest:
                     sliced = None  # a nonzero constant: the slice says nothing
                     break
                 sliced.append(p)
-            if sliced is not None and not Ideal(small, sliced, self.backend).is_unit:
+            # bounded like the trial: a sliced subset of a few equations can still be a
+            # positive-dimensional basis of minutes (measured: 204 s for 4 equations)
+            if sliced is not None and unit_within(Ideal(small, sliced, self.backend),
+                                                  seconds) is False:
                 return False
         self.trials += 1
         if seconds is not None:
+            # a first look from real angles: a few milliseconds where the system holds
+            # rotations, and a consistent trial is proved without a basis.  Whole trials and
+            # the deletion filter's quick pass look; a prefix bisection does not (its
+            # undecided short prefixes need slices of many unknowns, undecided in turn)
+            if (not quick if look is None else look) and self._has_point(
+                    polys, min(QUICK_SECONDS, seconds), LOOK_STARTS, real_only=True):
+                self.proved_numerically += 1
+                return False
             # most trials are decided by a quick basis (contradictory ones nearly always);
-            # a consistent one that is not may still have a point proving it
-            answer = unit_within(Ideal(self.ring, polys, self.backend), min(QUICK_SECONDS, seconds))
-            if answer is not None or quick:
-                self.undecided += answer is None
-                return answer
+            # a consistent one that is not may still have a point proving it.  A deletion
+            # filter's second pass repeats trials its quick first pass left undecided (the
+            # same polynomial objects): their short basis is not computed again
+            key = tuple(map(id, polys))
+            if quick or key not in self._short_undecided:
+                answer = unit_within(Ideal(self.ring, polys, self.backend),
+                                     min(QUICK_SECONDS, seconds))
+                if answer is None:
+                    self._short_undecided.add(key)
+                if answer is not None or quick:
+                    self.undecided += answer is None
+                    return answer
             if self._has_point(polys, seconds / 2):
                 self.proved_numerically += 1
                 return False
@@ -292,7 +318,8 @@ class UnitTest:
         """An integer polynomial of the ring as a rational one (what substitutions take)."""
         return self.ring.ctx.from_dict(dict(zip(z.monoms(), z.coeffs())))
 
-    def _has_point(self, polys, seconds) -> bool:
+    def _has_point(self, polys, seconds, starts: int = POINT_STARTS,
+                   real_only: bool = False) -> bool:
         """Whether a zero of ``polys`` is proved without their (possibly hours-long) basis.
 
         Gauss-Newton steps propose a complex zero (:func:`numeric_points`).  Where the
@@ -303,13 +330,14 @@ class UnitTest:
         the sliced system -- finitely many solutions, a quick basis, decided like any trial
         (modulo the primes on the modular path) -- has a solution exactly when that fibre
         does; a solution of it is one of ``polys``.  A contradictory or unlucky slice proves
-        nothing and the full basis decides.
+        nothing and the full basis decides.  ``starts`` and ``real_only`` go to
+        :func:`numeric_points` (the first look of a whole trial: two real-angle starts).
         """
         if sum(not p.is_zero() for p in polys) > self.ring.nvars:
             return False  # overdetermined: seldom independent, and contradictory ones are quick
         deadline = time.monotonic() + seconds
-        seed = self.seed * 7919 + self.trials
-        for start, point in enumerate(numeric_points(self.ring, polys, seed, POINT_STARTS)):
+        seed = (self.seed * 7919 + self.trials) * 2 + real_only  # the look: its own starts
+        for start, point in enumerate(numeric_points(self.ring, polys, seed, starts, real_only)):
             if point.rank == point.equations:
                 if certify(self.ring, polys, point) is not None:
                     return True
@@ -423,25 +451,30 @@ def smallest_contradiction(is_unit, polys, labels, *, try_limit: int = CONTRADIC
     """
     consistent: list[frozenset] = []
     keep = list(range(len(polys)))
-    pending, quick = list(reversed(range(len(polys)))), True
+    # a first pass with short bases only drops what is quickly contradictory; the deletions
+    # it leaves undecided get whole trials, tried again as long as the others shrink
+    # ``keep``: a consistent trial of 20 equations in 22 unknowns, undecided at 1 s, becomes
+    # one of 12 equations, decided in milliseconds.  What whole trials leave undecided gets
+    # long ones (LONG_TRIAL_SECONDS, within the search's budget): a consistent 14-equation
+    # trial of crossing edges can need a 1-6 s basis where its slices fail
+    stages = iter(("whole", "long"))
+    pending, stage = list(reversed(range(len(polys)))), "quick"
     while pending:
-        # a first pass with short bases only drops what is quickly contradictory; the
-        # deletions it leaves undecided get whole trials, tried again as long as the others
-        # shrink ``keep``: a consistent trial of 20 equations in 22 unknowns, undecided at
-        # 1 s, becomes one of 12 equations, decided in milliseconds
         before, undecided = len(keep), []
         for i in pending:
             trial = [k for k in keep if k != i]
-            answer = is_unit([polys[k] for k in trial], quick=quick)
+            answer = is_unit([polys[k] for k in trial], quick=stage == "quick", look=True,
+                             limit=LONG_TRIAL_SECONDS if stage == "long" else None)
             if answer:
                 keep = trial
             elif answer is False:
                 consistent.append(frozenset(trial))
             else:
                 undecided.append(i)
-        pending = undecided if quick or len(keep) < before else []
-        quick = False
         is_unit.kept = len(undecided)
+        if stage == "quick" or len(keep) == before:  # a stage is repeated while keep shrinks
+            stage = next(stages, None)
+        pending = undecided if stage else []
     if len(keep) == 1:  # nothing smaller can be contradictory
         return [labels[k] for k in keep], True, True
     if is_unit.kept:

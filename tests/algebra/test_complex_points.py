@@ -1,9 +1,12 @@
 """Proofs of consistency by certified complex points, and the trials they decide."""
 
-import numpy as np
+import shutil
 
-from cas_plugin.algebra.complex_points import (_newton, _Numeric, _terms, numeric_points,
-                                              prove_consistent)
+import numpy as np
+import pytest
+
+from cas_plugin.algebra.complex_points import (_circles, _newton, _Numeric, _terms,
+                                              numeric_points, prove_consistent)
 from cas_plugin.algebra.ideal import Ideal
 from cas_plugin.algebra.polys import Ring
 from cas_plugin.engine.certificates import UnitTest, smallest_contradiction
@@ -28,6 +31,40 @@ def test_damped_steps_reach_a_zero_where_a_full_step_overshoots():
     system = _Numeric([_terms(R.gen("x") ** 10 - 1)], 1)
     x = _newton(system, np.array([0.5 + 0j]))
     assert x is not None and abs(x[0] - 1) < 1e-12
+
+
+def test_circle_equations_are_found_whatever_their_sign():
+    R = Ring(["c", "s", "a", "b", "x"])
+    c, s, a, b, x = (R.gen(n) for n in R.names)
+    found = _circles([_terms(p) for p in [x * c - 1, 1 - a**2 - b**2, c**2 + s**2 - 1,
+                                          c**2 + x**2 - 1, c**2 + 2 * s**2 - 1, a * b + x**2 - 1]])
+    # c^2 + x^2 - 1 shares c with a pair already taken; the last two are no circles
+    assert found == [(2, 3), (0, 1)]
+
+
+@pytest.mark.skipif(shutil.which("Singular") is None, reason="the slice is decided modulo primes")
+def test_real_angles_reach_a_zero_where_complex_starts_slide_to_infinity(crossing_trials):
+    # seven rotations (c, s on c^2 + s^2 = 1), a solution set of dimension 1: from complex
+    # starts Gauss-Newton follows the asymptotes c = +-i s to coordinates of hundreds and stalls
+    ring, polys = crossing_trials["consistent"]
+    terms = [_terms(p) for p in polys]
+    assert len(_circles(terms)) == 7
+    system = _Numeric(terms, ring.nvars)
+    rng = np.random.default_rng(0)
+    starts = [rng.normal(size=ring.nvars) + 1j * rng.normal(size=ring.nvars) for _ in range(8)]
+    assert all(_newton(system, x) is None for x in starts)
+    points = [p for p in numeric_points(ring, polys, 0, 8) if p.rank < p.equations]
+    assert points  # found from the real-angle starts, dependent equations there
+    for point in points:
+        x = np.array(point.values)
+        assert np.abs(x.imag).max() == 0 and np.abs(system(x)[0]).max() < 1e-12
+    # so a trial is proved consistent by a point and a slice (its basis modulo a prime has
+    # dimension 1 in the rotations); the contradictory one has no point, and its basis is 1
+    is_unit = UnitTest(ring, "modular", budget=20.0)
+    assert is_unit._has_point(polys, 5.0) and not Ideal(ring, polys, "modular").is_unit
+    ring, wrong = crossing_trials["contradictory"]
+    assert list(numeric_points(ring, wrong, 0, 8)) == [] and not is_unit._has_point(wrong, 5.0)
+    assert Ideal(ring, wrong, "modular").is_unit
 
 
 def test_no_proof_for_contradictory_systems():

@@ -9,6 +9,7 @@ witness search on finite solution sets.  Budgeted bases are in ``test_ideal.py``
 from __future__ import annotations
 
 import shutil
+import time
 from fractions import Fraction
 from itertools import combinations
 
@@ -19,7 +20,8 @@ import sympy
 from cas_plugin.algebra.backends import ModularBackend
 from cas_plugin.algebra.ideal import Ideal
 from cas_plugin.algebra.polys import Ring, Substitution, to_fmpz_primitive
-from cas_plugin.engine.certificates import (UnitTest, _connected, certificate_notes,
+from cas_plugin.engine.certificates import (LONG_TRIAL_SECONDS, QUICK_SECONDS, TRIAL_SECONDS,
+                                            UnitTest, _connected, certificate_notes,
                                             shortest_contradiction, smallest_contradiction)
 from cas_plugin.engine.witness import find_signed_maps
 from cas_plugin.model.expressions import parse_expression
@@ -54,13 +56,13 @@ class _ShortPrefixesHard(UnitTest):
         super().__init__(ring, "flint")
         self.hard, self.whole = hard, []
 
-    def __call__(self, polys, quick=False):
+    def __call__(self, polys, quick=False, look=None, limit=None):
         if not quick:
             self.whole.append(len(polys))
         elif len(polys) < self.hard and not Ideal(self.ring, polys).is_unit:
             self.undecided += 1
             return None
-        return super().__call__(polys, quick)
+        return super().__call__(polys, quick, look, limit)
 
 
 @pytest.mark.parametrize("hard, whole", [(4, []), (7, [6])])
@@ -83,11 +85,11 @@ def test_prefix_search_goes_on_below_a_whole_trial_that_contradicts():
     class QuickBlind(UnitTest):
         """Short bases decide nothing: every quick trial is undecided."""
 
-        def __call__(self, polys, quick=False):
+        def __call__(self, polys, quick=False, look=None, limit=None):
             if quick:
                 self.undecided += 1
                 return None
-            return super().__call__(polys)
+            return super().__call__(polys, look=look, limit=limit)
 
     # the bisection alone ends at the whole system; the whole trials walk down to two
     assert shortest_contradiction(QuickBlind(R, "flint"), [], eqs) == (2, 1)
@@ -126,13 +128,35 @@ class _LargeConsistentUndecided(UnitTest):
 
     def __init__(self, ring, large):
         super().__init__(ring, "flint")
-        self.large = large
+        self.large, self.limits = large, []
 
-    def __call__(self, polys, quick=False):
+    def __call__(self, polys, quick=False, look=None, limit=None):
+        self.limits.append(limit)
         if len(polys) >= self.large and not Ideal(self.ring, polys).is_unit:
             self.undecided += 1
             return None
-        return super().__call__(polys, quick)
+        return super().__call__(polys, quick, look, limit)
+
+
+def test_a_whole_trial_skips_the_short_basis_its_quick_trial_left_undecided(monkeypatch):
+    import cas_plugin.engine.certificates as certificates
+
+    R = Ring(["x", "y"])
+    polys = _parse(["x - 1", "y - 2"], R)
+    is_unit = UnitTest(R, "flint")
+    is_unit.seconds = TRIAL_SECONDS  # time-limited, as trials of many unknowns are
+    short = []
+
+    def blind_short_basis(ideal, seconds):
+        short.append(seconds == QUICK_SECONDS)
+        return None if seconds == QUICK_SECONDS else ideal.is_unit
+
+    monkeypatch.setattr(certificates, "unit_within", blind_short_basis)
+    assert is_unit(polys, quick=True) is None
+    # the deletion filter's second pass: the same polynomials, whole; the point proves them
+    # consistent (Krawczyk) without the short basis a second time
+    assert is_unit(list(polys)) is False and short == [True]
+    assert is_unit.proved_numerically == 1
 
 
 @pytest.mark.parametrize("large, minimal", [(5, True), (1, False)])
@@ -146,9 +170,12 @@ def test_undecided_deletions_are_tried_again_from_the_smaller_set(large, minimal
     cert, minimum, claimed = smallest_contradiction(is_unit, polys, labels)
     assert cert == ["e4", "e5"]
     # tried again from {x - 1, x - 2}, each deletion is a decided trial of one equation;
-    # when every consistent trial is undecided, both are tried once more (the set shrank)
-    # and stay kept without a claim
-    assert is_unit.undecided == (2 if minimal else 4)
+    # when every consistent trial is undecided, both are tried once more (the set shrank),
+    # then once with long trials (the set did not shrink), and stay kept without a claim
+    assert is_unit.undecided == (2 if minimal else 6)
+    long = [LONG_TRIAL_SECONDS] * 2
+    assert (is_unit.limits[-2:] == long) is not minimal and is_unit.limits.count(None) == (
+        len(is_unit.limits) - (0 if minimal else 2))
     assert (claimed, minimum, is_unit.kept) == ((True, True, 0) if minimal else (False, False, 2))
 
 
@@ -169,6 +196,20 @@ def test_uniform_slice_proves_consistency_and_unit_comes_from_the_full_system():
     # contradictory only at p = 2: the slice says unit, the full system is consistent
     assert test([to_fmpz_primitive((p - 2) * q - 1, R)]) is False
     assert test([to_fmpz_primitive(q - p, R), to_fmpz_primitive(q - p - 1, R)]) is True
+
+
+def test_the_uniform_slice_is_given_up_at_the_trial_limit(hard_system):
+    # the slice is the 12-unknown hard fixture (consistent; over Q no basis in minutes):
+    # unbounded, it held a catalogue search for 204 s; bounded, the trial ends in seconds
+    ring, polys = hard_system
+    R = Ring(list(ring.names) + ["p"])
+    lifted = [flint.fmpz_mpoly(str(f), R.zctx) for f in polys]
+    lifted.append(to_fmpz_primitive(R.gen("p") - 2, R))
+    test = UnitTest(R, "flint", (Substitution(R, {"p": Fraction(2)}, ring), ring))
+    assert test.seconds == TRIAL_SECONDS  # 13 unknowns: every trial is time-limited
+    start = time.monotonic()
+    assert test(lifted) is not True  # consistent, proved by a point or undecided
+    assert time.monotonic() - start < 6 * TRIAL_SECONDS
 
 
 def test_signed_maps_on_a_finite_solution_set():
