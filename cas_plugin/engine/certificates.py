@@ -419,8 +419,9 @@ def smallest_contradiction(is_unit, polys, labels, *, try_limit: int = CONTRADIC
     systems have many rows, one per observable function and equation).  The deletion filter
     first tries short bases only (``is_unit(polys, quick=True)``); a deletion left undecided
     is tried again with a whole trial, from the smaller set the other deletions leave, as
-    long as that set shrinks; one still undecided keeps its equation and forgoes both claims (their
-    number is ``is_unit.kept``).  A subset whose deletions were all decided is minimal (no
+    long as that set shrinks, and then with long trials (:data:`LONG_TRIAL_SECONDS`); one
+    still undecided keeps its equation and forgoes both claims (their number is
+    ``is_unit.kept``).  A subset whose deletions were all decided is minimal (no
     equation can be dropped) even when the search for a smaller one stops.
 
     Parameters
