@@ -92,11 +92,11 @@ def numeric_points(ring, polys: Sequence, seed: int = 0, starts: int = _STARTS,
     terms = [_terms(p) for p in polys if not p.is_zero()]
     if not terms or any(len(c) == 1 and not E.any() for E, c in terms):
         return  # nothing to solve, or a nonzero constant
-    system = _Numeric(terms, ring.nvars)
-    rng = np.random.default_rng(seed)
     circles = _circles(terms)
     if real_only and not circles:
-        return
+        return  # before the Jacobian's arrays are built: most looks end here
+    system = _Numeric(terms, ring.nvars)
+    rng = np.random.default_rng(seed)
     for start in range(starts):
         if circles and (real_only or start % 3 != 2):
             x = _angle_newton(system, circles, rng.uniform(0, 2 * np.pi, len(circles)),
@@ -206,14 +206,15 @@ def _angle_newton(system, circles, angles, rest, evaluations: int | None = None)
     """:func:`_newton` over real angles ``(c, s) = (cos t, sin t)`` of the ``circles``.
 
     A rotation's cosine and sine satisfy ``c^2 + s^2 = 1``; over C that curve has asymptotes
-    ``c = +-i s``, and Gauss-Newton from complex starts slides out along them: on seven
+    ``c = +-i s``, and Gauss-Newton from complex starts slides out along them: on six
     consistent 14-equation trial systems of crossing edges (rotations only, solution sets of
-    dimension 1-2) every one of 24 complex starts ended at coordinates of several hundred,
-    the residual stalled near 1e-2.  Real angles cannot leave the circles, and a system with
-    real solutions (geometry often has them) converged there from 21-34 of 40 starts in about
-    5 ms each (a failed start about 7 ms, a failed complex one 40 ms).  The other unknowns,
-    ``rest``, stay real too.  A start is given up after ``evaluations`` of the system: on
-    larger systems (face-face prefixes) a failed start took up to 714 of 0.4 ms each.
+    dimension 1-2) none of 24 complex starts converged on five of them (coordinates of 50 to
+    1,100, the residual stalled), 6 of 24 on the sixth.  Real angles cannot leave the
+    circles, and a system with real solutions (geometry often has them) converged there from
+    21-34 of 40 starts in about 5 ms each (a failed start about 7 ms, a failed complex one
+    40 ms).  The other unknowns, ``rest``, stay real too.  A start is given up after
+    ``evaluations`` of the system: on larger systems (face-face prefixes) a failed start took
+    up to 714 of 0.4 ms each.
     """
     import numpy as np
 
@@ -266,7 +267,11 @@ def _descend(evaluate, u, evaluations: int | None = None):
 
 
 def _circles(terms) -> list[tuple[int, int]]:
-    """Disjoint pairs ``(c, s)`` of unknowns whose ``c^2 + s^2 - 1`` is in the system."""
+    """Disjoint pairs ``(c, s)`` of unknowns whose ``c^2 + s^2 - 1`` is in the system.
+
+    Read from the equations, not from :attr:`Ring.trig`: only an equation of the system
+    makes the circle a constraint that real angles may assume (and trial rings have none).
+    """
     circles, used = [], set()
     for E, c in terms:
         # _terms lists the monomials in degrevlex order: two squares, then the constant
