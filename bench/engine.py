@@ -8,6 +8,10 @@ The data-level test (issue 13: what sensor paths on the contact manifold tell) i
 the coefficient test on the same models, verdict only, one random point each, in the same
 rounds; target: at most 3x the coefficient test.
 
+A time-limited search trial over Q (issue 15: certificates and ``nu`` make hundreds per pair)
+is timed in the unit server (:mod:`cas_plugin.algebra.unit_server`) beside a fork of this
+process and the bare flint basis in-process; target: the server at most 2x the bare basis.
+
 Protocol: each side computes from the loaded models, with no memo from an earlier run: ours
 keeps none across calls, and SymPy's process-wide cache is cleared before each of its runs.
 Each case runs three rounds of our best of 15 beside one SymPy run; the median ratio is judged.
@@ -310,8 +314,35 @@ def main():
     print(f"Groebner, identifiability system of C ({len(eqs)} equations, {U.nvars} unknowns): "
           f"bare flint {t_bare * 1e3:.2f} ms, our backend {t_layer * 1e3:.2f} ms, "
           f"ratio {t_layer / t_bare:.2f} (target <= 2)")
+    trial_costs(U, z)
     print(f"smallest median speed-up over SymPy-only: {min(medians):.0f}x (target >= 100x)")
     data_level_costs(C, Cp, D)
+
+
+def trial_costs(U, z):
+    """A time-limited trial over Q (the search trials of certificates and nu): the unit server
+    beside a fork of this process and the bare flint basis in-process, on the same system."""
+    from cas_plugin.algebra import ideal as ideal_module
+    from cas_plugin.algebra.ideal import Ideal, unit_within
+
+    def forked():
+        def no_server(zpolys, seconds):
+            raise OSError("measuring the fork")
+
+        served, ideal_module.decide_unit = ideal_module.decide_unit, no_server
+        try:
+            return unit_within(Ideal(U, z), 5.0)
+        finally:
+            ideal_module.decide_unit = served
+
+    t_bare, unit = best(lambda: flint.fmpz_mpoly_vec(z, U.zctx).buchberger_naive(), 20)
+    t_server, answer = best(lambda: unit_within(Ideal(U, z), 5.0), 20)
+    t_fork, forked_answer = best(forked, 20)
+    assert answer is forked_answer is False  # the identifiability system is consistent
+    print(f"time-limited trial over Q, the same system: unit server {t_server * 1e3:.2f} ms, "
+          f"fork of the engine {t_fork * 1e3:.2f} ms, bare flint basis {t_bare * 1e3:.2f} ms; "
+          f"server/bare {t_server / t_bare:.2f} (target <= 2), fork/server "
+          f"{t_fork / t_server:.1f}x")
 
 
 def data_level_costs(C, Cp, D):

@@ -24,8 +24,9 @@ from typing import Sequence
 
 import flint
 
-from cas_plugin.algebra.backends import Backend, get_backend, to_monic_fmpq
+from cas_plugin.algebra.backends import Backend, FlintBackend, get_backend, to_monic_fmpq
 from cas_plugin.algebra.polys import Ring, to_fmpz_primitive
+from cas_plugin.algebra.unit_server import decide_unit
 from cas_plugin.errors import BudgetExceededError
 
 __all__ = ["Ideal", "count_real_roots", "radical_contains", "same_variety", "unit_within"]
@@ -345,8 +346,10 @@ def unit_within(ideal: Ideal, seconds: float | None) -> bool | None:
 
     Trial systems of certificate and prefix searches are optional evidence: a consistent one
     with many unknowns can need a Gröbner basis no backend finishes in minutes, and a C call
-    cannot be interrupted in-process.  So the basis is computed in a forked child that is
-    killed at the deadline (about 4 ms of overhead; POSIX only, elsewhere in-process).
+    cannot be interrupted in-process.  So the basis is computed in another process that is
+    killed at the deadline: the lean :mod:`~cas_plugin.algebra.unit_server` for flint's bases
+    (about 0.2 ms per trial), else a forked child of this process (7-13 ms; POSIX only,
+    elsewhere in-process).
     """
     if seconds is None or not hasattr(os, "fork"):
         return ideal.is_unit
@@ -358,6 +361,13 @@ def unit_within(ideal: Ideal, seconds: float | None) -> bool | None:
             except BudgetExceededError:
                 return None
         return ideal.is_unit
+    if isinstance(getattr(ideal.backend, "exact", ideal.backend), FlintBackend):
+        try:  # no fork of this process per trial
+            return decide_unit(ideal.zgenerators, seconds)
+        except ArithmeticError:  # its basis failed: compute here so the error surfaces
+            return ideal.is_unit
+        except OSError:  # no server: fork this process
+            pass
     read, write = os.pipe()
     pid = os.fork()
     if pid == 0:  # child: compute, report one byte, leave without cleanup handlers

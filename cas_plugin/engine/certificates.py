@@ -244,6 +244,7 @@ class UnitTest:
         self.trials = 0
         self.proved_numerically = 0  # consistent trials proved by a point (see _has_point)
         self._short_undecided: set[tuple] = set()  # trials whose short basis was undecided
+        self._slices: dict[int, tuple] = {}  # see _sliced
 
     def __call__(self, polys, quick: bool = False, look: bool | None = None,
                  limit: float | None = None) -> bool | None:
@@ -266,7 +267,7 @@ class UnitTest:
             sub, small = self.slice
             sliced = []
             for z in polys:
-                p = sub(self._rational(z))
+                p = self._sliced(z, sub)
                 if p.is_constant() and not p.is_zero():
                     sliced = None  # a nonzero constant: the slice says nothing
                     break
@@ -281,9 +282,12 @@ class UnitTest:
             # a first look from real angles: a few milliseconds where the system holds
             # rotations, and a consistent trial is proved without a basis.  Whole trials and
             # the deletion filter's quick pass look; a prefix bisection does not (its
-            # undecided short prefixes need slices of many unknowns, undecided in turn)
-            if (not quick if look is None else look) and self._has_point(
-                    polys, min(QUICK_SECONDS, seconds), LOOK_STARTS, real_only=True):
+            # undecided short prefixes need slices of many unknowns, undecided in turn).
+            # Only a search that has met a short basis left undecided looks: where short
+            # bases decide every trial (most pairs) a look costs more than it saves
+            looks = (not quick if look is None else look) and self._short_undecided
+            if looks and self._has_point(polys, min(QUICK_SECONDS, seconds), LOOK_STARTS,
+                                         real_only=True):
                 self.proved_numerically += 1
                 return False
             # most trials are decided by a quick basis (contradictory ones nearly always);
@@ -317,6 +321,17 @@ class UnitTest:
     def _rational(self, z):
         """An integer polynomial of the ring as a rational one (what substitutions take)."""
         return self.ring.ctx.from_dict(dict(zip(z.monoms(), z.coeffs())))
+
+    def _sliced(self, z, sub):
+        """``sub`` of ``z`` as a rational polynomial, once per polynomial of the searches.
+
+        Their trials are subsets of one system: a deletion filter slices each equation
+        hundreds of times.  The cache holds ``z`` itself, so its ``id`` is not reused.
+        """
+        hit = self._slices.get(id(z))
+        if hit is None or hit[0] is not z:
+            hit = self._slices[id(z)] = (z, sub(self._rational(z)))
+        return hit[1]
 
     def _has_point(self, polys, seconds, starts: int = POINT_STARTS,
                    real_only: bool = False) -> bool:

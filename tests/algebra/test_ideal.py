@@ -24,13 +24,18 @@ def test_unit_within_gives_up_on_a_hard_system(hard_system):
 
 
 def test_a_trial_child_ends_at_its_deadline_when_the_parent_dies(repo_root, hard_system, process_running):
-    """A killed worker must not leave a basis computing for hours behind it."""
+    """A killed worker must not leave a basis computing for hours behind it (the fork of the
+    engine, where no unit server can run: tests/algebra/test_unit_server.py has the server)."""
     ring, polys = hard_system
     code = f"""
 import os, sys
 sys.path.insert(0, {str(repo_root)!r})
 import flint
+from cas_plugin.algebra import ideal
 from cas_plugin.algebra.ideal import Ideal, unit_within
+def no_server(zpolys, seconds):
+    raise OSError("no unit server")
+ideal.decide_unit = no_server
 from cas_plugin.algebra.polys import Ring
 ring = Ring({list(ring.names)!r})
 polys = [flint.fmpz_mpoly(text, ring.zctx) for text in {[str(p) for p in polys]!r}]

@@ -159,6 +159,30 @@ def test_a_whole_trial_skips_the_short_basis_its_quick_trial_left_undecided(monk
     assert is_unit.proved_numerically == 1
 
 
+def test_a_search_looks_for_a_point_only_once_one_of_its_short_bases_was_undecided(monkeypatch):
+    import cas_plugin.engine.certificates as certificates
+
+    R = Ring(["x", "y"])
+    consistent, other = _parse(["x - 1", "y - 2"], R), _parse(["x*y - 1", "x - y"], R)
+    is_unit = UnitTest(R, "flint")
+    is_unit.seconds = TRIAL_SECONDS  # time-limited, as trials of many unknowns are
+    looks, blind = [], []
+    has_point = UnitTest._has_point
+
+    def recorded(self, polys, seconds, *args, **kwargs):
+        looks.append(kwargs.get("real_only", False))
+        return has_point(self, polys, seconds, *args, **kwargs)
+
+    monkeypatch.setattr(UnitTest, "_has_point", recorded)
+    monkeypatch.setattr(certificates, "unit_within", lambda ideal, seconds: (
+        None if blind and seconds == QUICK_SECONDS else ideal.is_unit))
+    assert is_unit(consistent) is False and looks == []  # short bases decide: no look
+    blind.append(True)
+    assert is_unit(other, quick=True) is None and looks == []  # a quick trial never looks
+    blind.clear()
+    assert is_unit(list(consistent)) is False and looks == [True]  # now the whole trial looks
+
+
 @pytest.mark.parametrize("large, minimal", [(5, True), (1, False)])
 def test_undecided_deletions_are_tried_again_from_the_smaller_set(large, minimal):
     R = Ring(["x", "y", "z", "w"])
