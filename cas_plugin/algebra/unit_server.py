@@ -103,8 +103,11 @@ class _Server:
             if self.read(BOOT_SECONDS) != b"r":
                 raise OSError("the unit server did not start")
             self.ready = True
-        self.proc.stdin.write(request)
-        self.proc.stdin.flush()
+        try:
+            self.proc.stdin.write(request)
+            self.proc.stdin.flush()
+        except BrokenPipeError:  # it died since it announced itself: like a death inside a basis
+            return b""
         return self.read(seconds)
 
     def close(self):
@@ -130,7 +133,11 @@ def _server() -> _Server:
         owned[1].close()  # it died: reap it
     if os.getpid() in _UNAVAILABLE:
         raise OSError("no unit server in this process")
-    _LOCAL.server = (os.getpid(), _Server())
+    try:
+        _LOCAL.server = (os.getpid(), _Server())
+    except OSError:  # no process can be started here
+        _UNAVAILABLE.add(os.getpid())
+        raise
     return _LOCAL.server[1]
 
 
@@ -163,7 +170,7 @@ def decide_unit(zpolys, seconds: float) -> bool | None:
     server = _server()
     try:
         answer = server.ask(server.encode(gens, seconds), seconds)
-    except OSError:  # it could not start (or its pipe broke before the request went out)
+    except OSError:  # it could not start
         server.close()
         _UNAVAILABLE.add(os.getpid())
         raise
@@ -175,7 +182,10 @@ def decide_unit(zpolys, seconds: float) -> bool | None:
     # could not read the trial (what it holds is then unknown): the next server boots
     # while the engine goes on
     server.close()
-    _LOCAL.server = (os.getpid(), _Server())
+    try:
+        _LOCAL.server = (os.getpid(), _Server())
+    except OSError:  # the next trial tries again (or forks)
+        _LOCAL.server = None
     if answer == b"x":
         raise OSError("the unit server could not read the trial")
     return None

@@ -58,6 +58,24 @@ def test_a_trial_past_its_deadline_is_undecided_and_the_next_server_answers(hard
     assert unit_server.decide_unit(polys[:1], 5.0) is False
 
 
+def test_a_server_killed_between_trials_is_replaced(plane, monkeypatch):
+    ring, (x, y, z) = plane
+    assert unit_server.decide_unit([x * y - 1, x], 5.0) is True
+    server = unit_server._server()
+    server.proc.kill()
+    server.proc.wait()
+    assert unit_server.decide_unit([x * y - 1, x - 2], 5.0) is False  # a new server answers
+    # killed in the instant after the check that it runs: its pipe is broken, the trial
+    # undecided, and the next one goes to its successor
+    server = unit_server._server()
+    server.proc.kill()
+    server.proc.wait()
+    monkeypatch.setattr(type(server.proc), "poll", lambda self: None)
+    assert unit_server.decide_unit([x * y - 1, x - 2], 5.0) is None
+    monkeypatch.undo()
+    assert unit_server.decide_unit([x * y - 1, x], 5.0) is True
+
+
 def test_unit_within_goes_to_the_server_not_to_a_fork_of_the_engine(plane, monkeypatch):
     ring, (x, y, z) = plane
     monkeypatch.setattr(os, "fork", lambda: pytest.fail("the engine forked"))
