@@ -169,3 +169,31 @@ def _process_running(pid) -> bool:
 def process_running():
     """``process_running(pid)``: the process exists and is not a zombie."""
     return _process_running
+
+
+@pytest.fixture(scope="session")
+def hard_trial_process(repo_root, hard_system):
+    """``start(seconds, setup="")``: a Python process that runs ``setup``, prints its pid and
+    decides the hard system by ``unit_within(..., seconds)``; returns ``(Popen, pid)``."""
+    import subprocess
+    import sys
+
+    ring, polys = hard_system
+
+    def start(seconds: float, setup: str = ""):
+        code = f"""
+import os, sys
+sys.path.insert(0, {str(repo_root)!r})
+import flint
+from cas_plugin.algebra.ideal import Ideal, unit_within
+from cas_plugin.algebra.polys import Ring
+{setup}
+ring = Ring({list(ring.names)!r})
+polys = [flint.fmpz_mpoly(text, ring.zctx) for text in {[str(p) for p in polys]!r}]
+print(os.getpid(), flush=True)
+unit_within(Ideal(ring, polys), {seconds!r})
+"""
+        proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+        return proc, int(proc.stdout.readline())
+
+    return start

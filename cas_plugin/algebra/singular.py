@@ -19,8 +19,8 @@ import time
 
 from cas_plugin.errors import BudgetExceededError, ComputationError
 
-__all__ = ["INSTALL_HINT", "SingularSession", "die_with_parent", "format_mod_p", "run_all",
-           "session", "side_by_side", "singular_path"]
+__all__ = ["INSTALL_HINT", "SingularSession", "die_with_parent", "end_process", "format_mod_p",
+           "run_all", "session", "side_by_side", "singular_path"]
 
 INSTALL_HINT = "apt-get install --no-install-recommends singular"
 _END = "@@cas_plugin_end@@"
@@ -41,6 +41,21 @@ def die_with_parent():
         ctypes.CDLL(None, use_errno=True).prctl(1, 9)  # PR_SET_PDEATHSIG, SIGKILL
     except (OSError, AttributeError):
         pass
+
+
+def end_process(proc) -> None:
+    """Kill a piped child process (it may be inside a long computation), reap it and close
+    its pipes (a Singular session, a unit server)."""
+    try:
+        proc.kill()
+        proc.wait()
+    except OSError:
+        pass
+    for stream in (proc.stdin, proc.stdout):
+        try:
+            stream.close()
+        except OSError:
+            pass
 
 
 class SingularSession:
@@ -74,16 +89,7 @@ class SingularSession:
     def close(self):
         """End the process (killed: it may be inside a long computation)."""
         if self.proc is not None:
-            try:
-                self.proc.kill()
-                self.proc.wait()
-            except OSError:
-                pass
-            for stream in (self.proc.stdin, self.proc.stdout):
-                try:
-                    stream.close()
-                except OSError:
-                    pass
+            end_process(self.proc)
             self.proc = None
 
     def run(self, script: str, timeout: float | None = None) -> str:

@@ -112,16 +112,9 @@ class _Server:
 
     def close(self):
         """Kill the server (it may be inside a long basis) and reap it."""
-        try:
-            self.proc.kill()
-            self.proc.wait()
-        except OSError:
-            pass
-        for stream in (self.proc.stdin, self.proc.stdout):
-            try:
-                stream.close()
-            except OSError:
-                pass
+        from cas_plugin.algebra.singular import end_process
+
+        end_process(self.proc)
 
 
 def _server() -> _Server:

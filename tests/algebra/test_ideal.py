@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import subprocess
-import sys
 import time
 
 from cas_plugin.algebra.ideal import Ideal, unit_within
@@ -23,27 +22,15 @@ def test_unit_within_gives_up_on_a_hard_system(hard_system):
     assert unit_within(Ideal(ring, polys), 0.3) is None
 
 
-def test_a_trial_child_ends_at_its_deadline_when_the_parent_dies(repo_root, hard_system, process_running):
+def test_a_trial_child_ends_at_its_deadline_when_the_parent_dies(hard_trial_process,
+                                                                  process_running):
     """A killed worker must not leave a basis computing for hours behind it (the fork of the
     engine, where no unit server can run: tests/algebra/test_unit_server.py has the server)."""
-    ring, polys = hard_system
-    code = f"""
-import os, sys
-sys.path.insert(0, {str(repo_root)!r})
-import flint
+    proc, parent = hard_trial_process(1.0, setup="""
 from cas_plugin.algebra import ideal
-from cas_plugin.algebra.ideal import Ideal, unit_within
 def no_server(zpolys, seconds):
     raise OSError("no unit server")
-ideal.decide_unit = no_server
-from cas_plugin.algebra.polys import Ring
-ring = Ring({list(ring.names)!r})
-polys = [flint.fmpz_mpoly(text, ring.zctx) for text in {[str(p) for p in polys]!r}]
-print(os.getpid(), flush=True)
-unit_within(Ideal(ring, polys), 1.0)
-"""
-    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
-    parent = int(proc.stdout.readline())
+ideal.decide_unit = no_server""")
     time.sleep(0.3)
     children = subprocess.run(["pgrep", "-P", str(parent)], capture_output=True,
                               text=True).stdout.split()

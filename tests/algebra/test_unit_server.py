@@ -7,7 +7,6 @@ import io
 import itertools
 import os
 import subprocess
-import sys
 import time
 
 import flint
@@ -116,23 +115,10 @@ def test_the_server_loop_announces_itself_and_refuses_what_it_cannot_read(monkey
     assert b'"reset":true' in fresh and b'"new":[[3,' in fresh and b'"g":[3,4]' in fresh
 
 
-def test_the_server_dies_with_the_engine_thread_that_started_it(repo_root, hard_system,
+def test_the_server_dies_with_the_engine_thread_that_started_it(hard_trial_process,
                                                                 process_running):
     """A killed engine must not leave a basis computing behind it (PR_SET_PDEATHSIG)."""
-    ring, polys = hard_system
-    code = f"""
-import os, sys
-sys.path.insert(0, {str(repo_root)!r})
-import flint
-from cas_plugin.algebra.ideal import Ideal, unit_within
-from cas_plugin.algebra.polys import Ring
-ring = Ring({list(ring.names)!r})
-polys = [flint.fmpz_mpoly(text, ring.zctx) for text in {[str(p) for p in polys]!r}]
-print(os.getpid(), flush=True)
-unit_within(Ideal(ring, polys), 60.0)
-"""
-    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
-    parent = int(proc.stdout.readline())
+    proc, parent = hard_trial_process(60.0)
     deadline = time.monotonic() + 10
     servers: list[str] = []
     while not servers and time.monotonic() < deadline:  # the server boots, then computes
