@@ -267,7 +267,8 @@ class ModularBackend(Backend):
         """One line for the evidence of a verdict: engine, primes, probability term."""
         a, b = self.primes[:2]
         small = (f"systems of fewer than {self.min_unknowns} unknowns exactly over Q (flint), "
-                 "larger ones with " if self.min_unknowns else "")
+                 "larger ones and the time-limited trials of data-level certificate searches "
+                 "with " if self.min_unknowns else "")
         return (small + f"Singular slimgb modulo the random 30-bit primes {a} and {b} (agreeing; "
                 f"{self.primes[2]} referees a disagreement); unlucky-prime term <= "
                 f"{modular.unlucky_prime_bound():.1e}")

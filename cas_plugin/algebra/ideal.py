@@ -35,6 +35,10 @@ __all__ = ["Ideal", "count_real_roots", "radical_contains", "same_variety", "uni
 class Ideal:
     """An ideal of a :class:`Ring` given by generators, with its Gröbner basis.
 
+    ``primes`` overrides the backend's choice of where the facts are computed: True sends a
+    small system to a modular backend's primes too (other backends ignore it), False keeps
+    it exact over Q.
+
     Examples
     --------
     >>> from cas_plugin.algebra.polys import Ring
@@ -45,7 +49,8 @@ class Ideal:
     (0, 2, 2)
     """
 
-    def __init__(self, ring: Ring, generators: Sequence, backend: Backend | str = "flint"):
+    def __init__(self, ring: Ring, generators: Sequence, backend: Backend | str = "flint",
+                 primes: bool | None = None):
         self.ring = ring
         # generators may be rational (ring.ctx) or integer (ring.zctx); the algebra runs on
         # primitive integer polynomials, converted once here
@@ -53,8 +58,11 @@ class Ideal:
         self.zgenerators = [g if g.context() is zctx else to_fmpz_primitive(g, ring)
                             for g in generators if not g.is_zero()]
         self.backend = get_backend(backend)
-        # small systems are decided exactly: there flint over Q is the faster engine
-        self.modular = self.backend.uses_primes(ring)
+        # small systems are decided exactly: there flint over Q is the faster engine, except
+        # where a caller asks for primes (time-limited search trials, whose bases over Q
+        # cannot be stopped in-process)
+        self.modular = (self.backend.uses_primes(ring) if primes is None
+                        else primes and getattr(self.backend, "modular", False))
 
     @cached_property
     def decision(self):

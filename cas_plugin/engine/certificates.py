@@ -139,7 +139,8 @@ def shortest_prefix(ring, eqs, hs, full: Ideal, backend, seed) -> tuple[int, int
 
 def minimal_subset(ring, polys, labels, good, backend, min_size=1,
                    limit: int = EXHAUSTIVE_LIMIT,
-                   seconds: float | None = EXHAUSTIVE_SECONDS) -> tuple[list[str], bool]:
+                   seconds: float | None = EXHAUSTIVE_SECONDS,
+                   primes: bool | None = None) -> tuple[list[str], bool]:
     """A smallest subset with property ``good`` (exhaustive when small), else an irredundant one.
 
     Parameters
@@ -160,6 +161,8 @@ def minimal_subset(ring, polys, labels, good, backend, min_size=1,
     seconds : float, optional
         Time of the exhaustive search (default :data:`EXHAUSTIVE_SECONDS`): past it, or past
         ``limit``, the irredundant subset is returned without the minimum claim.
+    primes : bool, optional
+        Where the trial ideals' facts are computed (:class:`Ideal`'s ``primes``).
 
     Returns
     -------
@@ -182,7 +185,7 @@ def minimal_subset(ring, polys, labels, good, backend, min_size=1,
     undecided = False  # ``good`` may answer None (a trial past its time limit): not good
     for i in reversed(range(len(polys))):
         trial = [k for k in keep if k != i]
-        answer = good(Ideal(ring, [polys[k] for k in trial], backend))
+        answer = good(Ideal(ring, [polys[k] for k in trial], backend, primes))
         undecided |= answer is None
         if answer:
             keep = trial
@@ -194,7 +197,7 @@ def minimal_subset(ring, polys, labels, good, backend, min_size=1,
             tried += 1
             if tried > limit or (deadline is not None and time.monotonic() > deadline):
                 return [labels[k] for k in greedy], False
-            answer = good(Ideal(ring, [polys[k] for k in combo], backend))
+            answer = good(Ideal(ring, [polys[k] for k in combo], backend, primes))
             undecided |= answer is None
             if answer:
                 return [labels[k] for k in combo], not undecided

@@ -1,10 +1,15 @@
-"""Budgeted unit tests of ideals (``unit_within``): decided, undecided, no orphans."""
+"""Ideals: budgeted unit tests (``unit_within``: decided, undecided, no orphans), and where
+a small system's facts are computed (``primes``)."""
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import time
 
+import pytest
+
+from cas_plugin.algebra.backends import ModularBackend
 from cas_plugin.algebra.ideal import Ideal, unit_within
 from cas_plugin.algebra.polys import Ring
 
@@ -42,3 +47,18 @@ ideal.decide_unit = no_server""")
         time.sleep(0.1)
     assert not any(process_running(c) for c in children)
 
+
+@pytest.mark.skipif(shutil.which("Singular") is None,
+                    reason="Singular not on PATH (CI installs it)")
+def test_primes_send_a_small_system_to_a_modular_backend_only():
+    R = Ring(["x", "y"])
+    x, y = R.gen("x"), R.gen("y")
+    gens = [x**2 - 1, y - x]  # two points, (1, 1) and (-1, -1)
+    backend = ModularBackend()
+    assert not Ideal(R, gens, backend).modular  # 2 unknowns: exact over Q by default
+    sent = Ideal(R, gens, backend, primes=True)
+    assert sent.modular and not Ideal(R, gens, "flint", primes=True).modular
+    calls = backend.calls
+    assert (sent.is_unit, sent.dimension, sent.count_solutions()) == (False, 0, 2)
+    assert backend.calls > calls  # decided modulo the primes
+    assert Ideal(R, gens + [x - y - 1], backend, primes=True).is_unit

@@ -77,3 +77,32 @@ def test_distinguishability_is_the_same_modulo_primes(a, b, given):
         if d["uniform"].verdict.value != "open":  # over Q, > 12 unknowns are not attempted
             assert modular.directions[name]["uniform"].verdict == d["uniform"].verdict
         assert modular.data.directions[name].verdict == exact.data.directions[name].verdict
+
+
+SMALL = ["paper/A", "paper/C", "principal_contacts/2d-edge-edge-env1t-obj1t",
+         "principal_contacts/3d-vertex-face-env2t-obj0t"]
+
+
+@pytest.mark.parametrize("name", SMALL)
+def test_small_data_level_certificate_trials_go_to_the_primes(name, monkeypatch):
+    # below the primes' threshold the data-level certificate search's trials would be bases
+    # over Q that cannot be stopped (a force-torque model's ran for minutes): the modular
+    # backend decides them modulo its primes within a time limit, with the exact certificate
+    from cas_plugin.engine import data_level
+    from cas_plugin.engine.certificates import MODULAR_TRIAL_SECONDS
+
+    model = load_model(LIBRARY / f"{name}.yaml")
+    exact = identifiability(model, backend="flint")
+    seen, same_variety = [], data_level.same_variety
+
+    def spy(sub, full, seed, seconds):
+        seen.append((sub.modular, full.modular, seconds))
+        return same_variety(sub, full, seed, seconds)
+
+    monkeypatch.setattr(data_level, "same_variety", spy)
+    backend = ModularBackend()
+    modular = identifiability(model, backend=backend)
+    assert seen and all(s and not f and t == MODULAR_TRIAL_SECONDS for s, f, t in seen)
+    assert modular.data.certificate == exact.data.certificate
+    assert modular.data.certificate_minimum == exact.data.certificate_minimum
+    assert modular.data.verdict == exact.data.verdict and backend.unlucky == []
