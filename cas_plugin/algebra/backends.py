@@ -32,9 +32,9 @@ from cas_plugin.algebra.polys import Ring, to_fmpz_primitive
 from cas_plugin.algebra.singular import INSTALL_HINT, die_with_parent, singular_path
 from cas_plugin.errors import BudgetExceededError, ComputationError
 
-__all__ = ["BACKENDS", "Backend", "MODULAR_MIN_UNKNOWNS", "ModularBackend", "available_backends",
-           "backend_statement", "get_backend", "resolve_backend_name", "singular_path",
-           "unlucky_primes"]
+__all__ = ["BACKENDS", "Backend", "EXACT_TRIAL_SECONDS", "MODULAR_MIN_UNKNOWNS", "ModularBackend",
+           "available_backends", "backend_statement", "get_backend", "resolve_backend_name",
+           "singular_path", "unlucky_primes"]
 
 
 class Backend:
@@ -215,6 +215,11 @@ def _facts(answer):
     return answer.facts() if isinstance(answer, modular.ModularBasis) else answer
 
 
+EXACT_TRIAL_SECONDS = 1.0
+"""How long a search trial below :data:`MODULAR_MIN_UNKNOWNS` may take over Q on the modular
+backend before it goes to the primes: nearly all finish in milliseconds, a few consistent
+trials of force-torque states took minutes (engine/certificates.py, ``UnitTest``)."""
+
 MODULAR_MIN_UNKNOWNS = 12
 """Fewest unknowns for which the modular backend goes to the primes.
 
@@ -267,9 +272,11 @@ class ModularBackend(Backend):
         """One line for the evidence of a verdict: engine, primes, probability term."""
         a, b = self.primes[:2]
         small = (f"systems of fewer than {self.min_unknowns} unknowns exactly over Q (flint), "
-                 "larger ones and the time-limited trials of data-level certificate searches "
-                 "with " if self.min_unknowns else "")
-        return (small + f"Singular slimgb modulo the random 30-bit primes {a} and {b} (agreeing; "
+                 "larger ones, the time-limited trials of data-level certificate searches and "
+                 f"search trials undecided over Q within {EXACT_TRIAL_SECONDS:g} s with "
+                 if self.min_unknowns else "")
+        return (small + "Singular slimgb (std for contact ideals) modulo the random 30-bit "
+                f"primes {a} and {b} (agreeing; "
                 f"{self.primes[2]} referees a disagreement); unlucky-prime term <= "
                 f"{modular.unlucky_prime_bound():.1e}")
 
@@ -290,12 +297,11 @@ class ModularBackend(Backend):
         raise ComputationError("three random primes gave three different answers",
                                backend=self.name, detail=str(self.primes))
 
-    def decide(self, zpolys, ring, timeout: float | None = None,
-               probes=()) -> "modular.ModularBasis":
-        return self.agreed(lambda p: modular.basis_mod_p(zpolys, ring, p, probes=probes,
-                                                         timeout=timeout),
-                           lambda ps: modular.bases_mod_p(zpolys, ring, ps, probes=probes,
-                                                          timeout=timeout))
+    def decide(self, zpolys, ring, timeout: float | None = None, probes=(),
+               algorithm: str = "slimgb") -> "modular.ModularBasis":
+        options = {"probes": probes, "timeout": timeout, "algorithm": algorithm}
+        return self.agreed(lambda p: modular.basis_mod_p(zpolys, ring, p, **options),
+                           lambda ps: modular.bases_mod_p(zpolys, ring, ps, **options))
 
     def count_values(self, zpolys, ring, zfunction, timeout: float | None = None) -> int:
         return self.agreed(lambda p: modular.values_mod_p(zpolys, ring, zfunction, p, timeout))

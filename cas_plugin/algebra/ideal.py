@@ -37,7 +37,8 @@ class Ideal:
 
     ``primes`` overrides the backend's choice of where the facts are computed: True sends a
     small system to a modular backend's primes too (other backends ignore it), False keeps
-    it exact over Q.
+    it exact over Q.  ``algorithm`` is Singular's basis algorithm modulo the primes
+    (``slimgb`` or ``std``, see :data:`~cas_plugin.algebra.modular.ALGORITHMS`).
 
     Examples
     --------
@@ -50,7 +51,7 @@ class Ideal:
     """
 
     def __init__(self, ring: Ring, generators: Sequence, backend: Backend | str = "flint",
-                 primes: bool | None = None):
+                 primes: bool | None = None, algorithm: str = "slimgb"):
         self.ring = ring
         # generators may be rational (ring.ctx) or integer (ring.zctx); the algebra runs on
         # primitive integer polynomials, converted once here
@@ -63,11 +64,12 @@ class Ideal:
         # cannot be stopped in-process)
         self.modular = (self.backend.uses_primes(ring) if primes is None
                         else primes and getattr(self.backend, "modular", False))
+        self.algorithm = algorithm
 
     @cached_property
     def decision(self):
         """The modular facts (``modular`` backend only): leading monomials, distinct solutions."""
-        return self.backend.decide(self.zgenerators, self.ring)
+        return self.backend.decide(self.zgenerators, self.ring, algorithm=self.algorithm)
 
     @property
     def generators(self) -> list:
@@ -196,7 +198,7 @@ class Ideal:
                 return True
             # one script per prime: the basis facts and the membership together
             decision = self.backend.decide(self.zgenerators, self.ring, probes=list(zpolys),
-                                           timeout=timeout)
+                                           timeout=timeout, algorithm=self.algorithm)
             self.__dict__.setdefault("decision", decision)
             self._probed = (zpolys, decision.unit or decision.outside == 0)
             return self._probed[1]
@@ -364,8 +366,8 @@ def unit_within(ideal: Ideal, seconds: float | None) -> bool | None:
     if ideal.modular:  # Singular runs in its own process: its deadline needs no fork
         if "decision" not in ideal.__dict__:
             try:
-                ideal.__dict__["decision"] = ideal.backend.decide(ideal.zgenerators, ideal.ring,
-                                                                  timeout=seconds)
+                ideal.__dict__["decision"] = ideal.backend.decide(
+                    ideal.zgenerators, ideal.ring, timeout=seconds, algorithm=ideal.algorithm)
             except BudgetExceededError:
                 return None
         return ideal.is_unit

@@ -27,6 +27,7 @@ from cas_plugin.algebra.polys import Ring
 from cas_plugin.algebra.singular import format_mod_p, run_all, session
 
 __all__ = [
+    "ALGORITHMS",
     "ModularBasis",
     "PRIMES_OF_30_BITS",
     "PRIME_BITS",
@@ -37,6 +38,12 @@ __all__ = [
     "unlucky_prime_bound",
     "values_mod_p",
 ]
+
+ALGORITHMS = ("slimgb", "std")
+"""Singular's basis algorithms a modular basis may use.  ``slimgb`` is the default: on the
+search trials it is the faster (the hard 12-unknown fixture: 0.15 s, ``std`` 0.66 s); on
+the contact ideals of force-torque states, few generators of degree up to 5 in 15 sensor
+unknowns, ``std`` is (1.7 s against 11.6 s, 3.0 against 5.3 s, per prime)."""
 
 PRIME_BITS = 30
 """Bits of every prime: below 2^31, the largest characteristic Singular accepts."""
@@ -155,11 +162,13 @@ if (size(g_) > 0) { if (deg(g_[1]) > 0) { if (dim(g_) == 0) {
 
 
 def basis_mod_p(zpolys: Sequence, ring: Ring, prime: int, *, count: bool = True,
-                probes: Sequence = (), timeout: float | None = None) -> ModularBasis:
+                probes: Sequence = (), timeout: float | None = None,
+                algorithm: str = "slimgb") -> ModularBasis:
     """Leading monomials (and distinct solutions) of the basis of ``zpolys`` modulo ``prime``.
 
     ``probes`` are polynomials tested for membership in the same script (``outside`` counts
     those not in the ideal): a comparison of two ideals then costs one basis, not two.
+    ``algorithm`` is Singular's: ``slimgb`` (the default) or ``std`` (see :data:`ALGORITHMS`).
 
     Examples
     --------
@@ -170,11 +179,13 @@ def basis_mod_p(zpolys: Sequence, ring: Ring, prime: int, *, count: bool = True,
     >>> (b.leading_monomials, b.distinct, b.unit) if b else (((0, 2), (1, 0)), 2, False)
     (((0, 2), (1, 0)), 2, False)
     """
-    return bases_mod_p(zpolys, ring, [prime], count=count, probes=probes, timeout=timeout)[0]
+    return bases_mod_p(zpolys, ring, [prime], count=count, probes=probes, timeout=timeout,
+                       algorithm=algorithm)[0]
 
 
 def bases_mod_p(zpolys: Sequence, ring: Ring, primes: Sequence[int], *, count: bool = True,
-                probes: Sequence = (), timeout: float | None = None) -> list[ModularBasis]:
+                probes: Sequence = (), timeout: float | None = None,
+                algorithm: str = "slimgb") -> list[ModularBasis]:
     """:func:`basis_mod_p` modulo each of ``primes``, side by side where two cores are ours
     (:func:`~cas_plugin.algebra.singular.run_all`; each prime has ``timeout`` seconds).
 
@@ -187,6 +198,8 @@ def bases_mod_p(zpolys: Sequence, ring: Ring, primes: Sequence[int], *, count: b
     >>> [b.distinct for b in bs] if bs else [2, 2]
     [2, 2]
     """
+    if algorithm not in ALGORITHMS:
+        raise ValueError(f"unknown basis algorithm {algorithm!r}; choose one of {ALGORITHMS}")
     n = ring.nvars
     if n == 0:
         out = []
@@ -199,7 +212,7 @@ def bases_mod_p(zpolys: Sequence, ring: Ring, primes: Sequence[int], *, count: b
     for prime in primes:
         script = (f"ring R_ = {prime}, ({','.join(names)}), dp; option(redSB);\n"
                   f"ideal i_ = {_ideal_text(zpolys, prime, names)};\n"
-                  "ideal g_ = slimgb(i_); int k_; ideal m_ = simplify(g_, 34);\n"
+                  f"ideal g_ = {algorithm}(i_); int k_; ideal m_ = simplify(g_, 34);\n"
                   'for (k_ = 1; k_ <= size(m_); k_++) { print("@L" + string(leadexp(m_[k_]))); }\n')
         if count:
             script += _COUNT

@@ -28,6 +28,9 @@ __all__ = ["Branch", "NotSmoothError", "ObservableSpace", "rref_rows", "to_fmpq"
 START_PRECISION = 12
 MAX_PRECISION = 96
 MAX_LINES = 64
+# the stopping rule's ranks are taken modulo this prime (the rational ones of a force-torque
+# state's stacked jets took 1.3 s each, 78 s of one pair); the exact basis checks the last
+RANK_PRIME = 2 ** 61 - 1
 
 
 class NotSmoothError(ComputationError):
@@ -66,6 +69,21 @@ class _Rationals:
     @staticmethod
     def rank(rows, ncols) -> int:
         return flint.fmpq_mat(len(rows), ncols, [c for r in rows for c in r]).rank() if rows else 0
+
+    @staticmethod
+    def rank_mod_p(rows, ncols) -> int | None:
+        """The rank modulo :data:`RANK_PRIME`: at most the rational rank, equal unless the
+        prime divides its minors; None where it divides a denominator."""
+        if not rows:
+            return 0
+        entries = []
+        for r in rows:
+            for c in r:
+                q = int(c.q) % RANK_PRIME
+                if q == 0:
+                    return None
+                entries.append(int(c.p) * pow(q, -1, RANK_PRIME) % RANK_PRIME)
+        return flint.nmod_mat(len(rows), ncols, entries, RANK_PRIME).rank()
 
     @staticmethod
     def pivots(rows, ncols) -> list[int]:
@@ -251,6 +269,21 @@ class Branch:
             at = self._at_point()
             row = [at(self.ring.ctx.term(coeff=flint.fmpq(1), exp_vec=m)) for m in monomials]
             return ObservableSpace(F.basis([row]), 0, 1, 0, [1])
+        # lines are added until one adds no rank; modulo a prime where the field has one,
+        # and then the exact basis must have the rank found (else exact ranks decide)
+        for rank_of in (getattr(F, "rank_mod_p", None), F.rank):
+            settled = self._settle(monomials, rank_of) if rank_of else None
+            if settled is not None:
+                stacked, rank, orders = settled
+                basis = F.basis(stacked)
+                if len(basis) == rank:
+                    break
+        return ObservableSpace(basis, len(orders), rank, max(orders), orders)
+
+    def _settle(self, monomials, rank_of) -> tuple[list, int, list] | None:
+        """Jets of lines until a line adds no rank: ``(rows, rank, orders)``; None where
+        ``rank_of`` cannot tell."""
+        J = len(monomials)
         stacked: list[list] = []
         rank, orders, i = 0, [], 0
         while True:
@@ -259,15 +292,16 @@ class Branch:
             rows, used = self._line_jets(i, monomials)
             orders.append(used)
             stacked += rows
-            new_rank = F.rank(stacked, J)
+            new_rank = rank_of(stacked, J)
+            if new_rank is None:
+                return None
             if new_rank == rank and i > 0:
                 break
             rank = new_rank
             i += 1
             if rank == J:
                 break  # nothing can be added: every monomial is independent on the branch
-        basis = F.basis(stacked)
-        return ObservableSpace(basis, len(orders), rank, max(orders), orders)
+        return stacked, rank, orders
 
     def _line_jets(self, i: int, monomials) -> tuple[list[list], int]:
         """Jets of line ``i`` up to the order where their span stops growing."""

@@ -15,7 +15,7 @@ import random
 import time
 from itertools import combinations
 
-from cas_plugin.algebra.backends import get_backend, unlucky_primes
+from cas_plugin.algebra.backends import EXACT_TRIAL_SECONDS, get_backend, unlucky_primes
 from cas_plugin.algebra.complex_points import certify, numeric_points
 from cas_plugin.algebra.ideal import Ideal, same_variety, unit_within
 from cas_plugin.algebra.polys import Ring, Substitution
@@ -24,8 +24,8 @@ __all__ = ["CONTRADICTION_TRIES", "DELETION_BUDGET", "EXHAUSTIVE_LIMIT", "EXHAUS
            "LONG_TRIAL_SECONDS", "LOOK_STARTS", "MINIMUM_SECONDS", "MODULAR_TRIALS_BUDGET",
            "MODULAR_TRIAL_SECONDS", "POINT_STARTS", "QUICK_SECONDS", "SLICE_SECONDS",
            "TRIAL_FORK_UNKNOWNS", "TRIAL_SECONDS", "UnitTest", "certificate_notes",
-           "minimal_subset", "shortest_contradiction", "shortest_prefix", "smallest_contradiction",
-           "trial_budget", "trial_seconds", "unlucky_notes"]
+           "minimal_subset", "shortest_contradiction", "shortest_prefix",
+           "smallest_contradiction", "trial_budget", "trial_seconds", "unlucky_notes"]
 
 EXHAUSTIVE_LIMIT = 600  # subsets tried when searching a minimum certificate of a solution set
 EXHAUSTIVE_SECONDS = 5.0  # and the time they may take (a 12-unknown data-level search: 99 s)
@@ -241,6 +241,9 @@ class UnitTest:
         self.seconds = trial_seconds(backend, ring)
         if self.seconds is None and ring.nvars > fork_unknowns:
             self.seconds = TRIAL_SECONDS
+        # a modular backend's small systems are exact over Q, where a few consistent trials
+        # of wrench minors took minutes: each gets EXACT_TRIAL_SECONDS, then the primes
+        self.capped = self.seconds is None and getattr(get_backend(backend), "modular", False)
         self.deadline = None if budget is None else time.monotonic() + budget
         self.undecided = 0
         self.kept = 0  # equations the last certificate search kept, their deletion undecided
@@ -277,8 +280,7 @@ class UnitTest:
                 sliced.append(p)
             # bounded like the trial: a sliced subset of a few equations can still be a
             # positive-dimensional basis of minutes (measured: 204 s for 4 equations)
-            if sliced is not None and unit_within(Ideal(small, sliced, self.backend),
-                                                  seconds) is False:
+            if sliced is not None and self._decide(small, sliced, seconds) is False:
                 return False
         self.trials += 1
         if seconds is not None:
@@ -309,8 +311,18 @@ class UnitTest:
             if self._has_point(polys, seconds / 2):
                 self.proved_numerically += 1
                 return False
-        answer = unit_within(Ideal(self.ring, polys, self.backend), seconds)
+        answer = self._decide(self.ring, polys, seconds)
         self.undecided += answer is None
+        return answer
+
+    def _decide(self, ring, polys, seconds) -> bool | None:
+        """``1 in (polys)`` within ``seconds``; capped: over Q within a limit, else the primes."""
+        if not self.capped or seconds is not None:
+            return unit_within(Ideal(ring, polys, self.backend), seconds)
+        answer = unit_within(Ideal(ring, polys, self.backend), EXACT_TRIAL_SECONDS)
+        if answer is None:
+            answer = unit_within(Ideal(ring, polys, self.backend, primes=True),
+                                 MODULAR_TRIAL_SECONDS)
         return answer
 
     def renew(self, budget: float | None) -> None:

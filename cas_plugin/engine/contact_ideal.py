@@ -27,7 +27,8 @@ class ContactIdeal:
     :meth:`irreducible`), i.e. iff ``sum_j c_j NF(m_j) = 0``; the rows of the matrix of the
     normal forms span ``W``.  A component is the whole zero set only when the zero set does
     not split over Q; a split one (flipped branches) is refused, since mixing branches would
-    report too few free directions.
+    report too few free directions.  With a modular ``backend`` (large rings) emptiness and
+    dimension are decided modulo its primes.
 
     Examples
     --------
@@ -40,11 +41,15 @@ class ContactIdeal:
     2
     """
 
-    def __init__(self, ring: Ring, equations: Sequence, seed: int = 0):
+    def __init__(self, ring: Ring, equations: Sequence, seed: int = 0, backend="flint"):
         self.ring = ring
         trig = [ring.gen(ring.names[c]) ** 2 + ring.gen(ring.names[s]) ** 2 - ring.one()
                 for c, s in ring.trig]
-        self.ideal = Ideal(ring, [e for e in equations if not e.is_zero()] + trig)
+        # emptiness and dimension modulo the primes where the backend goes there (with std,
+        # the faster on these ideals: see ALGORITHMS); irreducibility and normal forms need
+        # the exact basis
+        self.ideal = Ideal(ring, [e for e in equations if not e.is_zero()] + trig, backend,
+                           algorithm="std")
         self.seed = seed
         if self.ideal.is_unit:
             raise NotSmoothError("the contact manifold is empty (even over the complex numbers)")

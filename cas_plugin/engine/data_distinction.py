@@ -98,13 +98,13 @@ def _ring_map(src, dst, pretty) -> dict[str, str]:
 
 
 def _direction(pair, src, dst, name, seed, backend, light, hint=None) -> DataDirection:
-    try:
-        obs = Observation(src.ring, src.equations, src.constraints, src.params, pair.sensors,
-                           pair.angles, seed)
+    try:  # a real branch's observable space can fail to be rational (its component is not
+        # defined over Q): that is found when the system is built
+        obs = _observation(pair, src, seed, backend)
+        system = _direction_system(pair, src, dst, obs, seed, backend)
     except NotSmoothError as exc:
         return DataDirection(name, DirectionVerdict.OPEN, None, None, None, [], [], False, None,
                              False, "", [f"not decided: {exc}"])
-    system = _direction_system(pair, src, dst, obs, seed, backend)
     U, eqs, labels, base, base_labels, full, known_vals = system
     method_note = [] if obs.s0 else [f"{src.model.name} observed through {obs.method}"]
     if full.is_unit:
@@ -154,7 +154,7 @@ def _direction_system(pair, src, dst, obs, seed, backend):
     polys, labels, _, _, _ = observation_system(dst.ring, dst.equations, dst.params, U,
                                                 known_vals, obs.branch.observable_space)
     base, base_labels = [], []
-    rank = _generic_rank(pair, dst, seed) if obs.s0 else 0
+    rank = _generic_rank(pair, dst, seed, backend) if obs.s0 else 0
     nondeg = nondegeneracy(dst.ring, dst.equations, dst.params, pair.sensors, pair.angles, U,
                            {**known_vals, **obs.s0}, rank, Sampler(seed + 3571))
     for j, h in enumerate(dst.constraints):
@@ -177,14 +177,29 @@ def _direction_system(pair, src, dst, obs, seed, backend):
     return U, eqs, labels, base, base_labels, full, known_vals
 
 
-def _generic_rank(pair, side, seed) -> int:
-    """The rank of a model's contact manifold at its own generic point (its chart's rows)."""
+def _observation(pair, side, seed, backend) -> Observation:
+    """``side`` observed at ``seed``, once per pair: a direction's source is the other's
+    destination, whose chart rank it needs (a force-torque state's observation: 10-20 s)."""
+    seen = pair.__dict__.setdefault("_observations", {})
+    key = (side.tag, seed)
+    if key not in seen:
+        try:
+            seen[key] = Observation(side.ring, side.equations, side.constraints, side.params,
+                                    pair.sensors, pair.angles, seed, backend)
+        except NotSmoothError as exc:
+            seen[key] = exc
+    if isinstance(seen[key], NotSmoothError):
+        raise seen[key]
+    return seen[key]
+
+
+def _generic_rank(pair, side, seed, backend) -> int:
+    """The rank of a model's contact manifold at its own generic point (its chart's rows),
+    at the first ``seed`` asked (the rank is the same at every generic point)."""
     ranks = pair.__dict__.setdefault("_data_ranks", {})
     if side.tag not in ranks:
         try:
-            obs = Observation(side.ring, side.equations, side.constraints, side.params,
-                               pair.sensors, pair.angles, seed)
-            ranks[side.tag] = obs.chart_rank
+            ranks[side.tag] = _observation(pair, side, seed, backend).chart_rank
         except NotSmoothError:
             ranks[side.tag] = 0  # no point of its own: no rank condition
     return ranks[side.tag]
@@ -226,11 +241,10 @@ def _affine_candidates(pair, src, dst, full, obs, seed, backend, src_vals):
     """Affine maps through the rational solutions at several independent generic points."""
     def sample(k):
         try:
-            other = Observation(src.ring, src.equations, src.constraints, src.params,
-                                 pair.sensors, pair.angles, seed + 1000 + k)
+            other = _observation(pair, src, seed + 1000 + k, backend)
+            system = _direction_system(pair, src, dst, other, seed + 1000 + k, backend)
         except NotSmoothError:
             return None
-        system = _direction_system(pair, src, dst, other, seed + 1000 + k, backend)
         return {p: other.p_hat[p] for p in src.params}, system[5]
 
     return affine_maps_through(full, src_vals, src.params,

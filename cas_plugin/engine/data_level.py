@@ -98,7 +98,7 @@ def _identify_at(prep, seed, backend, light):
     model, R = prep.model, prep.ring
     U = Ring.get((NONDEG,) + tuple(model.unknowns))
     obs = Observation(R, prep.equations, prep.constraints, model.parameters, model.sensors,
-                       model.angles, seed)
+                       model.angles, seed, backend)
     p_hat = obs.p_hat
     known = {k: p_hat[k] for k in model.known}
     polys, labels, pivots, monoms, space = observation_system(

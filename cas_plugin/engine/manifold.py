@@ -57,14 +57,17 @@ JOINT_SEED_OFFSET = 15485863  # the joint points' random stream: seed + this
 
 
 def observe(ring: Ring, equations: Sequence, constraints: Sequence, params: Sequence[str],
-            sensors: Sequence[str], angles: Sequence[str], seed: int):
+            sensors: Sequence[str], angles: Sequence[str], seed: int, backend="flint"):
     """A generic observation of a model: ``(p_hat, s0 or None, branch or contact ideal)``.
 
     A smooth rational point gives the :class:`Branch` through it (exact series); a joint
     point is accepted only when its branch has the manifold's generic dimension (a point
     solved on a degenerate configuration, e.g. an edge of length zero, is refused).  With
     no such point, the :class:`ContactIdeal` at a random ``p_hat`` is used when its zero set
-    is irreducible over Q; otherwise :class:`NotSmoothError`.
+    is irreducible over Q, else the :class:`RealBranch` through a real point; where the
+    contact ideal is decided modulo primes (``backend``, large rings) its irreducibility test
+    needs the exact basis the primes avoid, so the real branch is tried first.  Otherwise
+    :class:`NotSmoothError`.
 
     Parameters
     ----------
@@ -74,6 +77,8 @@ def observe(ring: Ring, equations: Sequence, constraints: Sequence, params: Sequ
         ``F(p, s)`` and ``H(p)``.
     params, sensors, angles : sequence of str
     seed : int
+    backend : str or Backend
+        Where the contact ideal's emptiness and dimension are decided.
 
     Returns
     -------
@@ -102,7 +107,8 @@ def observe(ring: Ring, equations: Sequence, constraints: Sequence, params: Sequ
         s0 = {k: v for k, v in s0.items() if k not in p_hat}
         return p_hat, s0, branch_at(p_hat, s0)
     try:
-        generic = ContactIdeal(S, [evaluate(f, ring, p_hat, S) for f in equations], seed)
+        generic = ContactIdeal(S, [evaluate(f, ring, p_hat, S) for f in equations], seed,
+                               backend)
     except NotSmoothError:
         # empty at a random p: the contact itself constrains the parameters (a face on the
         # floor and a face on a wall need the held faces' angle to match the corner's), so
@@ -115,27 +121,35 @@ def observe(ring: Ring, equations: Sequence, constraints: Sequence, params: Sequ
         except NotSmoothError:
             continue
         expected = generic.dimension if generic is not None else ContactIdeal(
-            S, [evaluate(f, ring, joint_p, S) for f in equations], seed).dimension
+            S, [evaluate(f, ring, joint_p, S) for f in equations], seed, backend).dimension
         if branch.dimension == expected:
             return joint_p, joint_s, branch
     if generic is None:
         raise NotSmoothError(
             "the contact manifold is empty at a random p (the contact constrains the parameters "
             "themselves) and no smooth joint point of parameters and sensors was found")
-    if generic.irreducible():
+    # the irreducibility test and normal forms need the contact ideal's exact basis, which
+    # the primes avoid (a force-torque state's took minutes over Q): there a real point first
+    exact_first = not generic.ideal.modular
+    if exact_first and generic.irreducible():
         return p_hat, None, generic
     # several components over Q: the branch through a real point is one of them
     G = [evaluate(f, ring, p_hat, S) for f in equations]
     point = real_point(S, G, sensors, angles, seed)
-    if point is None:
-        raise NotSmoothError(
-            "no smooth rational point of the contact manifold was found, its zero set splits "
-            "over Q into several components (e.g. flipped branches), which must not be mixed, "
-            "and no real point was found to expand at")
-    branch = RealBranch(S, G, sensors, angles, point, seed)
-    if branch.dimension != generic.dimension:
-        raise NotSmoothError("the real point found is not a smooth point of the manifold")
-    return p_hat, None, branch
+    if point is not None:
+        branch = RealBranch(S, G, sensors, angles, point, seed)
+        # a branch of lower dimension lies on a smaller component (at a point of one of
+        # the generic dimension the free directions are at least that many): the zero set
+        # splits, so the contact ideal is not the branch either
+        if branch.dimension != generic.dimension:
+            raise NotSmoothError("the real point found is not a smooth point of the manifold")
+        return p_hat, None, branch
+    if not exact_first and generic.irreducible():
+        return p_hat, None, generic
+    raise NotSmoothError(
+        "no smooth rational point of the contact manifold was found, its zero set splits "
+        "over Q into several components (e.g. flipped branches), which must not be mixed, "
+        "and no real point was found to expand at")
 
 
 # -- points of the incidence variety --------------------------------------------------------
@@ -193,10 +207,11 @@ def joint_points(ring: Ring, equations: Sequence, constraints: Sequence, params:
     """
     rng = Sampler(seed + JOINT_SEED_OFFSET)
     exclude: set = set()
+    eliminated: dict = {}
     for _ in range(tries):
         try:
             found = _joint_point(ring, equations, constraints, params, sensors, angles, rng,
-                                 frozenset(exclude))
+                                 frozenset(exclude), eliminated)
         except _Degenerate as exc:
             exclude |= set(exc.names)
             continue
@@ -214,7 +229,21 @@ def _circle_pairs(ring, constraints, angles):
     return pairs
 
 
-def _joint_point(ring, equations, constraints, params, sensors, angles, rng, exclude=frozenset()):
+def _joint_point(ring, equations, constraints, params, sensors, angles, rng, exclude=frozenset(),
+                 eliminated=None):
+    """One joint draw; ``eliminated`` caches :func:`_elimination` per ``exclude`` (the same
+    fraction-free elimination for every draw: 26 of a force-torque pair's 35 s of draws)."""
+    if eliminated is None:
+        eliminated = {}
+    if exclude not in eliminated:
+        eliminated[exclude] = _elimination(ring, equations, constraints, params, angles,
+                                           exclude)
+    return _draw(ring, equations, constraints, rng, *eliminated[exclude])
+
+
+def _elimination(ring, equations, constraints, params, angles, exclude):
+    """What every joint draw shares: circle pairs, other constraints, the affine variables,
+    their pivots and the residual relations after the fraction-free elimination."""
     names = list(params) + [v for v in ring.names if v not in params]
     pairs = _circle_pairs(ring, constraints, angles)
     circle_vars = {v for pair in pairs for v in pair}
@@ -264,6 +293,12 @@ def _joint_point(ring, equations, constraints, params, sensors, angles, rng, exc
     for r in range(r0, len(work)):
         if not work[r][-1].is_zero():
             residual.append(work[r][-1])
+    return pairs, other_constraints, affine, col_pivots, residual
+
+
+def _draw(ring, equations, constraints, rng, pairs, other_constraints, affine, col_pivots,
+          residual):
+    """Random values through an :func:`_elimination`: the point, or None."""
     values: dict[str, Fraction] = {}
     for h in other_constraints:
         try:

@@ -42,8 +42,8 @@ METHOD_IDEAL = ("observable space from normal forms modulo the contact ideal at 
                 "to be irreducible over Q, so it is the branch); parameters fit when every "
                 "equation is orthogonal to it; no non-degeneracy condition (a point is needed)")
 METHOD_REAL = ("observable space of the branch through a real point s0 (no smooth rational "
-               "point exists and the zero set splits over Q, so the branch is one of its "
-               "components): power series along random lines in 1000-bit arithmetic, the "
+               "point was found; the branch is one component of the zero set, which may "
+               "split over Q): power series along random lines in 1000-bit arithmetic, the "
                "rational reduced basis recovered exactly and checked on a further line; no "
                "non-degeneracy condition (s0 is irrational)")
 
@@ -58,6 +58,8 @@ class Observation:
     equations, constraints : sequence of fmpq_mpoly
     params, sensors, angles : sequence of str
     seed : int
+    backend : str or Backend
+        Where the contact ideal is decided, if one is needed (see :func:`observe`).
 
     Examples
     --------
@@ -68,10 +70,11 @@ class Observation:
     (1, True)
     """
 
-    def __init__(self, ring: Ring, equations, constraints, params, sensors, angles, seed):
+    def __init__(self, ring: Ring, equations, constraints, params, sensors, angles, seed,
+                 backend="flint"):
         self.ring, self.params = ring, list(params)
         self.p_hat, s0, self.branch = observe(ring, equations, constraints, params, sensors,
-                                              angles, seed)
+                                              angles, seed, backend)
         self.s0 = s0 or {}
         self.sensor_ring = self.branch.ring
         self.chart_rank = (len(self.branch.chart.equations) if s0 is not None else 0)

@@ -131,6 +131,40 @@ def test_branch_stays_on_the_branch_through_s0():
     assert flint.fmpq_mat(2, 3, values[0] + values[1]).rank() == 2
 
 
+def test_an_unlucky_rank_prime_is_caught_by_the_exact_basis(monkeypatch):
+    # the stopping rule's ranks are taken modulo a prime, a lower bound of the rational
+    # rank; a prime that lowers it must not change the space: the exact basis then has
+    # another rank and the exact ranks decide.  Here every modular rank is one too low
+    from cas_plugin.engine import branch as branch_module
+
+    # two vertices on an edge: cos and sin of theta are constant on the branch (rank 1 of 3)
+    path = "tests/data/data_level/two-vertices-edge.yaml"
+    names = [{}, {"x": 1}, {"c_theta": 1}, {"s_theta": 1}, {"x": 1, "s_theta": 1}]
+    _, S, _, b = _branch(path)
+    monomials = sorted({_monomial(S, **e) for e in names})
+    want = b.observable_space(monomials)
+    rationals, calls = branch_module._Rationals, []
+
+    def unlucky(rows, ncols):
+        calls.append(len(rows))
+        return max(rationals.rank(rows, ncols) - 1, 0)
+
+    monkeypatch.setattr(rationals, "rank_mod_p", staticmethod(unlucky))
+    _, S, _, b = _branch(path)
+    got = b.observable_space(monomials)
+    assert calls and 0 < want.rank < len(monomials)
+    assert (got.basis, got.rank) == (want.basis, want.rank)
+
+
+def test_rank_modulo_a_prime_is_none_where_the_prime_divides_a_denominator(monkeypatch):
+    from cas_plugin.engine import branch as branch_module
+
+    rows = [[flint.fmpq(1, 3), flint.fmpq(2)], [flint.fmpq(2, 3), flint.fmpq(4)]]
+    assert branch_module._Rationals.rank_mod_p(rows, 2) == 1
+    monkeypatch.setattr(branch_module, "RANK_PRIME", 3)
+    assert branch_module._Rationals.rank_mod_p(rows, 2) is None
+
+
 def test_joint_points_keep_a_forced_zero_and_move_a_degenerate_one():
     # a (y - cos t) = 0, f = 0: with y drawn first, a is solved to 0 through the factor
     # (a degenerate point, e.g. an edge of length 0) and must be drawn instead, y = cos t

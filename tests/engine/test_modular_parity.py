@@ -106,3 +106,63 @@ def test_small_data_level_certificate_trials_go_to_the_primes(name, monkeypatch)
     assert modular.data.certificate == exact.data.certificate
     assert modular.data.certificate_minimum == exact.data.certificate_minimum
     assert modular.data.verdict == exact.data.verdict and backend.unlucky == []
+
+
+CAPPED = [("paper/A", "paper/B"), ("principal_contacts/2d-vertex-edge-env1t-obj0t",
+                                  "principal_contacts/2d-edge-edge-env1t-obj1t")]
+
+
+@pytest.mark.parametrize("a, b", CAPPED)
+def test_small_trials_undecided_over_q_go_to_the_primes(a, b, monkeypatch):
+    # below the primes' threshold a certificate trial is exact over Q, but a force-torque
+    # pair's consistent trials took minutes there: past its limit a trial goes to the
+    # primes.  Here every capped trial over Q is made to time out: the primes then decide
+    # all of them, and the verdicts, nu and certificates must be flint's exact ones
+    from cas_plugin.engine import certificates
+
+    ma, mb = load_model(LIBRARY / f"{a}.yaml"), load_model(LIBRARY / f"{b}.yaml")
+    exact = distinguishability(ma, mb, backend="flint")
+    limit, seen, unit_within = 0.375, [], certificates.unit_within
+
+    def timed_out_over_q(ideal, seconds):
+        seen.append((ideal.modular, seconds))
+        if not ideal.modular and seconds == limit:
+            return None
+        return unit_within(ideal, seconds)
+
+    monkeypatch.setattr(certificates, "EXACT_TRIAL_SECONDS", limit)
+    monkeypatch.setattr(certificates, "unit_within", timed_out_over_q)
+    backend = ModularBackend()
+    modular = distinguishability(ma, mb, backend=backend)
+    capped = seen.count((False, limit))
+    assert capped and seen.count((True, certificates.MODULAR_TRIAL_SECONDS)) == capped
+    assert modular.verdict == exact.verdict and modular.data.verdict == exact.data.verdict
+    for name, d in exact.directions.items():
+        for kind in ("generic", "uniform"):
+            got, want = modular.directions[name][kind], d[kind]
+            if want.verdict.value == "open":  # over Q, > 12 unknowns are not attempted
+                continue
+            assert (got.verdict, got.nu, got.certificate) == (want.verdict, want.nu,
+                                                              want.certificate)
+    assert backend.unlucky == []
+
+
+def test_a_contact_ideal_on_the_primes_expands_at_a_real_point_with_the_same_answer():
+    # an edge on a face of unknown normal has no smooth rational point at a random p: over Q
+    # its zero set is proved irreducible and W read from normal forms; modulo the primes (no
+    # exact basis) the branch through a real point is expanded instead.  Two independent
+    # methods, one answer per direction
+    P = LIBRARY / "principal_contacts"
+    ma = load_model(P / "3d-edge-face-envk-obj2t.yaml")
+    mb = load_model(P / "3d-face-vertex-envk-obj2t.yaml")
+    exact = distinguishability(ma, mb, backend="flint")
+    modular = distinguishability(ma, mb, backend=ModularBackend(min_unknowns=0))
+
+    def methods(result):
+        return {name: " ".join(d.notes) for name, d in result.data.directions.items()}
+
+    ideal = [n for n, text in methods(exact).items() if "normal forms" in text]
+    assert ideal and all("through a real point" in methods(modular)[n] for n in ideal)
+    assert modular.data.verdict == exact.data.verdict
+    for name, d in exact.data.directions.items():
+        assert modular.data.directions[name].verdict == d.verdict

@@ -28,7 +28,7 @@ def test_restored_variants_agree_with_the_numeric_check(name):
     model = load_model(CATALOGUE / f"{name}.yaml")
     result = identifiability(model, second_point=False)
     assert result.backend == "modular"
-    assert "Singular slimgb modulo the random 30-bit primes" in result.probability
+    assert "modulo the random 30-bit primes" in result.probability
     numeric = identifiability_evidence(model)
     assert result.dimension == numeric.coefficients.dimension
     assert result.data.dimension == numeric.data.dimension
