@@ -98,8 +98,9 @@ def _ring_map(src, dst, pretty) -> dict[str, str]:
 
 
 def _direction(pair, src, dst, name, seed, backend, light, hint=None) -> DataDirection:
-    try:  # a real branch's observable space can fail to be rational (its component is not
-        # defined over Q): that is found when the system is built
+    # a real branch's observable space can fail to be rational (its component is not defined
+    # over Q): that is found when the system is built, and leaves the direction open too
+    try:
         obs = _observation(pair, src, seed, backend)
         system = _direction_system(pair, src, dst, obs, seed, backend)
     except NotSmoothError as exc:

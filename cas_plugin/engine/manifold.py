@@ -133,7 +133,7 @@ def observe(ring: Ring, equations: Sequence, constraints: Sequence, params: Sequ
     exact_first = not generic.ideal.modular
     if exact_first and generic.irreducible():
         return p_hat, None, generic
-    # several components over Q: the branch through a real point is one of them
+    # the branch through a real point is one component, whether or not the zero set splits
     G = [evaluate(f, ring, p_hat, S) for f in equations]
     point = real_point(S, G, sensors, angles, seed)
     if point is not None:
