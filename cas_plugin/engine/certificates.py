@@ -25,7 +25,8 @@ __all__ = ["CONTRADICTION_TRIES", "DELETION_BUDGET", "EXHAUSTIVE_LIMIT", "EXHAUS
            "MODULAR_TRIAL_SECONDS", "POINT_STARTS", "QUICK_SECONDS", "SLICE_SECONDS",
            "TRIAL_FORK_UNKNOWNS", "TRIAL_SECONDS", "UnitTest", "certificate_notes",
            "minimal_subset", "shortest_contradiction", "shortest_prefix",
-           "smallest_contradiction", "trial_budget", "trial_seconds", "unlucky_notes"]
+           "smallest_contradiction", "trial_budget", "trial_seconds", "unbounded_on_modular",
+           "unlucky_notes"]
 
 EXHAUSTIVE_LIMIT = 600  # subsets tried when searching a minimum certificate of a solution set
 EXHAUSTIVE_SECONDS = 5.0  # and the time they may take (a 12-unknown data-level search: 99 s)
@@ -79,6 +80,16 @@ def trial_seconds(backend, ring) -> float | None:
     search never waits on one underdetermined subset; over Q trials run to the end.
     """
     return MODULAR_TRIAL_SECONDS if get_backend(backend).uses_primes(ring) else None
+
+
+def unbounded_on_modular(backend, seconds: float | None) -> bool:
+    """Whether trials without a time limit (``seconds`` None: small rings, exact over Q) run
+    on a modular backend, whose primes can bound them instead.
+
+    >>> unbounded_on_modular("flint", None), unbounded_on_modular("flint", 1.0)
+    (False, False)
+    """
+    return seconds is None and getattr(get_backend(backend), "modular", False)
 
 
 def trial_budget(backend, ring, total: float = MODULAR_TRIALS_BUDGET) -> float | None:
@@ -243,7 +254,7 @@ class UnitTest:
             self.seconds = TRIAL_SECONDS
         # a modular backend's small systems are exact over Q, where a few consistent trials
         # of wrench minors took minutes: each gets EXACT_TRIAL_SECONDS, then the primes
-        self.capped = self.seconds is None and getattr(get_backend(backend), "modular", False)
+        self.capped = unbounded_on_modular(backend, self.seconds)
         self.deadline = None if budget is None else time.monotonic() + budget
         self.undecided = 0
         self.kept = 0  # equations the last certificate search kept, their deletion undecided

@@ -17,14 +17,13 @@ from __future__ import annotations
 
 import dataclasses
 
-from cas_plugin.algebra.backends import (backend_statement, get_backend, resolve_backend_name,
-                                         unlucky_primes)
+from cas_plugin.algebra.backends import backend_statement, resolve_backend_name, unlucky_primes
 from cas_plugin.algebra.ideal import Ideal, same_variety
 from cas_plugin.algebra.polys import Ring, evaluate, poly_text, to_fmpz_primitive, value_at
 from cas_plugin.algebra.sampling import Sampler
 from cas_plugin.engine.branch import NotSmoothError
 from cas_plugin.engine.certificates import (MODULAR_TRIAL_SECONDS, minimal_subset, shortest_prefix,
-                                            trial_seconds, unlucky_notes)
+                                            trial_seconds, unbounded_on_modular, unlucky_notes)
 from cas_plugin.engine.observation import (METHOD, NONDEG, Observation, data_probability, free_directions,
                                            monomial_text, nondegeneracy, observation_system)
 from cas_plugin.engine.results import DataIdentifiability, Identifiability
@@ -149,13 +148,13 @@ def _identify_at(prep, seed, backend, light):
                      f"compared within {seconds:g} s per prime")
     # below the primes' threshold the certificate trials would be bases over Q, which cannot
     # be stopped: a modular backend decides them modulo its primes within the same limit
-    primes = seconds is None and getattr(get_backend(backend), "modular", False)
+    primes = unbounded_on_modular(backend, seconds) or None  # None: the backend's own choice
     if primes:
         seconds = MODULAR_TRIAL_SECONDS
     prefix = labels[:n_prefix] + h_labels
     cert, minimum = minimal_subset(U, eqs[:n_prefix] + hs, labels[:n_prefix] + h_labels,
                                     lambda J: same_variety(J, full, seed, seconds), backend,
-                                    min_size=max(1, U.nvars - dim), primes=primes or None)
+                                    min_size=max(1, U.nvars - dim), primes=primes)
     params, values = parameter_verdicts(full, U, model.unknowns, p_hat, seed)
     quantities = quantity_verdicts(full, R, U, prep.quantities, p_hat, known, seed,
                                    directions=True)
