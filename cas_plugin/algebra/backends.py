@@ -29,7 +29,7 @@ import flint
 
 from cas_plugin.algebra import modular
 from cas_plugin.algebra.polys import Ring, to_fmpz_primitive
-from cas_plugin.algebra.singular import INSTALL_HINT, die_with_parent, singular_path
+from cas_plugin.algebra.singular import INSTALL_HINT, killed_with_parent, singular_path
 from cas_plugin.errors import BudgetExceededError, ComputationError
 
 __all__ = ["BACKENDS", "Backend", "EXACT_TRIAL_SECONDS", "MODULAR_MIN_UNKNOWNS", "ModularBackend",
@@ -176,8 +176,8 @@ def run_singular(script: str, timeout: float | None = None) -> str:
         fh.write(script + "\nquit;\n")
         name = fh.name
     try:
-        proc = subprocess.run([exe, "-q", "--no-rc", "--no-warn", name], capture_output=True,
-                              text=True, timeout=timeout, preexec_fn=die_with_parent)
+        argv, options = killed_with_parent([exe, "-q", "--no-rc", "--no-warn", name])
+        proc = subprocess.run(argv, capture_output=True, text=True, timeout=timeout, **options)
     except subprocess.TimeoutExpired:
         raise BudgetExceededError(f"Singular exceeded the budget of {timeout} s", budget=timeout,
                                   backend="singular") from None
@@ -298,8 +298,8 @@ class ModularBackend(Backend):
                                backend=self.name, detail=str(self.primes))
 
     def decide(self, zpolys, ring, timeout: float | None = None, probes=(),
-               algorithm: str = "slimgb") -> "modular.ModularBasis":
-        options = {"probes": probes, "timeout": timeout, "algorithm": algorithm}
+               algorithm: str = "slimgb", count: bool = True) -> "modular.ModularBasis":
+        options = {"probes": probes, "timeout": timeout, "algorithm": algorithm, "count": count}
         return self.agreed(lambda p: modular.basis_mod_p(zpolys, ring, p, **options),
                            lambda ps: modular.bases_mod_p(zpolys, ring, ps, **options))
 

@@ -249,6 +249,9 @@ class Ideal:
         if self.modular:
             if self.dimension != 0:
                 raise ValueError("solutions are finite only for zero-dimensional ideals")
+            if self.decision.distinct is None:  # decided as a trial, which counts nothing
+                self.__dict__["decision"] = self.backend.decide(
+                    self.zgenerators, self.ring, algorithm=self.algorithm)
             return self.decision.distinct
         return self._counts(seed)[0]
 
@@ -364,10 +367,13 @@ def unit_within(ideal: Ideal, seconds: float | None) -> bool | None:
     if seconds is None or not hasattr(os, "fork"):
         return ideal.is_unit
     if ideal.modular:  # Singular runs in its own process: its deadline needs no fork
+        # a trial asks only whether 1 is in the ideal: no solution count (on a consistent
+        # zero-dimensional trial that is a second basis, see Ideal.count_solutions)
         if "decision" not in ideal.__dict__:
             try:
                 ideal.__dict__["decision"] = ideal.backend.decide(
-                    ideal.zgenerators, ideal.ring, timeout=seconds, algorithm=ideal.algorithm)
+                    ideal.zgenerators, ideal.ring, timeout=seconds, algorithm=ideal.algorithm,
+                    count=False)
             except BudgetExceededError:
                 return None
         return ideal.is_unit

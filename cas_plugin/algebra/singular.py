@@ -20,7 +20,7 @@ import time
 from cas_plugin.errors import BudgetExceededError, ComputationError
 
 __all__ = ["INSTALL_HINT", "SingularSession", "die_with_parent", "end_process", "format_mod_p",
-           "run_all", "session", "side_by_side", "singular_path"]
+           "killed_with_parent", "run_all", "session", "side_by_side", "singular_path"]
 
 INSTALL_HINT = "apt-get install --no-install-recommends singular"
 _END = "@@cas_plugin_end@@"
@@ -41,6 +41,35 @@ def die_with_parent():
         ctypes.CDLL(None, use_errno=True).prctl(1, 9)  # PR_SET_PDEATHSIG, SIGKILL
     except (OSError, AttributeError):
         pass
+
+
+@functools.lru_cache(maxsize=None)
+def _setpriv() -> str | None:
+    """util-linux's ``setpriv`` if it can set the parent-death signal here (checked once)."""
+    exe = shutil.which("setpriv")
+    try:
+        ok = exe and subprocess.run([exe, "--pdeathsig", "KILL", "true"], capture_output=True,
+                                    timeout=5).returncode == 0
+    except (OSError, subprocess.SubprocessError):
+        ok = False
+    return exe if ok else None
+
+
+def killed_with_parent(argv: list[str]) -> tuple[list[str], dict]:
+    """``argv`` and the :class:`subprocess.Popen` options of a child that dies with this process.
+
+    ``setpriv --pdeathsig KILL`` sets the signal and runs ``argv``: a ``preexec_fn`` would do
+    the same, but it makes Popen fork this whole process instead of spawning (measured here:
+    5-13 ms per start against 0.2 ms, and a timed-out trial restarts Singular).
+
+    >>> argv, options = killed_with_parent(["Singular", "-q"])
+    >>> argv[-2:], sorted(options) in ([], ["preexec_fn"])
+    (['Singular', '-q'], True)
+    """
+    exe = _setpriv()
+    if exe:
+        return [exe, "--pdeathsig", "KILL", *argv], {}
+    return list(argv), {"preexec_fn": die_with_parent}
 
 
 def end_process(proc) -> None:
@@ -81,10 +110,9 @@ class SingularSession:
         if self.exe is None:
             raise ComputationError("Singular is not installed", backend="singular",
                                    detail=INSTALL_HINT)
-        self.proc = subprocess.Popen([self.exe, "-q", "--no-rc", "--no-warn"],
-                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                     stderr=subprocess.STDOUT, bufsize=0,
-                                     preexec_fn=die_with_parent)
+        argv, options = killed_with_parent([self.exe, "-q", "--no-rc", "--no-warn"])
+        self.proc = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     stderr=subprocess.STDOUT, bufsize=0, **options)
 
     def close(self):
         """End the process (killed: it may be inside a long computation)."""

@@ -49,15 +49,15 @@ class _Server:
     """The engine side: one server process, its pipes, and whether it announced itself."""
 
     def __init__(self):
-        from cas_plugin.algebra.singular import die_with_parent
+        from cas_plugin.algebra.singular import killed_with_parent
 
         # the package this module came from, whether installed or on a path set at run time
         root = str(Path(__file__).resolve().parents[2])
         path = os.pathsep.join(filter(None, (root, os.environ.get("PYTHONPATH"))))
-        self.proc = subprocess.Popen([sys.executable, "-m", "cas_plugin.algebra.unit_server"],
-                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, bufsize=0,
-                                     env=dict(os.environ, PYTHONPATH=path),
-                                     preexec_fn=die_with_parent)
+        argv, options = killed_with_parent([sys.executable, "-m",
+                                            "cas_plugin.algebra.unit_server"])
+        self.proc = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     bufsize=0, env=dict(os.environ, PYTHONPATH=path), **options)
         self.ready = False
         self.sent: dict[int, tuple] = {}  # id(z) -> (z, key): the polynomials the server holds
         self.keys = itertools.count()

@@ -10,8 +10,8 @@ so (:func:`cas_plugin.base.outcome.over_budget`).  Workers run with
 :class:`ProcessExecutor` runs ``jobs`` such workers; :class:`DaskExecutor` runs the
 same workers inside Dask workers (a ``distributed.LocalCluster`` of processes, or an
 existing scheduler); :func:`compute_outcome` runs one test on model objects, in this
-process or, under a budget, in one killable worker.  The executors only yield
-outcomes: the coordinator (:func:`cas_plugin.base.builder.build`) writes SQLite.
+process or, under a budget, in a killable worker kept for the next test.  The executors
+only yield outcomes: the coordinator (:func:`cas_plugin.base.builder.build`) writes SQLite.
 
 Why not a pool library: ``pebble.ProcessPool`` (per-task timeouts) starts its workers
 with :mod:`multiprocessing`, which refuses to start children inside a Dask worker (a
@@ -24,6 +24,7 @@ cannot be cancelled).  A worker here is a plain ``subprocess`` speaking JSON lin
 
 from __future__ import annotations
 
+import atexit
 import hashlib
 import json
 import os
@@ -59,20 +60,54 @@ folder); ``None`` in an installed wheel, where the interpreter finds the package
 
 
 def compute_outcome(model_a, model_b=None, given: str = "", budget: float | None = None) -> dict:
-    """Outcome of one test on model objects: in this process, or in a killable worker if budgeted.
+    """Outcome of one test on model objects: in this process, or in a killable worker if budgeted
+    (one kept per thread for the tests that follow: see :func:`_kept_child`).
 
     This is the default ``compute`` of :class:`cas_plugin.base.queries.TheoremBase`.
     """
     if budget is None:
         return compute_here(model_a, model_b, given)
+    specs = [model_record(m).payload() for m in (model_a, model_b) if m is not None]
+    return _kept_child().run({"models": specs, "given": given}, budget)
+
+
+_KEPT = threading.local()  # this thread's worker for compute_outcome: (started as, _Child)
+_ALL_KEPT: list = []  # every thread's, closed at exit
+
+
+def _kept_child() -> "_Child":
+    """This thread's worker for :func:`compute_outcome`, kept from one test to the next.
+
+    A task analysis asks for tens of tests: a worker per test paid its start (0.6 s of
+    imports, then Singular and the unit server) every time, and lost what the engine keeps
+    per process (a force-torque state's observation, seconds, asked by every pair with it;
+    see :func:`cas_plugin.engine.observation.observed`).  A worker killed at its budget, or
+    dead, is replaced at the next test, as is one that a fresh worker would not equal: of
+    another process (a fork), or started with another environment or
+    :func:`~cas_plugin.algebra.singular.side_by_side` setting.
+    """
     from cas_plugin.algebra.singular import side_by_side
 
-    specs = [model_record(m).payload() for m in (model_a, model_b) if m is not None]
-    child = _Child(side_by_side())  # the one computation running: as it would run here
-    try:
-        return child.run({"models": specs, "given": given}, budget)
-    finally:
-        child.close()
+    started_as = (os.getpid(), side_by_side(), dict(os.environ))
+    kept = getattr(_KEPT, "child", None)
+    if kept is not None:
+        was, child = kept
+        if was == started_as and child.proc.poll() is None:
+            return child
+        if was[0] == os.getpid():
+            child.kill()
+    child = _Child(started_as[1])  # the one computation running: as it would run here
+    _KEPT.child = (started_as, child)
+    _ALL_KEPT[:] = [(p, c) for p, c in _ALL_KEPT if p == os.getpid() and c.proc.poll() is None]
+    _ALL_KEPT.append((os.getpid(), child))
+    return child
+
+
+@atexit.register
+def _close_kept() -> None:
+    for pid, child in _ALL_KEPT:
+        if pid == os.getpid() and child.proc.poll() is None:
+            child.close()
 
 
 class _Child:

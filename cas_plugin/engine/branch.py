@@ -12,6 +12,7 @@ object (:class:`_Rationals` here; :mod:`cas_plugin.engine.real_branch` plugs in 
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 from fractions import Fraction
@@ -142,6 +143,7 @@ class Branch:
         F = self.field
         self.point = {n: F.number(point[n]) for n in ring.names}
         self.equations = [e for e in equations if not e.is_zero()]
+        self.seed = seed
         self.rng = Sampler(seed + 4241)
         at = self._at_point()
         for i, e in enumerate(self.equations):
@@ -153,6 +155,18 @@ class Branch:
         self.chart = self._chart(at)
         self.dimension = len(self.chart.independent)
         self.lines: list[dict] = []
+
+    def fresh(self) -> "Branch":
+        """This branch before any line is drawn: what a new one at its seed would be.
+
+        Its random lines come in the order questions ask for them, so a branch shared by
+        several computations (:func:`~cas_plugin.engine.observation.observed`) hands each one
+        a fresh copy, and what each computes does not depend on what was asked before.
+        """
+        other = copy.copy(self)
+        other.rng = Sampler(self.seed + 4241)
+        other.lines = []
+        return other
 
     def _at_point(self):
         return PointValue(self.ring, self.point)

@@ -56,6 +56,10 @@ class ContactIdeal:
         # each trig pair is one coordinate: its relation is in the ideal
         self.dimension = self.ideal.dimension
 
+    def fresh(self) -> "ContactIdeal":
+        """Itself: its normal forms draw nothing at random (see :meth:`Branch.fresh`)."""
+        return self
+
     def irreducible(self) -> bool:
         """Whether the zero set is one component over Q (with high probability).
 

@@ -23,7 +23,7 @@ from cas_plugin.engine.certificates import (TRIAL_FORK_UNKNOWNS, UnitTest, certi
                                             shortest_contradiction,
                                             smallest_contradiction, unlucky_notes)
 from cas_plugin.engine.observation import (METHOD, NONDEG, Observation, data_probability, nondegeneracy,
-                                           observation_system)
+                                           observation_system, observed)
 from cas_plugin.engine.pairs import given_label, preferred_by_suffix, pretty_map, rename_affine
 from cas_plugin.engine.results import (DataDirection, DataDistinguishability, DirectionVerdict,
                                        Distinguishability)
@@ -179,19 +179,10 @@ def _direction_system(pair, src, dst, obs, seed, backend):
 
 
 def _observation(pair, side, seed, backend) -> Observation:
-    """``side`` observed at ``seed``, once per pair: a direction's source is the other's
-    destination, whose chart rank it needs (a force-torque state's observation: 10-20 s)."""
-    seen = pair.__dict__.setdefault("_observations", {})
-    key = (side.tag, seed)
-    if key not in seen:
-        try:
-            seen[key] = Observation(side.ring, side.equations, side.constraints, side.params,
-                                    pair.sensors, pair.angles, seed, backend)
-        except NotSmoothError as exc:
-            seen[key] = exc
-    if isinstance(seen[key], NotSmoothError):
-        raise seen[key]
-    return seen[key]
+    """``side`` observed at ``seed``: a direction's source is the other's destination, whose
+    chart rank it needs, and the pairs of a build share their models (see :func:`observed`)."""
+    return observed(side.ring, side.equations, side.constraints, side.params, pair.sensors,
+                    pair.angles, seed, backend)
 
 
 def _generic_rank(pair, side, seed, backend) -> int:

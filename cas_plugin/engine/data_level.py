@@ -24,8 +24,9 @@ from cas_plugin.algebra.sampling import Sampler
 from cas_plugin.engine.branch import NotSmoothError
 from cas_plugin.engine.certificates import (MODULAR_TRIAL_SECONDS, minimal_subset, shortest_prefix,
                                             trial_seconds, unbounded_on_modular, unlucky_notes)
-from cas_plugin.engine.observation import (METHOD, NONDEG, Observation, data_probability, free_directions,
-                                           monomial_text, nondegeneracy, observation_system)
+from cas_plugin.engine.observation import (METHOD, NONDEG, data_probability, free_directions,
+                                           monomial_text, nondegeneracy, observation_system,
+                                           observed)
 from cas_plugin.engine.results import DataIdentifiability, Identifiability
 from cas_plugin.engine.solutions import (fraction_text, lex_family, parameter_verdicts, quantity_verdicts,
                                          second_point_record)
@@ -96,8 +97,8 @@ def _inconclusive_identifiability(model, why, seed, backend) -> DataIdentifiabil
 def _identify_at(prep, seed, backend, light):
     model, R = prep.model, prep.ring
     U = Ring.get((NONDEG,) + tuple(model.unknowns))
-    obs = Observation(R, prep.equations, prep.constraints, model.parameters, model.sensors,
-                       model.angles, seed, backend)
+    obs = observed(R, prep.equations, prep.constraints, model.parameters, model.sensors,
+                   model.angles, seed, backend)
     p_hat = obs.p_hat
     known = {k: p_hat[k] for k in model.known}
     polys, labels, pivots, monoms, space = observation_system(

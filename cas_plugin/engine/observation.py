@@ -16,7 +16,10 @@ non-degenerate at ``s0`` (:func:`nondegeneracy`).  Both data-level verdicts,
 
 from __future__ import annotations
 
+import copy
 import math
+import threading
+from collections import OrderedDict
 from itertools import combinations
 from typing import Sequence
 
@@ -24,14 +27,14 @@ import flint
 
 from cas_plugin.algebra.polys import Ring, evaluate, value_at
 from cas_plugin.algebra.sampling import SAMPLE_SET_SIZE, Sampler
-from cas_plugin.engine.branch import to_fmpq
+from cas_plugin.engine.branch import NotSmoothError, to_fmpq
 from cas_plugin.engine.manifold import observe
 from cas_plugin.engine.real_branch import RealBranch
 from cas_plugin.engine.solutions import fraction_text
 
-__all__ = ["EXPANSION_SIZE", "METHOD", "METHOD_IDEAL", "METHOD_REAL", "NONDEG", "Observation",
-           "data_probability", "free_directions", "monomial_text", "nondegeneracy",
-           "observation_system"]
+__all__ = ["EXPANSION_SIZE", "METHOD", "METHOD_IDEAL", "METHOD_REAL", "NONDEG",
+           "OBSERVATIONS_HELD", "Observation", "data_probability", "free_directions",
+           "monomial_text", "nondegeneracy", "observation_system", "observed"]
 
 METHOD = ("observable space of the branch of the contact manifold through s0: exact power "
           "series of the sensor monomials along random lines of its chart (implicit function "
@@ -79,12 +82,72 @@ class Observation:
         self.sensor_ring = self.branch.ring
         self.chart_rank = (len(self.branch.chart.equations) if s0 is not None else 0)
 
+    def fresh(self) -> "Observation":
+        """This observation with its branch before any line is drawn (see ``Branch.fresh``)."""
+        other = copy.copy(self)
+        other.branch = self.branch.fresh()
+        return other
+
     @property
     def method(self) -> str:
         """How the observable space is obtained (:data:`METHOD` and its variants)."""
         if isinstance(self.branch, RealBranch):
             return METHOD_REAL
         return METHOD if self.s0 else METHOD_IDEAL
+
+
+OBSERVATIONS_HELD = 32
+"""Observations a process keeps (:func:`observed`): a build's worker meets each model in some
+thirty pairs, and a pair asks each side at two or three seeds."""
+
+_HELD: OrderedDict = OrderedDict()
+_HELD_LOCK = threading.Lock()  # a Dask worker computes in threads
+
+
+def observed(ring: Ring, equations, constraints, params, sensors, angles, seed,
+             backend: str = "flint") -> Observation:
+    """The :class:`Observation` of these inputs, computed once per process.
+
+    An observation depends on its inputs only (its points come from ``seed``), so the pairs
+    of a build that share a model share its observation: tens of milliseconds for most
+    catalogue models, seconds for a force-torque state (6.5 s for one contact ideal modulo
+    the primes).  The inputs are the key, by their text, so a model
+    rebuilt from its file hits too.  Each caller gets a :meth:`~Observation.fresh` copy, so
+    its answers do not depend on the questions earlier callers asked.  A
+    :class:`~cas_plugin.engine.branch.NotSmoothError` is kept like a result and raised
+    again; ``backend`` is a name (a backend object is not kept: its primes are its own).
+
+    Examples
+    --------
+    >>> R = Ring(["p", "x", "y"])
+    >>> p, x, y = R.gen("p"), R.gen("x"), R.gen("y")
+    >>> one = observed(R, [y - p * x], [], ["p"], ["x", "y"], [], 0)
+    >>> two = observed(R, [y - p * x], [], ["p"], ["x", "y"], [], 0)
+    >>> one.p_hat is two.p_hat, one.branch is two.branch   # one computation, fresh branches
+    (True, False)
+    """
+    make = lambda: Observation(ring, equations, constraints, params, sensors, angles, seed,
+                               backend)
+    if not isinstance(backend, str):
+        return make()
+    key = (ring, tuple(map(str, equations)), tuple(map(str, constraints)), tuple(params),
+           tuple(sensors), tuple(angles), seed, backend)
+    with _HELD_LOCK:
+        hit = _HELD.get(key)
+        if hit is not None:
+            _HELD.move_to_end(key)
+    if hit is None:
+        try:
+            hit = make()
+        except NotSmoothError as exc:
+            hit = exc
+        with _HELD_LOCK:
+            _HELD[key] = hit
+            while len(_HELD) > OBSERVATIONS_HELD:
+                _HELD.popitem(last=False)
+    if isinstance(hit, NotSmoothError):
+        raise hit.with_traceback(None)
+    return hit.fresh()
 
 
 def _split(ring: Ring, equations, n_params: int):

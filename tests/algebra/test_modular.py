@@ -197,21 +197,27 @@ def test_singular_errors_are_computation_errors():
     assert "error" in info.value.detail
 
 
-def test_singular_dies_with_its_parent(repo_root, process_running):
-    """A killed worker leaves no Singular computing behind it (PR_SET_PDEATHSIG)."""
+@pytest.mark.parametrize("setpriv", [True, False], ids=["setpriv", "preexec_fn"])
+def test_singular_dies_with_its_parent(repo_root, process_running, setpriv):
+    """A killed worker leaves no Singular computing behind it (PR_SET_PDEATHSIG), whether
+    ``setpriv`` sets the signal or a ``preexec_fn`` does (where there is no setpriv)."""
     code = f"""
 import os, sys
 sys.path.insert(0, {str(repo_root)!r})
-from cas_plugin.algebra.singular import session
-s = session(); s.run("ring r = 7, (x), dp;")
-print(s.proc.pid, flush=True)
+from cas_plugin.algebra import singular
+if not {setpriv}:
+    singular._setpriv = lambda: None
+s = singular.session(); s.run("ring r = 7, (x), dp;")
+print(s.proc.pid, singular._setpriv() is not None, flush=True)
 s.proc.stdin.write(b"int i; for (i = 0; i < 1000000000; i++) {{ }}\\n"); s.proc.stdin.flush()
 import time; time.sleep(60)
 """
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
-    child = int(proc.stdout.readline())
+    pid, used = proc.stdout.readline().split()
+    child = int(pid)
     proc.kill()
     proc.wait()
+    assert used == str(setpriv)  # the way asked for was the way taken
     deadline = time.monotonic() + 10
     while process_running(child) and time.monotonic() < deadline:
         time.sleep(0.05)

@@ -21,7 +21,8 @@ from pathlib import Path
 import pytest
 
 from cas_plugin.base.builder import build, check
-from cas_plugin.base.executors import dask_task
+from cas_plugin.base import executors
+from cas_plugin.base.executors import compute_outcome, dask_task
 from cas_plugin.base.keys import model_hash
 from cas_plugin.base.outcome import run_payload
 from cas_plugin.base.queries import TheoremBase
@@ -530,6 +531,25 @@ def test_budget_turns_a_runaway_into_an_inconclusive_row(models_dir, tmp_path):
     assert dask_task({"models": [spec], "given": ""}, 0.001)["status"] == "inconclusive"
     assert json.loads(dask_task({"models": [spec], "given": ""}, 60)["result"])["solutions"] == 2
 
+
+
+def test_budgeted_tests_share_a_worker_and_one_killed_at_its_budget_is_replaced(monkeypatch):
+    tiny = model_from_mapping(__import__("yaml").safe_load(TINY))
+    solutions = lambda outcome: json.loads(outcome["result"])["solutions"]
+    worker = lambda: executors._KEPT.child[1]
+    assert solutions(compute_outcome(tiny, budget=60)) == 2
+    first = worker()
+    assert solutions(compute_outcome(tiny, budget=60)) == 2
+    assert worker() is first and first.proc.poll() is None  # kept
+    assert compute_outcome(tiny, budget=1e-4)["status"] == "inconclusive"
+    assert first.proc.poll() is not None  # killed at the budget
+    assert solutions(compute_outcome(tiny, budget=60)) == 2
+    second = worker()
+    assert second is not first
+    # a worker started with another environment is not what a fresh one would be
+    monkeypatch.setenv("CAS_PLUGIN_MAX_INPUT_BYTES", "1000000")
+    assert solutions(compute_outcome(tiny, budget=60)) == 2
+    assert worker() is not second and second.proc.poll() is not None
 
 
 def test_an_inconclusive_row_records_its_budget_and_a_larger_one_retries(tmp_path):
