@@ -250,8 +250,7 @@ class Ideal:
             if self.dimension != 0:
                 raise ValueError("solutions are finite only for zero-dimensional ideals")
             if self.decision.distinct is None:  # decided as a trial, which counts nothing
-                self.__dict__["decision"] = self.backend.decide(
-                    self.zgenerators, self.ring, algorithm=self.algorithm)
+                del self.__dict__["decision"]
             return self.decision.distinct
         return self._counts(seed)[0]
 

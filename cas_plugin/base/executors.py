@@ -61,46 +61,47 @@ folder); ``None`` in an installed wheel, where the interpreter finds the package
 
 def compute_outcome(model_a, model_b=None, given: str = "", budget: float | None = None) -> dict:
     """Outcome of one test on model objects: in this process, or in a killable worker if budgeted
-    (one kept per thread for the tests that follow: see :func:`_kept_child`).
+    (one kept per thread for the tests that follow: see :func:`_run_kept`).
 
     This is the default ``compute`` of :class:`cas_plugin.base.queries.TheoremBase`.
     """
     if budget is None:
         return compute_here(model_a, model_b, given)
+    from cas_plugin.algebra.singular import side_by_side
+
     specs = [model_record(m).payload() for m in (model_a, model_b) if m is not None]
-    return _kept_child().run({"models": specs, "given": given}, budget)
+    # the one computation running: as it would run here
+    return _run_kept(_KEPT, {"models": specs, "given": given}, budget, side_by_side())
 
 
-_KEPT = threading.local()  # this thread's worker for compute_outcome: (started as, _Child)
-_ALL_KEPT: list = []  # every thread's, closed at exit
+_KEPT = threading.local()  # this thread's worker for compute_outcome
+_ALL_KEPT: list = []  # (pid, _Child) of every thread's kept worker, closed at exit
 
 
-def _kept_child() -> "_Child":
-    """This thread's worker for :func:`compute_outcome`, kept from one test to the next.
+def _run_kept(local, payload: dict, budget: float | None, side_by_side: bool = False) -> dict:
+    """``payload`` run in the worker ``local`` (a thread-local) keeps from one test to the next.
 
     A task analysis asks for tens of tests: a worker per test paid its start (0.6 s of
     imports, then Singular and the unit server) every time, and lost what the engine keeps
     per process (a force-torque state's observation, seconds, asked by every pair with it;
-    see :func:`cas_plugin.engine.observation.observed`).  A worker killed at its budget, or
-    dead, is replaced at the next test, as is one that a fresh worker would not equal: of
-    another process (a fork), or started with another environment or
-    :func:`~cas_plugin.algebra.singular.side_by_side` setting.
+    see :func:`cas_plugin.engine.observation.observed`).  A worker is replaced at the next
+    test when it died, was killed at its budget or answered ``inconclusive`` (perhaps at its
+    memory ceiling), and when a fresh one would differ: another process (a fork), another
+    environment or ``side_by_side`` setting.
     """
-    from cas_plugin.algebra.singular import side_by_side
-
-    started_as = (os.getpid(), side_by_side(), dict(os.environ))
-    kept = getattr(_KEPT, "child", None)
-    if kept is not None:
-        was, child = kept
-        if was == started_as and child.proc.poll() is None:
-            return child
-        if was[0] == os.getpid():
-            child.kill()
-    child = _Child(started_as[1])  # the one computation running: as it would run here
-    _KEPT.child = (started_as, child)
-    _ALL_KEPT[:] = [(p, c) for p, c in _ALL_KEPT if p == os.getpid() and c.proc.poll() is None]
-    _ALL_KEPT.append((os.getpid(), child))
-    return child
+    started_as = (os.getpid(), side_by_side, dict(os.environ))
+    kept = getattr(local, "kept", None)
+    if kept is None or kept[0] != started_as or kept[1].proc.poll() is not None:
+        if kept is not None and kept[0][0] == os.getpid():
+            kept[1].kill()
+        kept = local.kept = (started_as, _Child(side_by_side))
+        _ALL_KEPT[:] = [(p, c) for p, c in _ALL_KEPT if p == os.getpid() and c.proc.poll() is None]
+        _ALL_KEPT.append((os.getpid(), kept[1]))
+    outcome = kept[1].run(payload, budget)
+    if outcome.get("status") == "inconclusive":
+        kept[1].kill()
+        local.kept = None
+    return outcome
 
 
 @atexit.register
@@ -323,13 +324,7 @@ def dask_task(payload: dict, budget: float | None) -> dict:
     threads run several tests at once; an overrun kills that process and the
     next test starts a fresh one.
     """
-    child = getattr(_DASK_LOCAL, "child", None)
-    if child is None or child.proc.poll() is not None:
-        child = _DASK_LOCAL.child = _Child()
-    outcome = child.run(payload, budget)
-    if child.proc.poll() is not None or outcome.get("status") == "inconclusive":
-        _DASK_LOCAL.child = None
-    return outcome
+    return _run_kept(_DASK_LOCAL, payload, budget)
 
 
 class DaskExecutor:

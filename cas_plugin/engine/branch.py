@@ -284,7 +284,8 @@ class Branch:
             row = [at(self.ring.ctx.term(coeff=flint.fmpq(1), exp_vec=m)) for m in monomials]
             return ObservableSpace(F.basis([row]), 0, 1, 0, [1])
         # lines are added until one adds no rank; modulo a prime where the field has one,
-        # and then the exact basis must have the rank found (else exact ranks decide)
+        # and then the exact basis must have the rank found (else exact ranks decide: that
+        # pass always ends the loop, an exact rank being its basis's length)
         for rank_of in (getattr(F, "rank_mod_p", None), F.rank):
             settled = self._settle(monomials, rank_of) if rank_of else None
             if settled is not None:

@@ -111,9 +111,9 @@ def observed(ring: Ring, equations, constraints, params, sensors, angles, seed,
     An observation depends on its inputs only (its points come from ``seed``), so the pairs
     of a build that share a model share its observation: tens of milliseconds for most
     catalogue models, seconds for a force-torque state (6.5 s for one contact ideal modulo
-    the primes).  The inputs are the key, by their text, so a model
-    rebuilt from its file hits too.  Each caller gets a :meth:`~Observation.fresh` copy, so
-    its answers do not depend on the questions earlier callers asked.  A
+    the primes).  The inputs are the key, by their text, so a model rebuilt from its file
+    hits too.  Each caller gets a :meth:`~Observation.fresh` copy, so its answers do not
+    depend on the questions earlier callers asked.  A
     :class:`~cas_plugin.engine.branch.NotSmoothError` is kept like a result and raised
     again; ``backend`` is a name (a backend object is not kept: its primes are its own).
 

@@ -536,7 +536,7 @@ def test_budget_turns_a_runaway_into_an_inconclusive_row(models_dir, tmp_path):
 def test_budgeted_tests_share_a_worker_and_one_killed_at_its_budget_is_replaced(monkeypatch):
     tiny = model_from_mapping(__import__("yaml").safe_load(TINY))
     solutions = lambda outcome: json.loads(outcome["result"])["solutions"]
-    worker = lambda: executors._KEPT.child[1]
+    worker = lambda: executors._KEPT.kept[1]
     assert solutions(compute_outcome(tiny, budget=60)) == 2
     first = worker()
     assert solutions(compute_outcome(tiny, budget=60)) == 2
