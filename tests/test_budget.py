@@ -11,8 +11,10 @@ from cas_plugin.cli import EXIT_COMPUTATION, run_within
 HARD_MODEL = "tests/data/hard/face-face-16-unknowns.yaml"
 
 
+# against the model it extends: 21.6 s unbudgeted (against itself it takes under 2 s, the
+# two sides sharing one observation, and would not test the budget)
 @pytest.mark.parametrize("command", [["identify", HARD_MODEL],
-                                     ["distinguish", HARD_MODEL, HARD_MODEL]])
+                                     ["distinguish", HARD_MODEL, "3d-face-face-env2t-obj3t"]])
 def test_the_budget_holds_on_the_16_unknown_model(cli, repo_root, command):
     start = time.monotonic()
     result = cli(*command, "--budget", "2", cwd=repo_root)
