@@ -400,14 +400,15 @@ def hard_system():
 
 
 def raw_singular(polys, ring, primes, together=False):
-    """The bare backend call: slimgb modulo each prime in a running Singular, text prepared;
-    ``together``: one running Singular per prime, side by side (``run_all``)."""
-    from cas_plugin.algebra.modular import _ideal_text
+    """The bare backend call: the engine's algorithm modulo each prime in a running Singular,
+    text prepared; ``together``: one running Singular per prime, side by side (``run_all``)."""
+    from cas_plugin.algebra.modular import _ideal_text, basis_algorithm
     from cas_plugin.algebra.singular import run_all, side_by_side
 
     names = [f"v{i + 1}" for i in range(ring.nvars)]
+    algorithm = basis_algorithm(polys, ring.nvars)
     scripts = [f"ring R_ = {p}, ({','.join(names)}), dp; ideal i_ = {_ideal_text(polys, p, names)};"
-               f"\nideal g_ = slimgb(i_); print(size(g_));" for p in primes]
+               f"\nideal g_ = {algorithm}(i_); print(size(g_));" for p in primes]
 
     def call():
         before = side_by_side(together)
@@ -476,7 +477,7 @@ def scale_costs():
               "SingularBackend\nr, p = hard_system()\nSingularBackend(timeout=None).groebner_z(p, r)")
     t_q = capped(q_code)
     print(f"  hard fixture ({len(polys)} equations, {ring.nvars} unknowns, dimension {dim}): ours "
-          f"{t_ours:.3f} s (target <= 0.5 s), raw Singular slimgb modulo the same two primes "
+          f"{t_ours:.3f} s (target <= 0.5 s), raw Singular (same algorithm) modulo the two primes "
           f"{t_raw:.3f} s one after the other, {t_two:.3f} s side by side, overhead "
           f"{t_ours / t_like:.2f}x (target <= 2; against the raw call run as ours runs), "
           f"Singular std over Q {_q_text(t_q)}")

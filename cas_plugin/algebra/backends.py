@@ -275,8 +275,8 @@ class ModularBackend(Backend):
                  "larger ones, the time-limited trials of data-level certificate searches and "
                  f"search trials undecided over Q within {EXACT_TRIAL_SECONDS:g} s with "
                  if self.min_unknowns else "")
-        return (small + "Singular slimgb (std for contact ideals) modulo the random 30-bit "
-                f"primes {a} and {b} (agreeing; "
+        return (small + "Singular std (more equations than unknowns, contact ideals), else "
+                f"slimgb, modulo the random 30-bit primes {a} and {b} (agreeing; "
                 f"{self.primes[2]} referees a disagreement); unlucky-prime term <= "
                 f"{modular.unlucky_prime_bound():.1e}")
 
@@ -298,7 +298,7 @@ class ModularBackend(Backend):
                                backend=self.name, detail=str(self.primes))
 
     def decide(self, zpolys, ring, timeout: float | None = None, probes=(),
-               algorithm: str = "slimgb", count: bool = True) -> "modular.ModularBasis":
+               algorithm: str = "auto", count: bool = True) -> "modular.ModularBasis":
         options = {"probes": probes, "timeout": timeout, "algorithm": algorithm, "count": count}
         return self.agreed(lambda p: modular.basis_mod_p(zpolys, ring, p, **options),
                            lambda ps: modular.bases_mod_p(zpolys, ring, ps, **options))

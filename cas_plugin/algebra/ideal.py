@@ -38,7 +38,8 @@ class Ideal:
     ``primes`` overrides the backend's choice of where the facts are computed: True sends a
     small system to a modular backend's primes too (other backends ignore it), False keeps
     it exact over Q.  ``algorithm`` is Singular's basis algorithm modulo the primes
-    (``slimgb`` or ``std``, see :data:`~cas_plugin.algebra.modular.ALGORITHMS`).
+    (``slimgb``, ``std``, or ``auto`` by the system's shape: see
+    :data:`~cas_plugin.algebra.modular.ALGORITHMS`).
 
     Examples
     --------
@@ -51,7 +52,7 @@ class Ideal:
     """
 
     def __init__(self, ring: Ring, generators: Sequence, backend: Backend | str = "flint",
-                 primes: bool | None = None, algorithm: str = "slimgb"):
+                 primes: bool | None = None, algorithm: str = "auto"):
         self.ring = ring
         # generators may be rational (ring.ctx) or integer (ring.zctx); the algebra runs on
         # primitive integer polynomials, converted once here

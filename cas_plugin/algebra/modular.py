@@ -32,6 +32,7 @@ __all__ = [
     "PRIMES_OF_30_BITS",
     "PRIME_BITS",
     "bases_mod_p",
+    "basis_algorithm",
     "basis_mod_p",
     "consistent_choices_mod_p",
     "random_primes",
@@ -39,11 +40,34 @@ __all__ = [
     "values_mod_p",
 ]
 
-ALGORITHMS = ("slimgb", "std")
-"""Singular's basis algorithms a modular basis may use.  ``slimgb`` is the default: on the
-search trials it is the faster (the hard 12-unknown fixture: 0.15 s, ``std`` 0.66 s); on
-the contact ideals of force-torque states, few generators of degree up to 5 in 15 sensor
-unknowns, ``std`` is (1.7 s against 11.6 s, 3.0 against 5.3 s, per prime)."""
+ALGORITHMS = ("auto", "slimgb", "std")
+"""Singular's basis algorithms a modular basis may use; ``auto`` (the default) chooses by the
+system's shape (:func:`basis_algorithm`). Neither is faster everywhere. ``slimgb`` is on square
+and underdetermined search trials: the hard 12-unknown fixture (11 equations) 0.08 s against
+0.26 s, a consistent crossing-edge trial (14 in 22) 0.17 against 0.32. ``std`` is on systems of
+more equations than unknowns: of the 307 bases over 80 ms that seven of the slowest catalogue
+pairs asked, the 120 with more equations went twice as fast with ``std`` 72 times and with
+``slimgb`` 3 times (a full 94-equation system in 30 unknowns: 0.17 s against 1.85 s), and at
+their own time limits ``slimgb`` left 50 of them undecided, ``std`` 29; on the other 187 the
+two were close (32.5 s against ``slimgb``'s 37.9 s in all, 134 and 136 undecided). And ``std``
+is on the contact ideals of force-torque states, few generators of degree up to 5 in 15 sensor
+unknowns (1.7 s against 11.6 s, 3.0 against 5.3 s, per prime): those ask for it."""
+
+
+def basis_algorithm(zpolys: Sequence, nvars: int, algorithm: str = "auto") -> str:
+    """Singular's algorithm for the basis of ``zpolys`` in ``nvars`` unknowns: ``algorithm``,
+    unless ``auto``: ``std`` for more equations than unknowns, else ``slimgb`` (see
+    :data:`ALGORITHMS`).
+
+    >>> basis_algorithm([1, 2, 3], 2), basis_algorithm([1, 2], 2), basis_algorithm([1], 2, "std")
+    ('std', 'slimgb', 'std')
+    """
+    if algorithm not in ALGORITHMS:
+        raise ValueError(f"unknown basis algorithm {algorithm!r}; choose one of {ALGORITHMS}")
+    if algorithm != "auto":
+        return algorithm
+    return "std" if len(zpolys) > nvars else "slimgb"
+
 
 PRIME_BITS = 30
 """Bits of every prime: below 2^31, the largest characteristic Singular accepts."""
@@ -163,12 +187,13 @@ if (size(g_) > 0) { if (deg(g_[1]) > 0) { if (dim(g_) == 0) {
 
 def basis_mod_p(zpolys: Sequence, ring: Ring, prime: int, *, count: bool = True,
                 probes: Sequence = (), timeout: float | None = None,
-                algorithm: str = "slimgb") -> ModularBasis:
+                algorithm: str = "auto") -> ModularBasis:
     """Leading monomials (and distinct solutions) of the basis of ``zpolys`` modulo ``prime``.
 
     ``probes`` are polynomials tested for membership in the same script (``outside`` counts
     those not in the ideal): a comparison of two ideals then costs one basis, not two.
-    ``algorithm`` is Singular's: ``slimgb`` (the default) or ``std`` (see :data:`ALGORITHMS`).
+    ``algorithm`` is Singular's, ``slimgb`` or ``std``; ``auto`` chooses
+    (:func:`basis_algorithm`).
 
     Examples
     --------
@@ -185,7 +210,7 @@ def basis_mod_p(zpolys: Sequence, ring: Ring, prime: int, *, count: bool = True,
 
 def bases_mod_p(zpolys: Sequence, ring: Ring, primes: Sequence[int], *, count: bool = True,
                 probes: Sequence = (), timeout: float | None = None,
-                algorithm: str = "slimgb") -> list[ModularBasis]:
+                algorithm: str = "auto") -> list[ModularBasis]:
     """:func:`basis_mod_p` modulo each of ``primes``, side by side where two cores are ours
     (:func:`~cas_plugin.algebra.singular.run_all`; each prime has ``timeout`` seconds).
 
@@ -198,8 +223,7 @@ def bases_mod_p(zpolys: Sequence, ring: Ring, primes: Sequence[int], *, count: b
     >>> [b.distinct for b in bs] if bs else [2, 2]
     [2, 2]
     """
-    if algorithm not in ALGORITHMS:
-        raise ValueError(f"unknown basis algorithm {algorithm!r}; choose one of {ALGORITHMS}")
+    algorithm = basis_algorithm(zpolys, ring.nvars, algorithm)
     n = ring.nvars
     if n == 0:
         out = []

@@ -17,8 +17,9 @@ import pytest
 
 from cas_plugin.algebra.backends import ModularBackend, get_backend, resolve_backend_name
 from cas_plugin.algebra.ideal import Ideal, same_variety, unit_within
-from cas_plugin.algebra.modular import (PRIME_BITS, basis_mod_p, consistent_choices_mod_p,
-                                        random_primes, unlucky_prime_bound, values_mod_p)
+from cas_plugin.algebra.modular import (PRIME_BITS, basis_algorithm, basis_mod_p,
+                                        consistent_choices_mod_p, random_primes,
+                                        unlucky_prime_bound, values_mod_p)
 from cas_plugin.algebra.polys import Ring
 from cas_plugin.algebra.singular import SingularSession, session
 from cas_plugin.errors import BudgetExceededError, ComputationError
@@ -51,6 +52,26 @@ def test_known_bases_modulo_a_prime():
     assert values_mod_p(polys, R, x + y, random_primes(0)[0]) == 3  # 2, 0, -4
     assert basis_mod_p([x * y - 1, x], R, 1000003).unit
     assert basis_mod_p([R.zctx.from_dict({})], R, 1000003).leading_monomials == ()
+
+
+def test_both_algorithms_give_the_one_reduced_basis_and_auto_chooses_by_shape(
+        hard_system, crossing_trials):
+    """The reduced basis is unique, so the facts do not depend on the algorithm; ``auto``
+    takes ``std`` where equations outnumber unknowns (a 94-in-30 system: 0.17 s against
+    ``slimgb``'s 1.85 s) and ``slimgb`` on the others (the hard fixture: 0.08 s against 0.26)."""
+    prime = random_primes(0)[0]
+    systems = [hard_system, *crossing_trials.values()]
+    ring, polys = crossing_trials["contradictory"]
+    x = ring.zctx.gens()
+    systems.append((ring, polys + [g * g - 1 for g in x[:len(x) - len(polys) + 2]]))  # 24 in 22
+    for ring, polys in systems:
+        facts = {algorithm: basis_mod_p(polys, ring, prime, algorithm=algorithm)
+                 for algorithm in ("auto", "slimgb", "std")}
+        assert len(set(facts.values())) == 1, facts
+    assert [basis_algorithm(polys, ring.nvars) for ring, polys in systems] == [
+        "slimgb", "slimgb", "slimgb", "std"]
+    with pytest.raises(ValueError, match="unknown basis algorithm 'f4'"):
+        basis_algorithm([], 1, "f4")
 
 
 def test_an_unlucky_prime_is_outvoted_by_the_third():
