@@ -28,7 +28,7 @@ __all__ = [
     "reverse_given",
 ]
 
-ENGINE_VERSION = 13
+ENGINE_VERSION = 14
 """Integer version of the engine's results; bump it when a change alters any result."""
 
 # Computation settings of every stored result (also recorded in the meta table).

@@ -20,7 +20,8 @@ from cas_plugin.algebra.complex_points import certify, numeric_points
 from cas_plugin.algebra.ideal import Ideal, same_variety, unit_within
 from cas_plugin.algebra.polys import Ring, Substitution
 
-__all__ = ["CONTRADICTION_TRIES", "DELETION_BUDGET", "EXHAUSTIVE_LIMIT", "EXHAUSTIVE_SECONDS",
+__all__ = ["CONTRADICTION_TRIES", "DELETION_BUDGET", "ENDLESS_SECONDS", "EXHAUSTIVE_LIMIT",
+           "EXHAUSTIVE_SECONDS",
            "LONG_TRIAL_SECONDS", "LOOK_STARTS", "MINIMUM_SECONDS", "MODULAR_TRIALS_BUDGET",
            "MODULAR_TRIAL_SECONDS", "POINT_STARTS", "QUICK_SECONDS", "SLICE_SECONDS",
            "TRIAL_FORK_UNKNOWNS", "TRIAL_SECONDS", "UnitTest", "certificate_notes",
@@ -44,6 +45,9 @@ DELETION_BUDGET = 20.0
 # and after it the search for a minimum below the minimal certificate: the minimal one is
 # the evidence, the minimum a refinement worth a second, not the budget
 MINIMUM_SECONDS = 1.0
+# or, where it cannot end within its limits (more smaller subsets than bases it may try),
+# the time it looks among the smallest ones (see smallest_contradiction)
+ENDLESS_SECONDS = 0.25
 TRIAL_SECONDS = 1.0
 LONG_TRIAL_SECONDS = 5.0  # a deletion still undecided after whole trials (smallest_contradiction)
 QUICK_SECONDS = 0.15  # the first, short basis of a time-limited trial
@@ -61,7 +65,8 @@ def unlucky_notes(backend: str, since: int) -> list[str]:
 def certificate_notes(is_unit: "UnitTest", minimum: bool, minimal: bool, stopped: str) -> list[str]:
     """What a certificate search could not claim, for the result's notes (none for a minimum).
 
-    ``stopped`` says where the search for a smaller certificate stops (its limits).
+    ``stopped`` says where the search for a smaller certificate stops (its limits), and
+    ``is_unit.endless`` why it could not end within them.
     """
     if minimum:
         return []
@@ -69,6 +74,10 @@ def certificate_notes(is_unit: "UnitTest", minimum: bool, minimal: bool, stopped
         return [f"{is_unit.kept} trial systems (consistent ones are the hard Gröbner "
                 f"bases) were undecided within {is_unit.seconds or TRIAL_SECONDS:g} s each: their "
                 "equations were kept, so the certificate may not be minimal"]
+    if is_unit.endless:
+        return ["the certificate is minimal (no equation can be dropped) but not proved the "
+                f"smallest: a search for a smaller one could not end, as {is_unit.endless} "
+                f"({stopped}), and tried the first of them"]
     return ["the certificate is minimal (no equation can be dropped) but not proved the "
             f"smallest: the search for a smaller one stopped ({stopped})"]
 
@@ -258,6 +267,7 @@ class UnitTest:
         self.deadline = None if budget is None else time.monotonic() + budget
         self.undecided = 0
         self.kept = 0  # equations the last certificate search kept, their deletion undecided
+        self.endless = ""  # why the last minimum search could not end (see there)
         self.trials = 0
         self.proved_numerically = 0  # consistent trials proved by a point (see _has_point)
         self._short_undecided: set[tuple] = set()  # trials whose short basis was undecided
@@ -448,16 +458,20 @@ def shortest_contradiction(is_unit, base, eqs, lo: int = 0) -> tuple[int, int]:
 
 def smallest_contradiction(is_unit, polys, labels, *, try_limit: int = CONTRADICTION_TRIES,
                            visit_limit: int | None = None, connected_only: bool = True,
-                           seconds: float | None = None) -> tuple[list[str], bool, bool]:
+                           seconds: float | None = None, consistent=(),
+                           endless_seconds: float | None = None) -> tuple[list[str], bool, bool]:
     """A contradictory subset of ``polys`` (all of them are), whether it is a minimum, and minimal.
 
     A deletion filter gives an irredundant subset; an exhaustive search over smaller
     subsets then proves it a minimum or finds one.  The search skips, without a basis,
-    subsets of a set already found consistent and, with ``connected_only``, subsets whose
+    subsets of a set known consistent and, with ``connected_only``, subsets whose
     polynomials fall into several variable-disjoint groups (one group would be a smaller
-    contradiction, found earlier).  It stops, without the minimum claim, before a Gröbner
-    basis beyond ``try_limit`` or a subset beyond ``visit_limit`` (tried or skipped: data-level
-    systems have many rows, one per observable function and equation).  The deletion filter
+    contradiction, found earlier).  It stops before a basis beyond ``try_limit`` or a subset
+    beyond ``visit_limit`` (tried or skipped: data-level systems have many rows, one per
+    observable function and equation).  With ``endless_seconds`` its candidates are counted
+    first: when they go past those limits it cannot end (``is_unit.endless`` says why), and
+    it tries the first, the smallest subsets, for ``endless_seconds`` only: a smaller
+    contradiction among them is still a minimum, but no time proves one.  The deletion filter
     first tries short bases only (``is_unit(polys, quick=True)``); a deletion left undecided
     is tried again with a whole trial, from the smaller set the other deletions leave, as
     long as that set shrinks, and then with long trials (:data:`LONG_TRIAL_SECONDS`); one
@@ -476,6 +490,12 @@ def smallest_contradiction(is_unit, polys, labels, *, try_limit: int = CONTRADIC
     connected_only : bool
     seconds : float, optional
         Time the search below the minimal subset may take (the deletion filter has none).
+    endless_seconds : float, optional
+        Its time when it cannot end (default ``seconds``).  Measured on 51 catalogue pairs,
+        one of 66 coefficient-level searches that could not end found a smaller
+        certificate, after 0.08 s; the others spent 48 s (:data:`ENDLESS_SECONDS`).
+    consistent : iterable of sets of int, optional
+        Index sets already proved consistent (a prefix search's): no trial within one.
 
     Returns
     -------
@@ -491,7 +511,39 @@ def smallest_contradiction(is_unit, polys, labels, *, try_limit: int = CONTRADIC
     ...                        ["a", "b", "c", "d"])
     (['a', 'c'], True, True)
     """
-    consistent: list[frozenset] = []
+    consistent = [frozenset(c) for c in consistent]
+    keep = _deletion_filter(is_unit, polys, consistent)
+    is_unit.endless = ""
+    if len(keep) == 1:  # nothing smaller can be contradictory
+        return [labels[k] for k in keep], True, True
+    if is_unit.kept:
+        return [labels[k] for k in keep], False, False
+    supports = [frozenset(i for i, e in enumerate(p.degrees()) if e) for p in polys]
+    start = time.monotonic()
+    deadline = None if seconds is None else start + seconds
+    stop: list[str] = []
+    candidates = _candidates(len(polys), len(keep), consistent, supports, connected_only,
+                             (try_limit, visit_limit), deadline, stop)
+    if endless_seconds is not None:  # counted first: a search that cannot end is shorter
+        candidates = list(candidates)
+        if stop:
+            is_unit.endless = stop[0]
+            deadline = start + endless_seconds
+    for combo in candidates:
+        if deadline is not None and time.monotonic() > deadline:
+            return [labels[k] for k in keep], False, True
+        answer = is_unit([polys[k] for k in combo])
+        if answer:
+            return [labels[k] for k in combo], True, True
+        if answer is None:
+            return [labels[k] for k in keep], False, True
+    return [labels[k] for k in keep], not stop, True
+
+
+def _deletion_filter(is_unit, polys, consistent: list) -> list[int]:
+    """The indices of an irredundant contradictory subset of ``polys`` (see
+    :func:`smallest_contradiction`); ``consistent`` gains every set a trial proved consistent.
+    """
     keep = list(range(len(polys)))
     # a first pass with short bases only drops what is quickly contradictory; the deletions
     # it leaves undecided get whole trials, tried again as long as the others shrink
@@ -505,44 +557,52 @@ def smallest_contradiction(is_unit, polys, labels, *, try_limit: int = CONTRADIC
         before, undecided = len(keep), []
         for i in pending:
             trial = [k for k in keep if k != i]
+            chosen = frozenset(trial)
+            if any(chosen <= known for known in consistent):
+                continue  # within a set proved consistent: ``i`` stays, without a trial
             answer = is_unit([polys[k] for k in trial], quick=stage == "quick", look=True,
                              limit=LONG_TRIAL_SECONDS if stage == "long" else None)
             if answer:
                 keep = trial
             elif answer is False:
-                consistent.append(frozenset(trial))
+                consistent.append(chosen)
             else:
                 undecided.append(i)
         is_unit.kept = len(undecided)
         if stage == "quick" or len(keep) == before:  # a stage is repeated while keep shrinks
             stage = next(stages, None)
         pending = undecided if stage else []
-    if len(keep) == 1:  # nothing smaller can be contradictory
-        return [labels[k] for k in keep], True, True
-    if is_unit.kept:
-        return [labels[k] for k in keep], False, False
-    supports = [frozenset(i for i, e in enumerate(p.degrees()) if e) for p in polys]
-    visited = tried = 0
-    deadline = None if seconds is None else time.monotonic() + seconds
-    for size in range(1, len(keep)):
-        for combo in combinations(range(len(polys)), size):
+    return keep
+
+
+def _candidates(n, below, consistent, supports, connected_only, limits, deadline, stop: list):
+    """The subsets of ``range(n)`` smaller than ``below`` that a minimum search must try, by
+    size; at the ``limits`` ``(try_limit, visit_limit)`` or ``deadline`` they end, and
+    ``stop`` gets the reason.
+
+    Subsets within a set of ``consistent`` (or, with ``connected_only``, not connected
+    through shared variables) need no trial.  A tried subset never prunes a later one: those
+    are as large or larger.
+    """
+    (try_limit, visit_limit), found, visited = limits, 0, 0
+    for size in range(1, below):
+        for combo in combinations(range(n), size):
             visited += 1
             if visit_limit is not None and visited > visit_limit:
-                return [labels[k] for k in keep], False, True
+                stop.append(f"more than {visit_limit} smaller subsets would be visited")
+                return
+            if deadline is not None and visited % 256 == 0 and time.monotonic() > deadline:
+                stop.append("counting the smaller subsets took the search's time")
+                return
             chosen = frozenset(combo)
             if any(chosen <= known for known in consistent) or (
                     connected_only and not _connected(combo, supports)):
                 continue
-            if tried >= try_limit or (deadline is not None and time.monotonic() > deadline):
-                return [labels[k] for k in keep], False, True
-            tried += 1
-            answer = is_unit([polys[k] for k in combo])
-            if answer:
-                return [labels[k] for k in combo], True, True
-            if answer is None:
-                return [labels[k] for k in keep], False, True
-            consistent.append(chosen)
-    return [labels[k] for k in keep], True, True
+            if found == try_limit:
+                stop.append(f"more than {try_limit} smaller subsets would each need a basis")
+                return
+            found += 1
+            yield combo
 
 
 def _connected(combo, supports) -> bool:

@@ -117,11 +117,12 @@ def _direction(pair, src, dst, name, seed, backend, light, hint=None) -> DataDir
         # coefficient test's
         is_unit = UnitTest(U, backend, fork_unknowns=TRIAL_FORK_UNKNOWNS - 4,
                            budget=CERTIFICATE_SECONDS)
-        n, _ = shortest_contradiction(is_unit, base, eqs)
+        n, proved = shortest_contradiction(is_unit, base, eqs)
         is_unit.renew(CERTIFICATE_SECONDS)
         cert, minimum, minimal = smallest_contradiction(
             is_unit, base + eqs[:n], base_labels + labels[:n], try_limit=TRY_LIMIT,
-            visit_limit=VISIT_LIMIT, connected_only=False)
+            visit_limit=VISIT_LIMIT, connected_only=False,
+            consistent=[range(len(base) + proved)] if proved >= 0 else [])
         notes_cert = certificate_notes(is_unit, minimum, minimal, f"at most {VISIT_LIMIT} "
                                        f"subsets and {CERTIFICATE_SECONDS:g} s of trials")
         beta = len(dst.constraints)

@@ -26,9 +26,10 @@ from cas_plugin.algebra.ideal import Ideal
 from cas_plugin.algebra.polys import PointValue, Ring, Substitution, evaluate, poly_text, to_fmpz_primitive
 from cas_plugin.algebra.sampling import SAMPLE_SET_SIZE, Sampler
 from cas_plugin.engine.bounds import distinguishability_bounds
-from cas_plugin.engine.certificates import (CONTRADICTION_TRIES, DELETION_BUDGET, MINIMUM_SECONDS,
-                                            TRIAL_SECONDS, UnitTest, certificate_notes,
-                                            shortest_contradiction, smallest_contradiction,
+from cas_plugin.engine.certificates import (CONTRADICTION_TRIES, DELETION_BUDGET, ENDLESS_SECONDS,
+                                            MINIMUM_SECONDS, TRIAL_SECONDS, UnitTest,
+                                            certificate_notes, shortest_contradiction,
+                                            smallest_contradiction,
                                             trial_budget, unlucky_notes)
 from cas_plugin.engine.data_distinction import data_distinguishability
 from cas_plugin.engine.pairs import (Pair, Side, common_sensors, given_label, parse_given,
@@ -366,9 +367,10 @@ def _direction_assignment(pair, src, dst, name, strength, max_order, seed, backe
             budget = trial_budget(backend, unknown, DELETION_BUDGET)
             seconds = MINIMUM_SECONDS if budget else None
             is_unit.renew(budget)
-            cert, minimum, minimal = smallest_contradiction(is_unit, base + eqs[:n],
-                                                            base_labels + labels[:n],
-                                                            seconds=seconds)
+            cert, minimum, minimal = smallest_contradiction(
+                is_unit, base + eqs[:n], base_labels + labels[:n], seconds=seconds,
+                endless_seconds=ENDLESS_SECONDS if budget else None,
+                consistent=[range(len(base) + proved)] if proved >= 0 else [])
             notes.extend(certificate_notes(is_unit, minimum, minimal, f"at most "
                                            f"{CONTRADICTION_TRIES} bases" + (
                                                f" and {seconds:g} s" if seconds else "")))

@@ -122,6 +122,46 @@ def test_minimum_certificate_matches_brute_force(texts):
     assert len(cert) == _brute_force_minimum(polys, R)
 
 
+@pytest.mark.parametrize("try_limit, seconds, minimum_search_trials", [
+    (9, 0.0, 9),  # it can end: its nine bases, whatever the time for one that cannot
+    (5, 10.0, 5),  # it cannot: the first five, all consistent
+    (5, 0.0, 0),  # it cannot, and has no time: none
+])
+def test_a_minimum_search_that_cannot_end_gets_its_own_time(try_limit, seconds,
+                                                             minimum_search_trials):
+    R = Ring(["x", "y", "a", "b"])
+    # the contradiction x = y, x + y = 2, x - 2y + 7 = 0 comes first: the deletion filter
+    # drops b and a (two contradictory trials), then proves {e0, e1}, {e0, e2}, {e1, e2}
+    # consistent (three trials).  Below size 3, the two singletons {a}, {b} and the seven
+    # pairs not within those sets are the candidates: 9 bases, more than a limit of 5
+    polys = _parse(["x - y", "x + y - 2", "x - 2*y + 7", "a", "b"], R)
+    labels = [f"e{i}" for i in range(len(polys))]
+    is_unit = UnitTest(R, "flint")
+    cert, minimum, minimal = smallest_contradiction(is_unit, polys, labels, try_limit=try_limit,
+                                                    connected_only=False, endless_seconds=seconds)
+    ends = try_limit == 9
+    assert cert == ["e0", "e1", "e2"] and minimal and minimum is ends
+    assert is_unit.trials == 5 + minimum_search_trials
+    (note,) = certificate_notes(is_unit, minimum, minimal, "at most 5 bases") or [None]
+    if ends:
+        assert is_unit.endless == "" and note is None
+    else:
+        assert is_unit.endless == "more than 5 smaller subsets would each need a basis"
+        assert "could not end, as more than 5 smaller subsets" in note
+
+
+def test_sets_known_consistent_spare_the_deletion_filter_their_trials():
+    R = Ring(["x", "y"])
+    polys = _parse(["x - 1", "y - 1", "x + y - 3"], R)
+    labels = ["a", "b", "c"]
+    # a prefix search proved {a, b} consistent: the deletion of c needs no trial
+    for known, trials in (([], 3), ([range(2)], 2)):
+        is_unit = UnitTest(R, "flint")
+        assert smallest_contradiction(is_unit, polys, labels, consistent=known) == (
+            labels, True, True)
+        assert is_unit.trials == trials
+
+
 class _LargeConsistentUndecided(UnitTest):
     """Trials that are consistent and have at least ``large`` equations come back undecided,
     as the consistent trials of many unknowns do at their time limit."""
