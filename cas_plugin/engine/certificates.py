@@ -76,8 +76,8 @@ def certificate_notes(is_unit: "UnitTest", minimum: bool, minimal: bool, stopped
                 "equations were kept, so the certificate may not be minimal"]
     if is_unit.endless:
         return ["the certificate is minimal (no equation can be dropped) but not proved the "
-                f"smallest: a search for a smaller one could not end, as {is_unit.endless} "
-                f"({stopped}), and tried the first of them"]
+                f"smallest: a search for a smaller one could not end within its limits "
+                f"({stopped}), as {is_unit.endless}"]
     return ["the certificate is minimal (no equation can be dropped) but not proved the "
             f"smallest: the search for a smaller one stopped ({stopped})"]
 
@@ -527,7 +527,7 @@ def smallest_contradiction(is_unit, polys, labels, *, try_limit: int = CONTRADIC
     if endless_seconds is not None:  # counted first: a search that cannot end is shorter
         candidates = list(candidates)
         if stop:
-            is_unit.endless = stop[0]
+            is_unit.endless = f"{stop[0]}; the smallest were tried for {endless_seconds:g} s"
             deadline = start + endless_seconds
     for combo in candidates:
         if deadline is not None and time.monotonic() > deadline:

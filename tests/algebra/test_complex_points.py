@@ -9,6 +9,7 @@ from cas_plugin.algebra.complex_points import (_circles, _newton, _Numeric, _ter
                                               numeric_points, prove_consistent)
 from cas_plugin.algebra.ideal import Ideal
 from cas_plugin.algebra.polys import Ring
+from cas_plugin.engine import certificates
 from cas_plugin.engine.certificates import UnitTest, smallest_contradiction
 
 
@@ -43,7 +44,8 @@ def test_circle_equations_are_found_whatever_their_sign():
 
 
 @pytest.mark.skipif(shutil.which("Singular") is None, reason="the slice is decided modulo primes")
-def test_real_angles_reach_a_zero_where_complex_starts_slide_to_infinity(crossing_trials):
+def test_real_angles_reach_a_zero_where_complex_starts_slide_to_infinity(crossing_trials,
+                                                                        monkeypatch):
     # seven rotations (c, s on c^2 + s^2 = 1), a solution set of dimension 1: from complex
     # starts Gauss-Newton follows the asymptotes c = +-i s to coordinates of hundreds and stalls
     ring, polys = crossing_trials["consistent"]
@@ -60,6 +62,9 @@ def test_real_angles_reach_a_zero_where_complex_starts_slide_to_infinity(crossin
         assert np.abs(x.imag).max() == 0 and np.abs(system(x)[0]).max() < 1e-12
     # so a trial is proved consistent by a point and a slice (its basis modulo a prime has
     # dimension 1 in the rotations); the contradictory one has no point, and its basis is 1
+    # the slice's basis gets 3 s, not the engine's 0.3 s: what is tested is that it decides,
+    # and a loaded machine (tests run beside a library build) once took longer
+    monkeypatch.setattr(certificates, "SLICE_SECONDS", 3.0)
     is_unit = UnitTest(ring, "modular", budget=20.0)
     assert is_unit._has_point(polys, 5.0) and not Ideal(ring, polys, "modular").is_unit
     ring, wrong = crossing_trials["contradictory"]

@@ -146,8 +146,11 @@ def test_a_minimum_search_that_cannot_end_gets_its_own_time(try_limit, seconds,
     if ends:
         assert is_unit.endless == "" and note is None
     else:
-        assert is_unit.endless == "more than 5 smaller subsets would each need a basis"
-        assert "could not end, as more than 5 smaller subsets" in note
+        assert is_unit.endless == ("more than 5 smaller subsets would each need a basis; the "
+                                   f"smallest were tried for {seconds:g} s")
+        assert note.endswith("could not end within its limits (at most 5 bases), as more than "
+                             f"5 smaller subsets would each need a basis; the smallest were tried "
+                             f"for {seconds:g} s")
 
 
 def test_sets_known_consistent_spare_the_deletion_filter_their_trials():
