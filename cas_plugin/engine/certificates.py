@@ -21,11 +21,10 @@ from cas_plugin.algebra.ideal import Ideal, same_variety, unit_within
 from cas_plugin.algebra.polys import Ring, Substitution
 
 __all__ = ["CONTRADICTION_TRIES", "DELETION_BUDGET", "ENDLESS_SECONDS", "EXHAUSTIVE_LIMIT",
-           "EXHAUSTIVE_SECONDS",
-           "LONG_TRIAL_SECONDS", "LOOK_STARTS", "MINIMUM_SECONDS", "MODULAR_TRIALS_BUDGET",
-           "MODULAR_TRIAL_SECONDS", "POINT_STARTS", "QUICK_SECONDS", "SLICE_SECONDS",
-           "TRIAL_FORK_UNKNOWNS", "TRIAL_SECONDS", "UnitTest", "certificate_notes",
-           "minimal_subset", "shortest_contradiction", "shortest_prefix",
+           "EXHAUSTIVE_SECONDS", "LONG_TRIAL_SECONDS", "LOOK_STARTS", "MINIMUM_SECONDS",
+           "MODULAR_TRIALS_BUDGET", "MODULAR_TRIAL_SECONDS", "POINT_STARTS", "QUICK_SECONDS",
+           "SLICE_SECONDS", "TRIAL_FORK_UNKNOWNS", "TRIAL_SECONDS", "UnitTest",
+           "certificate_notes", "minimal_subset", "shortest_contradiction", "shortest_prefix",
            "smallest_contradiction", "trial_budget", "trial_seconds", "unbounded_on_modular",
            "unlucky_notes"]
 

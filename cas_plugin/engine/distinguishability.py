@@ -29,8 +29,7 @@ from cas_plugin.engine.bounds import distinguishability_bounds
 from cas_plugin.engine.certificates import (CONTRADICTION_TRIES, DELETION_BUDGET, ENDLESS_SECONDS,
                                             MINIMUM_SECONDS, TRIAL_SECONDS, UnitTest,
                                             certificate_notes, shortest_contradiction,
-                                            smallest_contradiction,
-                                            trial_budget, unlucky_notes)
+                                            smallest_contradiction, trial_budget, unlucky_notes)
 from cas_plugin.engine.data_distinction import data_distinguishability
 from cas_plugin.engine.pairs import (Pair, Side, common_sensors, given_label, parse_given,
                                      preferred_by_suffix, prepare_pair, pretty_map)
